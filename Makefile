@@ -1,0 +1,48 @@
+# navstrat: set-up, run, test, bench. Every target sets up what it needs,
+# idempotently: a second `make setup` only checks and returns.
+SHELL := /bin/bash
+ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
+VENV := $(ROOT)/.venv
+PY := $(VENV)/bin/python
+STAMPS := $(ROOT)/.stamps
+WS := $(ROOT)/catkin_ws
+ROS := source $(WS)/devel/setup.bash
+PKG_SOURCES := $(shell find $(WS)/src -maxdepth 3 \( -name package.xml -o -name CMakeLists.txt -o -name setup.py -o -name '*.msg' -o -name '*.srv' -o -path '*/scripts/*' -o -name '*.sh.em' \) 2>/dev/null)
+
+.PHONY: setup run test bench study clean
+setup: $(STAMPS)/build
+
+$(STAMPS)/apt: $(ROOT)/debian-packages.txt
+	@mkdir -p $(STAMPS)
+	@bash $(ROOT)/tools/install_debian_packages.sh $(ROOT)/debian-packages.txt
+	@touch $@
+
+$(STAMPS)/venv: $(ROOT)/requirements.txt $(STAMPS)/apt
+	@test -x $(PY) || /usr/bin/python3 -m venv --system-site-packages $(VENV)
+	@echo "installing PyPI packages into .venv"
+	@$(PY) -m pip install --disable-pip-version-check -q -r $(ROOT)/requirements.txt > $(STAMPS)/pip.log 2>&1 \
+	  || { grep -v 'WARNING: Location' $(STAMPS)/pip.log | tail -20; echo "pip install failed (log: $(STAMPS)/pip.log)"; exit 1; }
+	@# The cores are importable from the venv without sourcing ROS (analyze_bag, experiment).
+	@site=$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])'); \
+	  printf '%s\n' $(WS)/src/navstrat_sim/src $(WS)/src/navigation_strategies/src > $$site/navstrat.pth
+	@touch $@
+
+$(STAMPS)/build: $(STAMPS)/venv $(PKG_SOURCES)
+	@cd $(WS) && /usr/bin/env -u PYTHONPATH catkin_make -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_ENABLE_TESTING=OFF > $(STAMPS)/catkin_make.log 2>&1 \
+	  || { tail -40 $(STAMPS)/catkin_make.log; echo "catkin_make failed (full log: $(STAMPS)/catkin_make.log)"; exit 1; }
+	@echo "workspace built: source catkin_ws/devel/setup.bash"
+	@touch $@
+
+# The README's main job: a 50-trial Q-learning run, outputs in results/.
+run: setup
+	@$(ROS) && roslaunch navigation_strategies qlearning.launch $(ARGS)
+
+# The README's test command (also what .ci/run calls).
+test: setup
+	@$(ROS) && cd $(ROOT) && $(PY) -m pytest $(PYTEST_ARGS)
+
+bench: setup
+	@$(ROS) && cd $(ROOT) && for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(WS)/build $(WS)/devel $(STAMPS)

@@ -1,0 +1,3 @@
+# Published at every new action choice.
+uint8 strategy        # 0 wall follower, 1 guidance
+string state

@@ -1,0 +1,17 @@
+# Latched, published once at start.
+string run_id         # names the output files, e.g. 20261212-093000
+string gating_type
+float64 alpha
+float64 beta
+float64 gamma
+uint32 nb_trials
+int64 seed
+# variants (DESIGN.md section 5); readers accept bags without them
+string bump_reward
+string wall_follower
+string start_heading
+string terminal
+string reward
+float64 goal_radius
+float64 max_trial_duration
+string world

@@ -1,0 +1,1 @@
+"""navstrat_sim: the pybullet-backed simulator core (no rospy at module level)."""
