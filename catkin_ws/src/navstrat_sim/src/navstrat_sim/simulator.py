@@ -1,0 +1,333 @@
+"""The simulator core: a disc robot with a laser, a radar and two bumpers.
+
+pybullet does the geometry: every wall is a box collision shape (for the
+robot's overlap queries, ``getClosestPoints``) and the same walls as one
+triangle mesh (for the laser's ``rayTestBatch``: ray/triangle hits are exact
+and about twice as fast as ray/box casts in Bullet). Both live in one
+headless pybullet client owned by the :class:`Simulator`.
+
+Step (:meth:`Simulator.step`), one call = 1/30 s of simulated time:
+
+=================  =========================================================
+action             ``speed_left``, ``speed_right``: wheel displacements in
+                   world units per step (1.0 = 30 units/s), finite floats
+state              ``pose``: x, y (world units), theta (rad, CCW, wrapped to
+                   [-pi, pi)); ``time`` (s), ``steps``
+result             :class:`StepResult`: ``moved`` (False: the move was
+                   rejected), ``left_bumper``, ``right_bumper``
+=================  =========================================================
+
+Sensors, read at the current pose:
+
+=================  =========================================================
+``laser()``        200 ranges (numpy float64), beam i at heading
+                   + (i - 100) deg, from the robot centre to the first wall,
+                   ``LASER_MAX_RANGE`` when nothing is hit
+``radar()``        goal bearing slice 0..7: bearing atan2(gy - y, gx - x)
+                   - theta in [0, 2 pi), slice = floor(bearing / 45 deg);
+                   0 is front-left, counter-clockwise; walls don't block it
+=================  =========================================================
+
+Kinematics: the exact arc of a differential drive (wheel base 20). A step
+whose path overlaps a wall anywhere is rejected whole (no sliding): the path
+is checked in sub-steps of at most ``MAX_SUBSTEP`` units, so no speed jumps
+through a wall. The first overlapping sub-step sets the bumpers from the
+contact patch's bearing relative to the heading (CCW positive): left for
+0 < a < 90 deg, right for -90 < a < 0 deg, both when the patch straddles 0,
+none for contacts behind (|a| >= 90 deg), as fastsim does with its pixels.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import sys
+from contextlib import contextmanager
+from typing import NamedTuple
+
+import numpy as np
+
+from navstrat_sim.world import World
+
+STEP_DT = 1.0 / 30.0  # s of simulated time per step (fastsim's 30 Hz)
+ROBOT_RADIUS = 10.0
+WHEEL_BASE = 20.0
+LASER_BEAMS = 200
+LASER_FIRST_BEAM_DEG = -100  # beam i points at heading + (i - 100) deg
+LASER_INCREMENT_DEG = 1
+LASER_MAX_RANGE = 3000.0
+RADAR_SLICES = 8
+MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
+STRAIGHT_EPS = 1e-10  # |alpha| below which a step is a straight line
+OVERLAP_EPS = 1e-7  # penetration below which a touch is not an overlap
+WALL_HALF_HEIGHT = 20.0  # walls are prisms around the z = 0 plane of motion
+BUMPER_HALF_SPAN = math.pi / 2
+
+# Collision filter groups: boxes meet only the robot, the mesh only rays.
+_WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP = 8, 2, 4
+_RAY_CALLBACK_GROUP = 1  # Bullet's RayResultCallback default filter group
+
+BEAM_ANGLES = np.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * np.arange(LASER_BEAMS))
+
+
+class SimulatorError(RuntimeError):
+    """The simulator cannot do what was asked (e.g. a start pose in a wall)."""
+
+
+class Pose(NamedTuple):
+    x: float
+    y: float
+    theta: float
+
+
+class StepResult(NamedTuple):
+    moved: bool
+    left_bumper: bool
+    right_bumper: bool
+
+
+@contextmanager
+def _quiet_stdout():
+    """Silences C-level stdout (pybullet prints its build time on import/connect)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, 'wb') as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        ctypes.CDLL(None).fflush(None)  # what C printf buffered goes to /dev/null
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+with _quiet_stdout():
+    import pybullet
+
+
+def wrap_angle(angle: float) -> float:
+    """Wraps to [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def arc_pose(pose: Pose, d_left: float, d_right: float, fraction: float = 1.0) -> Pose:
+    """The pose after moving ``fraction`` of the arc of wheel displacements d_left, d_right."""
+    d_left *= fraction
+    d_right *= fraction
+    alpha = (d_right - d_left) / WHEEL_BASE
+    x, y, theta = pose
+    if abs(alpha) > STRAIGHT_EPS:
+        radius = d_left / alpha + WHEEL_BASE / 2
+        x += radius * (math.sin(theta + alpha) - math.sin(theta))
+        y -= radius * (math.cos(theta + alpha) - math.cos(theta))
+    else:
+        x += d_left * math.cos(theta)
+        y += d_left * math.sin(theta)
+    return Pose(x, y, wrap_angle(theta + alpha))
+
+
+def radar_slice(x: float, y: float, theta: float, goal: tuple[float, float]) -> int:
+    bearing = (math.atan2(goal[1] - y, goal[0] - x) - theta) % (2 * math.pi)
+    return min(int(bearing // (2 * math.pi / RADAR_SLICES)), RADAR_SLICES - 1)
+
+
+def _bumpers_from_patches(patches: list[tuple[float, float]]) -> tuple[bool, bool]:
+    """Left/right bumpers from contact patches (centre bearing, half-angle) in rad."""
+    left = right = False
+    for centre, half in patches:
+        lo, hi = centre - half, centre + half
+        left |= hi > 0 and lo < BUMPER_HALF_SPAN
+        right |= lo < 0 and hi > -BUMPER_HALF_SPAN
+    return left, right
+
+
+class Simulator:
+    """A world, a robot pose, and the pybullet client that answers geometry queries.
+
+    ``laser_threads``: pybullet threads for the ray batch (1 suits parallel
+    sweeps; 0 lets pybullet use every core).
+    """
+
+    def __init__(self, world: World, pose: Pose | None = None, *, gui: bool = False, laser_threads: int = 1):
+        self.world = world
+        self.laser_threads = laser_threads
+        self._client = self._connect(gui)
+        self._build_walls()
+        shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=ROBOT_RADIUS, physicsClientId=self._client)
+        self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
+        pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP, physicsClientId=self._client)
+        self._ray_from = np.zeros((LASER_BEAMS, 3))
+        self._ray_to = np.zeros((LASER_BEAMS, 3))
+        self.steps = 0
+        start = pose if pose is not None else Pose(*world.start, 0.0)
+        self.pose = Pose(float('nan'), float('nan'), 0.0)
+        if not self.teleport(*start):
+            msg = f'start pose ({start.x:g}, {start.y:g}) is outside the field or overlaps a wall in {world.source or world.name}'
+            raise SimulatorError(msg)
+
+    @staticmethod
+    def _connect(gui: bool) -> int:
+        mode = pybullet.DIRECT
+        if gui:
+            if os.environ.get('DISPLAY'):
+                mode = pybullet.GUI
+            else:
+                print('navstrat_sim: no display, running without the pybullet GUI', file=sys.stderr)
+        with _quiet_stdout():
+            client = pybullet.connect(mode)
+        if client < 0:
+            msg = 'cannot start a pybullet client'
+            raise SimulatorError(msg)
+        return client
+
+    def _build_walls(self) -> None:
+        cid = self._client
+        rects = [wall.rectangle() for wall in self.world.walls]
+        self._walls = None
+        if not rects:
+            return
+        # One compound body of boxes: one closest-points query covers every wall.
+        boxes = pybullet.createCollisionShapeArray(
+            [pybullet.GEOM_BOX] * len(rects),
+            halfExtents=[[r.half_length, r.half_width, WALL_HALF_HEIGHT] for r in rects],
+            collisionFramePositions=[[r.cx, r.cy, 0.0] for r in rects],
+            collisionFrameOrientations=[pybullet.getQuaternionFromEuler([0, 0, r.yaw]) for r in rects],
+            physicsClientId=cid,
+        )
+        self._walls = pybullet.createMultiBody(0, boxes, physicsClientId=cid)
+        pybullet.setCollisionFilterGroupMask(self._walls, -1, _WALLS_GROUP, _ROBOT_GROUP, physicsClientId=cid)
+        vertices: list[list[float]] = []
+        indices: list[int] = []
+        for rect in rects:
+            base = len(vertices)
+            for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT):
+                vertices.extend([cx, cy, z] for cx, cy in rect.corners())
+            for i in range(4):  # the four vertical faces, two triangles each
+                j = (i + 1) % 4
+                indices += [base + i, base + j, base + 4 + j, base + i, base + 4 + j, base + 4 + i]
+        mesh = pybullet.createCollisionShape(
+            pybullet.GEOM_MESH,
+            vertices=vertices,
+            indices=indices,
+            flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH,
+            physicsClientId=cid,
+        )
+        mesh_body = pybullet.createMultiBody(0, mesh, physicsClientId=cid)
+        # Bullet's ray callbacks carry group 1: the mesh's mask must let them in.
+        pybullet.setCollisionFilterGroupMask(mesh_body, -1, _RAYS_GROUP, _RAY_CALLBACK_GROUP, physicsClientId=cid)
+
+    def close(self) -> None:
+        if self._client is not None:
+            pybullet.disconnect(physicsClientId=self._client)
+            self._client = None
+
+    def __enter__(self) -> Simulator:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def time(self) -> float:
+        return self.steps * STEP_DT
+
+    # -- geometry queries -------------------------------------------------
+
+    def _contacts(self, x: float, y: float, distance: float) -> list:
+        if self._walls is None:
+            return []
+        cid = self._client
+        pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], [0, 0, 0, 1], physicsClientId=cid)
+        return pybullet.getClosestPoints(self._robot, self._walls, distance, physicsClientId=cid)
+
+    def _overlaps(self, x: float, y: float) -> list:
+        return [p for p in self._contacts(x, y, 0.0) if p[8] < -OVERLAP_EPS]
+
+    def in_field(self, x: float, y: float) -> bool:
+        r = ROBOT_RADIUS
+        return r <= x <= self.world.width - r and r <= y <= self.world.height - r
+
+    def pose_is_free(self, x: float, y: float) -> bool:
+        """True if the robot disc at (x, y) is inside the field and touches no wall."""
+        return math.isfinite(x) and math.isfinite(y) and self.in_field(x, y) and not self._overlaps(x, y)
+
+    def _patches(self, pose: Pose, overlaps: list) -> list[tuple[float, float]]:
+        patches = []
+        for point in overlaps:
+            normal_on_wall = point[7]  # points from the wall toward the robot
+            depth = min(-point[8], 2 * ROBOT_RADIUS)
+            centre = wrap_angle(math.atan2(-normal_on_wall[1], -normal_on_wall[0]) - pose.theta)
+            half = math.acos(max(-1.0, min(1.0, (ROBOT_RADIUS - depth) / ROBOT_RADIUS)))
+            patches.append((centre, half))
+        return patches
+
+    # -- the step ------------------------------------------------------------
+
+    def step(self, speed_left: float, speed_right: float) -> StepResult:
+        """Advances 1/30 s with the given wheel displacements (units per step)."""
+        if not (math.isfinite(speed_left) and math.isfinite(speed_right)):
+            msg = f'non-finite wheel speeds ({speed_left}, {speed_right})'
+            raise SimulatorError(msg)
+        self.steps += 1
+        start = self.pose
+        path_length = abs(speed_left + speed_right) / 2  # distance the centre travels
+        end = arc_pose(start, speed_left, speed_right)
+        # A path that stays farther from every wall than its own length cannot
+        # touch one: one query instead of one per sub-step.
+        near = path_length > 0 and self._contacts(start.x, start.y, path_length + OVERLAP_EPS)
+        if near or not self.in_field(end.x, end.y):
+            substeps = max(1, math.ceil(path_length / MAX_SUBSTEP))
+            for k in range(1, substeps + 1):
+                pose = arc_pose(start, speed_left, speed_right, k / substeps)
+                overlaps = self._overlaps(pose.x, pose.y)
+                if overlaps:
+                    left, right = _bumpers_from_patches(self._patches(pose, overlaps))
+                    return StepResult(False, left, right)
+                if not self.in_field(pose.x, pose.y):
+                    return StepResult(False, False, False)
+        self.pose = end
+        return StepResult(True, False, False)
+
+    def teleport(self, x: float, y: float, theta: float) -> bool:
+        """Moves the robot if (x, y) is free; returns False (pose unchanged) otherwise."""
+        if not (math.isfinite(theta) and self.pose_is_free(x, y)):
+            return False
+        self.pose = Pose(float(x), float(y), wrap_angle(float(theta)))
+        return True
+
+    # -- sensors -----------------------------------------------------------------
+
+    def laser(self) -> np.ndarray:
+        """The 200 laser ranges at the current pose."""
+        x, y, theta = self.pose
+        angles = BEAM_ANGLES + theta
+        self._ray_from[:, 0] = x
+        self._ray_from[:, 1] = y
+        self._ray_to[:, 0] = x + LASER_MAX_RANGE * np.cos(angles)
+        self._ray_to[:, 1] = y + LASER_MAX_RANGE * np.sin(angles)
+        hits = pybullet.rayTestBatch(
+            self._ray_from,
+            self._ray_to,
+            numThreads=self.laser_threads,
+            collisionFilterMask=_RAYS_GROUP,
+            physicsClientId=self._client,
+        )
+        return np.fromiter(
+            (LASER_MAX_RANGE * h[2] if h[0] >= 0 else LASER_MAX_RANGE for h in hits), dtype=float, count=LASER_BEAMS
+        )
+
+    def radar(self) -> list[int]:
+        """One slice per goal (the worlds have one goal)."""
+        x, y, theta = self.pose
+        return [radar_slice(x, y, theta, self.world.goal)]
+
+    def bare_ray_batch(self) -> None:
+        """One 200-ray batch with no conversion: the benchmarks' yardstick."""
+        pybullet.rayTestBatch(
+            self._ray_from,
+            self._ray_to,
+            numThreads=self.laser_threads,
+            collisionFilterMask=_RAYS_GROUP,
+            physicsClientId=self._client,
+        )
