@@ -1,0 +1,341 @@
+"""The run outputs of DESIGN.md section 6, in one place.
+
+Shared by the live gating node (at the end of a run) and by the bag analyser,
+so that both write byte-identical files for the same run. Pure: numpy and the
+standard library only (no rospy, no message modules, no matplotlib).
+
+Formats, as the tutorial's code wrote them:
+
+* Numbers go through :func:`truncate` (2 decimals, trailing zeros and then
+  the point stripped: ``69.54``, ``42.2``, ``56``), except the Q-values,
+  written as Python's ``repr`` of the float (what the tutorial's
+  ``csv.writer`` wrote).
+* Durations are truncated first; medians and quartiles are numpy's default
+  (linear) percentiles of the truncated durations, truncated again. Bump
+  averages, medians and quartiles are computed from the bump counts and
+  truncated.
+* Statistics rows: ``All``; and when there are more than 10 trials also
+  ``1 to 10`` and ``<N-9> to <N>`` (in that order, after ``All``, as the
+  tutorial's code appends them). With 10 trials or fewer only ``All``. With
+  no trial at all, only the header.
+* ``csv.writer`` with its default dialect: ``\\r\\n`` line endings, minimal
+  quoting.
+
+Files written by :func:`write_run_outputs`, with ``<p>`` = :func:`params_tag`:
+
+* ``<id>_Trials_<gating>_<p>.csv``  Trial,Duration,Number of bumps into walls
+* ``<id>_Stats_<gating>_<p>.csv``   Trials,Median,1st Quartile,3rd Quartile
+* ``<id>_Bumps_<gating>_<p>.csv``   Trials,Average,Median,1st Quartile,3rd Quartile
+* ``<id>_Q-values_nbTrials_<N>_<p>.csv`` (qlearning only)
+  State,Wall follower,Guidance; N = number of trials actually completed.
+
+Use from the gating node, at the end of a run::
+
+    from navigation_strategies import results
+    q_table = results.QTable()              # feed it as the run goes:
+    q_table.record_update(state, action, next_state, value)   # each QUpdate
+    q_table.record_choice(state)                               # each Choice
+    ...
+    results.write_run_outputs(output_dir, results.RunInfo(...),
+                              [results.TrialRecord(1, 53.2, 4), ...],
+                              q_table.q_values())
+
+Feeding :class:`QTable` the same events as the published ``q_update`` and
+``choice`` messages gives the same visited-state order as the analyser,
+which replays those messages through the same class.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+#: The states the tutorial looks at, written first in the Q-values file.
+TUTORIAL_STATES = ('1110', '1117', '0000', '0007')
+#: Action indices (Choice.strategy, QUpdate.action).
+WALL_FOLLOWER, GUIDANCE = 0, 1
+STRATEGY_NAMES = ('wall follower', 'guidance')
+#: Number of trials in the "first" and "last" statistics blocks.
+BLOCK = 10
+
+TRIALS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls')
+STATS_HEADER = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
+BUMPS_HEADER = ('Trials', 'Average', 'Median', '1st Quartile', '3rd Quartile')
+Q_VALUES_HEADER = ('State', 'Wall follower', 'Guidance')
+
+
+class ResultsError(ValueError):
+    """A results file that cannot be read back."""
+
+
+def truncate(x: float) -> str:
+    """The tutorial's number format: 2 decimals, then trailing zeros and the point stripped.
+
+    >>> [truncate(v) for v in (69.5412, 42.2, 56, 0, 0.004, -0.004, -1.5)]
+    ['69.54', '42.2', '56', '0', '0', '0', '-1.5']
+
+    Rounding is ``'%.2f'``'s (of the binary value). A negative number that
+    rounds to zero gives ``'0'``, not ``'-0'``.
+    """
+    text = f'{float(x):.2f}'
+    if '.' in text:  # not for 'nan' / 'inf'
+        text = text.rstrip('0').rstrip('.')
+    return '0' if text == '-0' else text
+
+
+def params_tag(alpha: float, beta: float, gamma: float) -> str:
+    """``a_<alpha>_b_<beta>_g_<gamma>`` with the numbers as Python prints floats: ``a_0.4_b_8.0_g_0.9``."""
+    return f'a_{float(alpha)}_b_{float(beta)}_g_{float(gamma)}'
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """One finished trial (the Trial message)."""
+
+    trial: int  # 1-based
+    duration: float  # s of (sim) time
+    bumps: int  # ticks at which a bumper read true
+    timed_out: bool = False  # ended by max_trial_duration, not by the goal
+    stalls: int = 0  # stall episodes
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What the RunInfo message says about a run; the variant fields default to the tutorial's choice."""
+
+    run_id: str
+    gating_type: str
+    alpha: float = 0.4
+    beta: float = 8.0
+    gamma: float = 0.9
+    nb_trials: int = 0
+    seed: int = 0
+    bump_reward: str = 'tick'
+    wall_follower: str = 'original'
+    start_heading: str = 'uniform'
+    terminal: str = 'tutorial'
+    reward: str = 'tutorial'
+    goal_radius: float = 30.0
+    max_trial_duration: float = 600.0
+    world: str = ''
+
+    @property
+    def params_tag(self) -> str:
+        return params_tag(self.alpha, self.beta, self.gamma)
+
+
+#: The issue text calls it RunRecord; same class.
+RunRecord = RunInfo
+
+
+class StatsRow(NamedTuple):
+    """A row of the Stats file: trial block label and the duration statistics, formatted."""
+
+    trials: str
+    median: str
+    first_quartile: str
+    third_quartile: str
+
+
+class BumpStatsRow(NamedTuple):
+    """A row of the Bumps file: trial block label and the bump statistics, formatted."""
+
+    trials: str
+    average: str
+    median: str
+    first_quartile: str
+    third_quartile: str
+
+
+class TrialBlock(NamedTuple):
+    """A block of trials the statistics are computed over: its label and its slice of the trial list."""
+
+    label: str
+    trials: slice
+
+
+def trial_blocks(nb_trials: int) -> list[TrialBlock]:
+    """``All``; plus ``1 to 10`` and ``<N-9> to <N>`` when there are more than 10 trials; nothing for 0."""
+    if nb_trials <= 0:
+        return []
+    blocks = [TrialBlock('All', slice(None))]
+    if nb_trials > BLOCK:
+        blocks.append(TrialBlock(f'1 to {BLOCK}', slice(None, BLOCK)))
+        blocks.append(TrialBlock(f'{nb_trials - BLOCK + 1} to {nb_trials}', slice(-BLOCK, None)))
+    return blocks
+
+
+def truncated_durations(durations: Iterable[float]) -> list[float]:
+    """The durations as the statistics see them: truncated (as text), read back as floats."""
+    return [float(truncate(d)) for d in durations]
+
+
+def median_quartiles(values: Sequence[float]) -> tuple[str, str, str]:
+    """Median, 1st and 3rd quartile (numpy's default linear percentiles), truncated."""
+    median, first, third = np.percentile(np.asarray(values, dtype=float), [50, 25, 75])
+    return truncate(median), truncate(first), truncate(third)
+
+
+def duration_stats_rows(durations: Sequence[float]) -> list[StatsRow]:
+    """The Stats file's rows for these trial durations (in trial order)."""
+    values = truncated_durations(durations)
+    return [StatsRow(b.label, *median_quartiles(values[b.trials])) for b in trial_blocks(len(values))]
+
+
+def bump_stats_rows(bumps: Sequence[int]) -> list[BumpStatsRow]:
+    """The Bumps file's rows for these bump counts (in trial order)."""
+    values = [float(b) for b in bumps]
+    rows = []
+    for block in trial_blocks(len(values)):
+        part = values[block.trials]
+        rows.append(BumpStatsRow(block.label, truncate(np.mean(part)), *median_quartiles(part)))
+    return rows
+
+
+def average_duration_and_bumps(trials: Sequence[TrialRecord]) -> tuple[str, str]:
+    """Average (truncated) duration and average bump count over the trials, truncated (the compare tables)."""
+    if not trials:
+        return '', ''
+    return (
+        truncate(np.mean(truncated_durations(t.duration for t in trials))),
+        truncate(np.mean([float(t.bumps) for t in trials])),
+    )
+
+
+@dataclass
+class QTable:
+    """Q-values in visited-state order, built from the QUpdate and Choice events in the order they happen.
+
+    A state is visited when it first appears as ``state`` or ``next_state`` of
+    an update (in that order) or as the state of a choice. The value of an
+    update is Q(state, action) after it; pairs never updated stay 0.0.
+    """
+
+    values: dict[str, list[float]] = field(default_factory=dict)
+
+    def visit(self, state: str) -> None:
+        if state not in self.values:
+            self.values[state] = [0.0, 0.0]
+
+    def record_update(self, state: str, action: int, next_state: str, value: float) -> None:
+        self.visit(state)
+        self.visit(next_state)
+        self.values[state][int(action)] = float(value)
+
+    def record_choice(self, state: str) -> None:
+        self.visit(state)
+
+    def q_values(self) -> dict[str, tuple[float, float]]:
+        """state -> (Q wall follower, Q guidance), in visited order."""
+        return {state: (q[WALL_FOLLOWER], q[GUIDANCE]) for state, q in self.values.items()}
+
+
+def q_value_rows(q_values: Mapping[str, Sequence[float]] | None) -> list[tuple[str, str, str]]:
+    """Rows of the Q-values file: the tutorial's 4 states first, then the others in the mapping's order.
+
+    Values are ``repr(float(q))``; a state never visited has 0.0 for both actions.
+    """
+    q_values = q_values or {}
+    states = list(dict.fromkeys([*TUTORIAL_STATES, *q_values]))
+    rows = []
+    for state in states:
+        wall, guidance = q_values.get(state, (0.0, 0.0))
+        rows.append((state, repr(float(wall)), repr(float(guidance))))
+    return rows
+
+
+class OutputPaths(NamedTuple):
+    """Where the section 6 CSVs of a run go."""
+
+    trials: Path
+    stats: Path
+    bumps: Path
+    q_values: Path | None  # qlearning only
+
+
+def output_paths(out_dir: str | Path, info: RunInfo, nb_trials_completed: int) -> OutputPaths:
+    """The section 6 file names of a run with that many completed trials."""
+    out_dir = Path(out_dir)
+    stem = f'{info.gating_type}_{info.params_tag}'
+    q_values = None
+    if info.gating_type == 'qlearning':
+        q_values = out_dir / f'{info.run_id}_Q-values_nbTrials_{nb_trials_completed}_{info.params_tag}.csv'
+    return OutputPaths(
+        trials=out_dir / f'{info.run_id}_Trials_{stem}.csv',
+        stats=out_dir / f'{info.run_id}_Stats_{stem}.csv',
+        bumps=out_dir / f'{info.run_id}_Bumps_{stem}.csv',
+        q_values=q_values,
+    )
+
+
+def _write_csv(path: Path, rows: Iterable[Sequence[object]]) -> Path:
+    with path.open('w', newline='') as f:
+        csv.writer(f).writerows(rows)
+    return path
+
+
+def trial_rows(trials: Sequence[TrialRecord]) -> list[tuple[str, str, str]]:
+    """Rows of the Trials file (without header)."""
+    return [(str(int(t.trial)), truncate(t.duration), str(int(t.bumps))) for t in trials]
+
+
+def write_run_outputs(
+    out_dir: str | Path,
+    info: RunInfo,
+    trials: Sequence[TrialRecord],
+    q_values: Mapping[str, Sequence[float]] | None = None,
+) -> list[Path]:
+    """Writes the section 6 CSVs of one run into ``out_dir`` (created if needed); returns their paths.
+
+    ``trials`` in trial order. ``q_values``: ordered mapping state ->
+    (Q wall follower, Q guidance) in visited order (see :class:`QTable`);
+    used, and the Q-values file written, only for ``gating_type ==
+    'qlearning'``.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    trials = list(trials)
+    paths = output_paths(out_dir, info, len(trials))
+    written = [
+        _write_csv(paths.trials, [TRIALS_HEADER, *trial_rows(trials)]),
+        _write_csv(paths.stats, [STATS_HEADER, *duration_stats_rows([t.duration for t in trials])]),
+        _write_csv(paths.bumps, [BUMPS_HEADER, *bump_stats_rows([t.bumps for t in trials])]),
+    ]
+    if paths.q_values is not None:
+        written.append(_write_csv(paths.q_values, [Q_VALUES_HEADER, *q_value_rows(q_values)]))
+    return written
+
+
+def read_trials_csv(path: str | Path) -> list[TrialRecord]:
+    """Reads a Trials CSV back (durations as written, i.e. truncated; timeouts unknown, so False).
+
+    Raises :class:`ResultsError` naming the file (and line) when it is not a readable Trials CSV.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline='') as f:
+            rows = list(csv.reader(f))
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
+        msg = f'cannot read {path}: {getattr(err, "strerror", None) or err}'
+        raise ResultsError(msg) from err
+    if not rows or tuple(rows[0]) != TRIALS_HEADER:
+        msg = f'{path} is not a Trials CSV (expected the header {",".join(TRIALS_HEADER)})'
+        raise ResultsError(msg)
+    trials = []
+    for line, row in enumerate(rows[1:], start=2):
+        try:
+            number, duration, bumps = row
+            trials.append(TrialRecord(int(number), float(duration), int(bumps)))
+        except ValueError as err:
+            msg = f'{path}, line {line}: not a trial row ({",".join(row)})'
+            raise ResultsError(msg) from err
+        if not math.isfinite(trials[-1].duration):
+            msg = f'{path}, line {line}: duration is not a finite number'
+            raise ResultsError(msg)
+    return trials
