@@ -1,0 +1,13 @@
+<launch>
+  <!-- The simulator alone. Speeds in: /simu_fastsim/speed_left, speed_right. -->
+  <arg name="world" default="$(find navstrat_sim)/worlds/entonnoir.yaml"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="gui" default="false"/>
+  <arg name="use_sim_time" default="true"/>
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+  <node pkg="navstrat_sim" type="simu_fastsim" name="simu_fastsim" output="screen" required="true">
+    <param name="world" value="$(arg world)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="gui" value="$(arg gui)"/>
+  </node>
+</launch>

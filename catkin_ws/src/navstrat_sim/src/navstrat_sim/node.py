@@ -1,0 +1,227 @@
+"""simu_fastsim: steps the simulator at 30 Hz of sim time and publishes its sensors, as fastsim did.
+
+Thin node: the geometry lives in :mod:`navstrat_sim.simulator`; this module
+converts messages, paces the loop on wall time by ``~real_time_factor`` and
+publishes ``/clock`` when ``/use_sim_time`` is true.
+
+Private parameters: ``~world`` (path or name in worlds/, default
+entonnoir), ``~real_time_factor`` (1.0; 0 or less = as fast as possible),
+``~gui`` (false), ``~watchdog`` (1.0 s of sim time without a speed command
+stops the wheel), ``~laser_threads`` (0 = pybullet picks), ``~report_period``
+(10 s of wall time between achieved-factor reports, also written to the
+parameter ``~achieved_real_time_factor``).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+from navstrat_sim.rosutil import exit_with, init_node_or_exit, param
+from navstrat_sim.simulator import (
+    LASER_BEAMS,
+    LASER_FIRST_BEAM_DEG,
+    LASER_INCREMENT_DEG,
+    LASER_MAX_RANGE,
+    STEP_DT,
+    Simulator,
+    SimulatorError,
+    StepResult,
+)
+from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
+
+NODE_NAME = 'simu_fastsim'
+
+
+class WheelCommand:
+    """The last speed received for one wheel, refused when non-finite, expired by the watchdog."""
+
+    def __init__(self, name: str, watchdog: float):
+        self.name = name
+        self.watchdog = watchdog
+        self.speed = 0.0
+        self.received_at = None  # sim time of the last command
+
+    def on_message(self, msg, now: float, logwarn) -> None:
+        value = float(msg.data)
+        if not math.isfinite(value):
+            logwarn(f'{NODE_NAME}: refusing non-finite {self.name} = {value}; using 0')
+            value = 0.0
+        self.speed = value
+        self.received_at = now
+
+    def value(self, now: float) -> float:
+        if self.received_at is None or now - self.received_at > self.watchdog:
+            return 0.0
+        return self.speed
+
+
+class SimNode:
+    def __init__(self):
+        import rospy  # noqa: PLC0415
+        from geometry_msgs.msg import TransformStamped  # noqa: PLC0415
+        from nav_msgs.msg import Odometry  # noqa: PLC0415
+        from rosgraph_msgs.msg import Clock  # noqa: PLC0415
+        from sensor_msgs.msg import LaserScan  # noqa: PLC0415
+        from std_msgs.msg import Bool, Float32, Int16MultiArray  # noqa: PLC0415
+        from tf2_msgs.msg import TFMessage  # noqa: PLC0415
+
+        from navstrat_sim.srv import Teleport, TeleportResponse  # noqa: PLC0415
+
+        self.rospy = rospy
+        self._msg = {'Odometry': Odometry, 'LaserScan': LaserScan, 'Bool': Bool, 'Int16MultiArray': Int16MultiArray,
+                     'Clock': Clock, 'TFMessage': TFMessage, 'TransformStamped': TransformStamped}
+        self._TeleportResponse = TeleportResponse
+
+        world_path = param('~world', str(DEFAULT_WORLD), str)
+        self.real_time_factor = param('~real_time_factor', 1.0, float)
+        gui = param('~gui', False, bool)
+        watchdog = param('~watchdog', 1.0, float)
+        laser_threads = param('~laser_threads', 0, int)
+        self.report_period = param('~report_period', 10.0, float)
+        self.use_sim_time = param('/use_sim_time', False, bool)
+        try:
+            world = load_world(world_path)
+            self.sim = Simulator(world, gui=gui, laser_threads=laser_threads)
+        except (WorldError, SimulatorError) as err:
+            exit_with(f'{NODE_NAME}: {err}')
+        rospy.loginfo(f'{NODE_NAME}: world {world.name} ({world.source}), real_time_factor {self.real_time_factor:g}, '
+                      f'sim time {"on" if self.use_sim_time else "off"}')
+
+        self.lock = threading.Lock()  # pybullet calls from the loop and the teleport service
+        self.wheels = (WheelCommand('speed_left', watchdog), WheelCommand('speed_right', watchdog))
+        self.last_step = StepResult(True, False, False)
+        self.last_speeds = (0.0, 0.0)
+
+        self.pub_laser = rospy.Publisher('~laser_scan', LaserScan, queue_size=10)
+        self.pub_radars = rospy.Publisher('~radars', Int16MultiArray, queue_size=10)
+        self.pub_left_bumper = rospy.Publisher('~left_bumper', Bool, queue_size=10)
+        self.pub_right_bumper = rospy.Publisher('~right_bumper', Bool, queue_size=10)
+        self.pub_odom = rospy.Publisher('~odom', Odometry, queue_size=10)
+        self.pub_tf = rospy.Publisher('/tf', TFMessage, queue_size=10)
+        self.pub_clock = rospy.Publisher('/clock', Clock, queue_size=10) if self.use_sim_time else None
+        for wheel in self.wheels:
+            rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed, callback_args=wheel, queue_size=10)
+        rospy.Service('~teleport', Teleport, self._on_teleport)
+
+    # -- callbacks -------------------------------------------------------------
+
+    def _on_speed(self, msg, wheel: WheelCommand) -> None:
+        wheel.on_message(msg, self.sim.time, lambda text: self.rospy.logwarn_throttle(5.0, text))
+
+    def _on_teleport(self, req):
+        with self.lock:
+            ok = self.sim.teleport(req.x, req.y, req.theta)
+        if not ok:
+            self.rospy.logwarn(f'{NODE_NAME}: teleport to ({req.x:g}, {req.y:g}, {req.theta:g}) refused: '
+                               'outside the field or overlapping a wall')
+        return self._TeleportResponse(ack=ok)
+
+    # -- publishing -----------------------------------------------------------------
+
+    def _stamp(self):
+        rospy = self.rospy
+        return rospy.Time.from_sec(self.sim.time) if self.use_sim_time else rospy.Time.now()
+
+    def publish(self) -> None:
+        m = self._msg
+        with self.lock:
+            ranges = self.sim.laser()
+            radars = self.sim.radar()
+            x, y, theta = self.sim.pose
+        stamp = self._stamp()
+        if self.pub_clock is not None:
+            self.pub_clock.publish(m['Clock'](clock=stamp))
+
+        scan = m['LaserScan']()
+        scan.header.stamp = stamp
+        scan.header.frame_id = 'base_laser_link'
+        scan.angle_min = math.radians(LASER_FIRST_BEAM_DEG)
+        scan.angle_increment = math.radians(LASER_INCREMENT_DEG)
+        scan.angle_max = math.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * (LASER_BEAMS - 1))
+        scan.scan_time = STEP_DT
+        scan.range_min = 0.0
+        scan.range_max = LASER_MAX_RANGE
+        scan.ranges = ranges.tolist()
+        self.pub_laser.publish(scan)
+        self.pub_radars.publish(m['Int16MultiArray'](data=radars))
+        self.pub_left_bumper.publish(m['Bool'](data=self.last_step.left_bumper))
+        self.pub_right_bumper.publish(m['Bool'](data=self.last_step.right_bumper))
+
+        qz, qw = math.sin(theta / 2), math.cos(theta / 2)
+        odom = m['Odometry']()
+        odom.header.stamp = stamp
+        odom.header.frame_id = 'odom'
+        odom.child_frame_id = 'base_link'
+        odom.pose.pose.position.x = x
+        odom.pose.pose.position.y = y
+        odom.pose.pose.orientation.z = qz
+        odom.pose.pose.orientation.w = qw
+        if self.last_step.moved:
+            d_left, d_right = self.last_speeds
+            odom.twist.twist.linear.x = (d_left + d_right) / 2 / STEP_DT
+            odom.twist.twist.angular.z = (d_right - d_left) / 20.0 / STEP_DT
+        self.pub_odom.publish(odom)
+
+        tf = m['TransformStamped']()
+        tf.header.stamp = stamp
+        tf.header.frame_id = 'odom'
+        tf.child_frame_id = 'base_link'
+        tf.transform.translation.x = x
+        tf.transform.translation.y = y
+        tf.transform.rotation.z = qz
+        tf.transform.rotation.w = qw
+        self.pub_tf.publish(m['TFMessage'](transforms=[tf]))
+
+    def step(self) -> None:
+        now = self.sim.time
+        speeds = (self.wheels[0].value(now), self.wheels[1].value(now))
+        with self.lock:
+            self.last_step = self.sim.step(*speeds)
+        self.last_speeds = speeds
+        self.publish()
+
+    # -- the loop ----------------------------------------------------------------------
+
+    def spin(self) -> None:
+        rospy = self.rospy
+        self.publish()
+        wall_period = STEP_DT / self.real_time_factor if self.real_time_factor > 0 else 0.0
+        wall_start = time.monotonic()
+        report_wall, report_sim = wall_start, self.sim.time
+        steps_done = 0
+        while not rospy.is_shutdown():
+            self.step()
+            steps_done += 1
+            now = time.monotonic()
+            # Pace on wall time from the start, so short stalls are caught up
+            # and the long-run factor is the requested one.
+            delay = wall_start + steps_done * wall_period - now
+            if delay > 0:
+                time.sleep(delay)
+            elif delay < -1.0:  # too far behind: don't sprint to catch up
+                wall_start = now - steps_done * wall_period
+            if now - report_wall >= self.report_period:
+                achieved = (self.sim.time - report_sim) / (now - report_wall)
+                rospy.set_param('~achieved_real_time_factor', round(achieved, 3))
+                level = rospy.logwarn if self.real_time_factor > 0 and achieved < 0.9 * self.real_time_factor else rospy.loginfo
+                level(f'{NODE_NAME}: achieved real-time factor {achieved:.2f} (requested {self.real_time_factor:g}), '
+                      f'sim time {self.sim.time:.1f} s')
+                report_wall, report_sim = now, self.sim.time
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+def main() -> None:
+    init_node_or_exit(NODE_NAME)
+    import rospy  # noqa: PLC0415
+
+    node = SimNode()
+    try:
+        node.spin()
+    except (rospy.ROSInterruptException, KeyboardInterrupt):
+        pass
+    finally:
+        node.close()

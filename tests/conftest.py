@@ -1,0 +1,134 @@
+"""Shared fixtures: real roscore / roslaunch processes on free ports, always ended."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+VENV_PYTHON = REPO / '.venv' / 'bin' / 'python'
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+class RosLaunch:
+    """A roslaunch (with its own roscore) in its own process group, on a free port."""
+
+    def __init__(self, tmp_path: Path, *args: str, port: int | None = None, cwd: Path | None = None):
+        self.port = port or free_port()
+        self.env = dict(os.environ)
+        self.env['ROS_MASTER_URI'] = f'http://127.0.0.1:{self.port}'
+        self.env['ROS_HOSTNAME'] = '127.0.0.1'
+        self.env['ROS_HOME'] = str(tmp_path / 'ros_home')
+        self.log_path = tmp_path / f'roslaunch_{self.port}.log'
+        self._log = open(self.log_path, 'wb')  # noqa: SIM115 - closed in stop()
+        self.proc = subprocess.Popen(
+            ['roslaunch', '-p', str(self.port), *args],
+            env=self.env,
+            cwd=cwd or tmp_path,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors='replace')
+
+    def run(self, *cmd: str, timeout: float = 30, **kwargs) -> subprocess.CompletedProcess:
+        """Runs a command (rostopic, rosservice, a probe) against this master."""
+        return subprocess.run(cmd, env=self.env, capture_output=True, text=True, timeout=timeout, **kwargs)
+
+    def wait(self, timeout: float) -> int | None:
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def interrupt(self) -> None:
+        """Ctrl-C as a user would give it: SIGINT to the whole process group."""
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
+
+    def stop(self) -> None:
+        """SIGINT (roslaunch's clean shutdown), then SIGTERM / SIGKILL to whatever is left.
+
+        roslaunch puts each node in a session of its own, so the process tree
+        is collected first and every member is checked, not just the group.
+        """
+        tree = [self.proc.pid, *_descendants(self.proc.pid)]
+        for sig, grace in ((signal.SIGINT, 20), (signal.SIGTERM, 5), (signal.SIGKILL, 5)):
+            alive = [pid for pid in tree if _alive(pid)]
+            if not alive:
+                break
+            targets = [self.proc.pid] if sig == signal.SIGINT and self.proc.pid in alive else alive
+            for pid in targets:
+                try:
+                    os.kill(pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + grace
+            while time.monotonic() < deadline and any(_alive(pid) for pid in tree):
+                self.proc.poll()
+                time.sleep(0.1)
+        self.proc.wait(timeout=5)
+        self._log.close()
+
+
+def _children_map() -> dict[int, list[int]]:
+    children: dict[int, list[int]] = {}
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    return children
+
+
+def _descendants(pid: int) -> list[int]:
+    children, out, todo = _children_map(), [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != 'Z'
+
+
+@pytest.fixture
+def roslaunch(tmp_path):
+    """Factory: roslaunch(*args) starts one; every one started is ended at teardown."""
+    started: list[RosLaunch] = []
+
+    def start(*args: str, **kwargs) -> RosLaunch:
+        launch = RosLaunch(tmp_path, *args, **kwargs)
+        started.append(launch)
+        return launch
+
+    yield start
+    for launch in started:
+        launch.stop()
+
+
+@pytest.fixture
+def python():
+    """The venv's interpreter (the one the nodes run under)."""
+    return str(VENV_PYTHON if VENV_PYTHON.exists() else sys.executable)

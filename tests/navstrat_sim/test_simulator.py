@@ -1,0 +1,233 @@
+import math
+
+import numpy as np
+import pytest
+
+from navstrat_sim.simulator import (
+    LASER_MAX_RANGE,
+    ROBOT_RADIUS,
+    WHEEL_BASE,
+    Pose,
+    Simulator,
+    SimulatorError,
+    arc_pose,
+    radar_slice,
+)
+from navstrat_sim.world import load_world, parse_world
+
+from .geometry import disc_penetration, laser_by_hand
+
+BOX_WORLD = {  # a 200 x 100 room with one pillar, for hand-computed ranges
+    'name': 'room',
+    'field': {'width': 200, 'height': 100},
+    'walls': [
+        {'box': [0, 0, 2, 100]},
+        {'box': [198, 0, 200, 100]},
+        {'box': [0, 0, 200, 2]},
+        {'box': [0, 98, 200, 100]},
+        {'box': [120, 40, 140, 60]},
+        {'segment': [40, 70, 80, 90], 'thickness': 4},
+    ],
+    'goal': {'x': 180, 'y': 50, 'radius': 10},
+    'start': {'x': 50, 'y': 50},
+}
+
+
+@pytest.fixture
+def room():
+    with Simulator(parse_world(BOX_WORLD, 'room')) as sim:
+        yield sim
+
+
+@pytest.fixture(scope='module')
+def field():
+    with Simulator(load_world()) as sim:
+        yield sim
+
+
+def test_laser_in_the_default_world_matches_hand_computed_ranges(field):
+    assert field.teleport(300, 40, 0)
+    ranges = field.laser()
+    assert ranges.shape == (200,)
+    assert ranges[100] == pytest.approx(594 - 300)  # straight ahead: the right border's inner face
+    assert ranges[190] == pytest.approx(291 - 40)  # +90 deg: the U's bottom bar
+    assert ranges[10] == pytest.approx(40 - 4)  # -90 deg: the bottom border
+    assert ranges[0] == pytest.approx(36 / math.cos(math.radians(10)))  # -100 deg
+    assert field.teleport(300, 40, math.pi)
+    assert field.laser()[100] == pytest.approx(300 - 3)
+
+
+def test_laser_in_a_room_matches_hand_computed_ranges(room):
+    assert room.teleport(50, 50, 0)
+    ranges = room.laser()
+    assert ranges[100] == pytest.approx(120 - 50)  # the pillar's face
+    assert ranges[10] == pytest.approx(50 - 2)
+    assert ranges[145] == pytest.approx(48 * math.sqrt(2))  # 45 deg: the top wall (y = 98) at x = 98
+    assert room.teleport(60, 50, 0)
+    # +90 deg: the thick segment's lower face, centre line y = 70 + (x - 40) / 2, half thickness 2
+    assert room.laser()[190] == pytest.approx(80 - 2 * math.sqrt(1.25) - 50)
+
+
+def test_laser_matches_independent_ray_casting_at_random_poses(field, room):
+    rng = np.random.default_rng(3)
+    for sim in (field, room):
+        checked = 0
+        while checked < 15:
+            x, y = rng.uniform(0, sim.world.width), rng.uniform(0, sim.world.height)
+            theta = rng.uniform(-math.pi, math.pi)
+            if not sim.teleport(x, y, theta):
+                continue
+            expected = laser_by_hand(sim.world, x, y, theta)
+            np.testing.assert_allclose(sim.laser(), expected, atol=1e-3)
+            checked += 1
+
+
+def test_laser_without_walls_reads_max_range():
+    world = parse_world({'field': {'width': 100, 'height': 100}, 'walls': [], 'goal': {'x': 1, 'y': 1},
+                         'start': {'x': 50, 'y': 50}})
+    with Simulator(world) as sim:
+        assert (sim.laser() == LASER_MAX_RANGE).all()
+
+
+@pytest.mark.parametrize('heading_deg', [0, 33, 90, 180, -120])
+def test_radar_slices_all_around(heading_deg):
+    theta = math.radians(heading_deg)
+    goal = (300.0, 300.0)
+    for k in range(8):
+        bearing = theta + math.radians(45 * k + 22.5)
+        x, y = goal[0] - 100 * math.cos(bearing), goal[1] - 100 * math.sin(bearing)
+        assert radar_slice(x, y, theta, goal) == k
+
+
+def test_radar_sees_through_walls_and_slice_0_is_front_left(field):
+    assert field.teleport(300, 250, math.pi / 2 - 0.1)  # inside the U, goal beyond the bar, slightly left
+    assert field.radar() == [0]
+    assert field.teleport(300, 250, math.pi / 2 + 0.1)
+    assert field.radar() == [7]
+
+
+def test_arc_kinematics_against_the_formula():
+    start = Pose(100.0, 100.0, 0.3)
+    straight = arc_pose(start, 2.0, 2.0)
+    assert straight == pytest.approx(Pose(100 + 2 * math.cos(0.3), 100 + 2 * math.sin(0.3), 0.3))
+    spin = arc_pose(start, -1.0, 1.0)
+    assert spin[:2] == pytest.approx((100, 100))
+    assert spin.theta == pytest.approx(0.3 + 2 / WHEEL_BASE)
+    # d_l = 1, d_r = 2: alpha = 1/20, R = d_l/alpha + D/2 = 30 around the centre of curvature on the left
+    arc = arc_pose(Pose(0.0, 0.0, 0.0), 1.0, 2.0)
+    alpha, radius = 1 / 20, 30.0
+    assert arc.x == pytest.approx(radius * math.sin(alpha))
+    assert arc.y == pytest.approx(radius * (1 - math.cos(alpha)))
+    assert arc.theta == pytest.approx(alpha)
+    assert math.hypot(arc.x, arc.y - radius) == pytest.approx(radius)  # stays on the circle
+    right_turn = arc_pose(Pose(0.0, 0.0, 0.0), 2.0, 1.0)
+    assert right_turn.y < 0 and right_turn.theta < 0  # d_r < d_l turns right (CW)
+
+
+def test_heading_wraps():
+    pose = Pose(0.0, 0.0, math.pi - 0.01)
+    turned = arc_pose(pose, -1.0, 1.0)
+    assert -math.pi <= turned.theta < math.pi
+    assert turned.theta == pytest.approx(-math.pi - 0.01 + 2 / WHEEL_BASE)
+
+
+def test_free_step_moves_and_reads_no_bumper(room):
+    assert room.teleport(50, 50, 0)
+    result = room.step(1.0, 1.0)
+    assert result.moved and not result.left_bumper and not result.right_bumper
+    assert room.pose.x == pytest.approx(51)
+    assert room.steps == 1 and room.time == pytest.approx(1 / 30)
+
+
+def head_on(sim, x, y, theta, speed=1.0):
+    assert sim.teleport(x, y, theta)
+    before = sim.pose
+    result = sim.step(speed, speed)
+    return result, before
+
+
+def test_head_on_contact_sets_both_bumpers_and_rejects_the_step(room):
+    # pillar face at x = 120; the disc is 0.5 from it, the step would go 1 into it
+    result, before = head_on(room, 120 - ROBOT_RADIUS - 0.5, 50, 0.0)
+    assert not result.moved
+    assert result.left_bumper and result.right_bumper
+    assert room.pose == before
+    assert room.step(0.0, 0.0) == (True, False, False)  # bumpers only on rejected steps
+
+
+def test_oblique_contacts_set_the_side_bumper(room):
+    # The pillar's left face (x = 120) is 0.5 away; heading -45 deg puts it at +45 deg: the left side.
+    result, _ = head_on(room, 120 - ROBOT_RADIUS - 0.5, 50, math.radians(-45), speed=2.0)
+    assert not result.moved and result.left_bumper and not result.right_bumper
+    result, _ = head_on(room, 120 - ROBOT_RADIUS - 0.5, 50, math.radians(45), speed=2.0)
+    assert not result.moved and result.right_bumper and not result.left_bumper
+
+
+def test_contact_behind_rejects_without_bumper(room):
+    result, before = head_on(room, 120 - ROBOT_RADIUS - 0.5, 50, math.pi, speed=-1.0)  # backing into it
+    assert not result.moved and not result.left_bumper and not result.right_bumper
+    assert room.pose == before
+
+
+def test_large_speed_cannot_jump_through_a_wall(room):
+    # 60 units in one step would carry the disc from x=105 clean past the 20-thick pillar.
+    result, before = head_on(room, 105, 50, 0.0, speed=60.0)
+    assert not result.moved and result.left_bumper and result.right_bumper
+    assert room.pose == before
+
+
+def test_teleport_refusals(field):
+    assert field.teleport(300, 40, 1.0)
+    before = field.pose
+    for x, y, theta in [(-5, 40, 0), (300, 700, 0), (5, 300, 0), (300, 296, 0), (191.5, 229, 0),
+                        (float('nan'), 40, 0), (300, 40, float('inf'))]:
+        assert not field.teleport(x, y, theta), (x, y)
+        assert field.pose == before
+    assert field.teleport(300, 100, 7.0)
+    assert field.pose.theta == pytest.approx(7.0 - 2 * math.pi)
+
+
+def test_non_finite_speeds_are_refused(room):
+    with pytest.raises(SimulatorError, match='non-finite'):
+        room.step(float('nan'), 1.0)
+
+
+def test_start_pose_in_a_wall_is_an_error():
+    data = dict(BOX_WORLD, start={'x': 130, 'y': 50})
+    with pytest.raises(SimulatorError, match='start pose'):
+        Simulator(parse_world(data, 'room'))
+
+
+def random_rollout(sim, rng, steps):
+    poses = []
+    for _ in range(steps):
+        scale = rng.choice([1.0, 5.0, 50.0, 400.0])
+        sim.step(*(rng.uniform(-scale, scale, 2)))
+        poses.append(sim.pose)
+    return poses
+
+
+def test_never_tunnels_under_random_commands(field, room):
+    rng = np.random.default_rng(11)
+    for sim in (field, room):
+        assert sim.teleport(*sim.world.start, 0.0)
+        for _ in range(3000):
+            scale = rng.choice([1.0, 3.0, 20.0, 150.0, 1000.0])
+            sim.step(*(rng.uniform(-scale, scale, 2)))
+            x, y, _ = sim.pose
+            assert disc_penetration(sim.world, x, y, ROBOT_RADIUS) < 1e-6, sim.pose
+            assert sim.in_field(x, y)
+
+
+def test_same_seed_same_rollout():
+    world = load_world()
+    runs = []
+    for _ in range(2):
+        with Simulator(world) as sim:
+            poses = random_rollout(sim, np.random.default_rng(5), 500)
+            runs.append((poses, sim.laser()))
+    assert runs[0][0] == runs[1][0]
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    with Simulator(world) as sim:
+        other = random_rollout(sim, np.random.default_rng(6), 500)
+    assert other != runs[0][0]
