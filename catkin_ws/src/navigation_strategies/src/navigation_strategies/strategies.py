@@ -1,0 +1,359 @@
+"""The two navigation strategies of the practical, as pure functions of a perception.
+
+`WallFollower` follows the nearer side wall; `RadarGuidance` heads for the goal
+whatever lies in between. Both turn one `Perception` (the laser scan, the radar
+slice of the goal and the two bumpers) into wheel speeds, in world units per
+simulation step (30 Hz), as fastsim's ``speed_left`` / ``speed_right``.
+
+Conventions (DESIGN section 4), physical sides, REP-103:
+
+* laser beam ``i`` points at heading + (i - 100) deg: beam 0 is on the robot's
+  RIGHT (-100 deg), beam 100 straight ahead, beam 199 on the LEFT (+99 deg);
+  ranges are measured from the robot centre, max 3000;
+* radar slice ``k`` covers bearings [45k, 45k + 45) deg counter-clockwise from
+  the heading: slices 0 (front-left) and 7 (front-right) are in front, 1-2 on
+  the left, 5-6 on the right, 3 (behind-left) and 4 (behind-right) behind;
+* ``speed_right > speed_left`` turns left (counter-clockwise).
+
+Every threshold and speed of the tutorial's originals (DESIGN section 9) is a
+named constant below, defined once. No ROS, no I/O: the node modules and the
+headless runner convert messages to `Perception` and back.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "LASER_BEAM_COUNT",
+    "LASER_MAX_RANGE",
+    "RADAR_SLICE_COUNT",
+    "BeamSector",
+    "Perception",
+    "RadarGuidance",
+    "Side",
+    "StrategyError",
+    "WALL_FOLLOWER_VARIANTS",
+    "WallFollower",
+    "WheelSpeeds",
+    "side_wall_distances",
+]
+
+# --- sensors (DESIGN section 4) -------------------------------------------
+
+LASER_BEAM_COUNT = 200
+LASER_MAX_RANGE = 3000.0
+RADAR_SLICE_COUNT = 8
+
+
+class BeamSector(NamedTuple):
+    """A contiguous range of laser beams, both bounds inclusive."""
+
+    first: int
+    last: int
+
+    @property
+    def beams(self) -> slice:
+        """The sector as a slice of the 200-range array."""
+        return slice(self.first, self.last + 1)
+
+    def __contains__(self, beam: object) -> bool:
+        return isinstance(beam, int) and self.first <= beam <= self.last
+
+
+# --- wall follower (DESIGN section 9) -------------------------------------
+
+WF_FRONT_SECTOR = BeamSector(81, 117)
+# The `fixed` variant widens the front up to the side sectors, so that an
+# obstacle at 45-55 deg off the heading is no longer invisible to it.
+WF_FIXED_FRONT_SECTOR = BeamSector(56, 143)
+WF_RIGHT_SECTOR = BeamSector(0, 54)
+WF_LEFT_SECTOR = BeamSector(144, 198)
+# Side ranges are projected on the side's normal: beam 10 is -90 deg (right),
+# beam 190 is +90 deg (left). The original used 189 on one side; we use the
+# true normal on both.
+WF_RIGHT_NORMAL_BEAM = 10
+WF_LEFT_NORMAL_BEAM = 190
+
+WF_FRONT_OBSTACLE_DISTANCE = 30.0
+WF_TOO_CLOSE_DISTANCE = 20.0
+WF_OK_DISTANCE = 30.0
+WF_TOO_FAR_DISTANCE = 40.0  # at or beyond this a side wall is ignored
+
+WF_V_FWD = 1.0
+WF_V_TURN = 0.9
+WF_V_TURNF = 0.5
+
+WALL_FOLLOWER_VARIANTS = ("original", "fixed")
+
+# --- radar guidance (DESIGN section 9) ------------------------------------
+
+GUIDANCE_V_FWD = 1.5
+GUIDANCE_V_TURN = 0.75
+GUIDANCE_VEER_FACTOR = 0.95  # slower wheel when the goal is in a front slice
+GUIDANCE_OBSTACLE_DISTANCE = 13.0
+# The three sectors tile the whole scan (beam 199 included) so that no close
+# obstacle goes unseen; front is +/-44 deg around the heading.
+GUIDANCE_RIGHT_SECTOR = BeamSector(0, 55)
+GUIDANCE_FRONT_SECTOR = BeamSector(56, 142)
+GUIDANCE_LEFT_SECTOR = BeamSector(143, 199)
+
+
+class StrategyError(ValueError):
+    """A perception or a strategy setting the strategies cannot work with."""
+
+
+class Side(StrEnum):
+    """A side of the robot, physical (REP-103), as followed by the wall follower."""
+
+    LEFT = "left"
+    RIGHT = "right"
+
+
+class WheelSpeeds(NamedTuple):
+    """Wheel speeds in world units per simulation step; a plain 2-tuple."""
+
+    speed_left: float
+    speed_right: float
+
+
+class Perception(NamedTuple):
+    """What a strategy sees at one decision.
+
+    Attributes:
+        laser: the 200 ranges (beam i at heading + (i - 100) deg).
+        radar: the goal's radar slice, 0..7.
+        left_bumper: the left bumper read true since the previous decision.
+        right_bumper: likewise for the right bumper.
+    """
+
+    laser: np.ndarray
+    radar: int
+    left_bumper: bool = False
+    right_bumper: bool = False
+
+
+def _checked_laser(laser: np.ndarray) -> np.ndarray:
+    ranges = np.asarray(laser, dtype=float)
+    if ranges.shape != (LASER_BEAM_COUNT,):
+        msg = f"laser must hold {LASER_BEAM_COUNT} ranges, got shape {ranges.shape}"
+        raise StrategyError(msg)
+    return ranges
+
+
+def _checked_radar(radar: int) -> int:
+    # bool is an int subclass but never a meaningful slice.
+    if isinstance(radar, bool) or not isinstance(radar, (int, np.integer)):
+        msg = f"radar must be an int slice 0..{RADAR_SLICE_COUNT - 1}, got {radar!r}"
+        raise StrategyError(msg)
+    if not 0 <= radar < RADAR_SLICE_COUNT:
+        msg = f"radar slice must be in 0..{RADAR_SLICE_COUNT - 1}, got {radar}"
+        raise StrategyError(msg)
+    return int(radar)
+
+
+def _normal_projection_weights(sector: BeamSector, normal_beam: int) -> np.ndarray:
+    # Beams are 1 deg apart, so beam i makes (i - normal) deg with the normal.
+    offsets_deg = np.arange(sector.first, sector.last + 1) - normal_beam
+    return np.cos(np.radians(offsets_deg))
+
+
+_RIGHT_WEIGHTS = _normal_projection_weights(WF_RIGHT_SECTOR, WF_RIGHT_NORMAL_BEAM)
+_LEFT_WEIGHTS = _normal_projection_weights(WF_LEFT_SECTOR, WF_LEFT_NORMAL_BEAM)
+
+
+def side_wall_distances(laser: np.ndarray) -> tuple[float, float]:
+    """(left, right) distances to the side walls, projected on the side normals.
+
+    Each is min over the side sector of range_i * cos((i - normal) deg), i.e.
+    the distance from the robot centre to a straight wall along that side.
+    """
+    return _side_distances(_checked_laser(laser))
+
+
+def _side_distances(ranges: np.ndarray) -> tuple[float, float]:
+    left = float((ranges[WF_LEFT_SECTOR.beams] * _LEFT_WEIGHTS).min())
+    right = float((ranges[WF_RIGHT_SECTOR.beams] * _RIGHT_WEIGHTS).min())
+    return left, right
+
+
+def _spin_left(speed: float) -> WheelSpeeds:
+    """Spin in place counter-clockwise."""
+    return WheelSpeeds(-speed, speed)
+
+
+def _spin_right(speed: float) -> WheelSpeeds:
+    """Spin in place clockwise."""
+    return WheelSpeeds(speed, -speed)
+
+
+def _spin_away_from(side: Side, speed: float) -> WheelSpeeds:
+    return _spin_right(speed) if side is Side.LEFT else _spin_left(speed)
+
+
+class WallFollower:
+    """Follows the nearer side wall, as the tutorial's wall follower.
+
+    Priorities, first match wins (``d`` is the followed side's distance,
+    projected on its normal; ``last`` the last followed side):
+
+    ======================================  ==================  ==================
+    situation                               following left      following right
+    ======================================  ==================  ==================
+    bumper (``fixed`` only; see below)      spin away from the bumped side
+    front obstacle (a front range < 30)     (+0.9, -0.9)        (-0.9, +0.9)
+                                            spin right          spin left
+    too close (d < 20): turn away           (0.9, 0.5)          (0.5, 0.9)
+    ok (20 <= d < 30): straight             (1, 1)              (1, 1)
+    too far (30 <= d < 40): turn toward     (0.5, 0.9)          (0.9, 0.5)
+    wall lost (both sides >= 40)            (1, 1), ``last`` kept
+    ======================================  ==================  ==================
+
+    Speeds are (speed_left, speed_right): spins use +/- v_turn, moving turns
+    v_turn on the outer wheel and v_turnf on the inner one, straight v_fwd.
+
+    Side memory: the followed side is the nearer of the two side walls within
+    40 (a tie keeps ``last``); it becomes ``last``. The front-obstacle spin
+    turns away from ``last`` and does not change it, so a corner is turned
+    consistently. Initially ``last`` is LEFT (an arbitrary, documented choice).
+
+    Variant ``'fixed'`` (DESIGN section 5): a bumper that reads true comes
+    first: left bumper only -> spin right, right bumper only -> spin left (and
+    that side becomes ``last``, so the next front-obstacle spin does not undo
+    the turn); both bumpers (head-on) -> spin away from ``last``. Its front
+    sector is beams 56-143 instead of 81-117. (Beam 55 stays in no sector, as
+    the side sectors are those of the original.)
+
+    After each `command`, ``last_situation`` names the row applied:
+    'bumper', 'front_obstacle', 'too_close', 'ok', 'too_far' or 'wall_lost'.
+    """
+
+    def __init__(self, variant: str = "original", initial_side: Side = Side.LEFT) -> None:
+        if variant not in WALL_FOLLOWER_VARIANTS:
+            msg = (
+                f"unknown wall follower variant {variant!r}; "
+                f"valid variants: {', '.join(WALL_FOLLOWER_VARIANTS)}"
+            )
+            raise StrategyError(msg)
+        self.variant = variant
+        self.front_sector = WF_FIXED_FRONT_SECTOR if variant == "fixed" else WF_FRONT_SECTOR
+        self._initial_side = Side(initial_side)
+        self.last_side = self._initial_side
+        self.last_situation = ""
+
+    def reset(self) -> None:
+        """Forget the followed side (back to the initial one)."""
+        self.last_side = self._initial_side
+        self.last_situation = ""
+
+    def command(self, p: Perception) -> WheelSpeeds:
+        """The wheel speeds for this perception (updates the side memory)."""
+        ranges = _checked_laser(p.laser)
+        _checked_radar(p.radar)
+
+        if self.variant == "fixed" and (p.left_bumper or p.right_bumper):
+            self.last_situation = "bumper"
+            if not (p.left_bumper and p.right_bumper):
+                self.last_side = Side.LEFT if p.left_bumper else Side.RIGHT
+            return _spin_away_from(self.last_side, WF_V_TURN)
+
+        if ranges[self.front_sector.beams].min() < WF_FRONT_OBSTACLE_DISTANCE:
+            self.last_situation = "front_obstacle"
+            return _spin_away_from(self.last_side, WF_V_TURN)
+
+        left, right = _side_distances(ranges)
+        if min(left, right) >= WF_TOO_FAR_DISTANCE:
+            self.last_situation = "wall_lost"
+            return WheelSpeeds(WF_V_FWD, WF_V_FWD)
+
+        if left != right:
+            self.last_side = Side.LEFT if left < right else Side.RIGHT
+        distance = left if self.last_side is Side.LEFT else right
+        toward_left = self.last_side is Side.LEFT
+        # A left turn is (v_turnf, v_turn), a right turn (v_turn, v_turnf).
+        turn_left = WheelSpeeds(WF_V_TURNF, WF_V_TURN)
+        turn_right = WheelSpeeds(WF_V_TURN, WF_V_TURNF)
+
+        if distance < WF_TOO_CLOSE_DISTANCE:
+            self.last_situation = "too_close"
+            return turn_right if toward_left else turn_left
+        if distance < WF_OK_DISTANCE:
+            self.last_situation = "ok"
+            return WheelSpeeds(WF_V_FWD, WF_V_FWD)
+        self.last_situation = "too_far"
+        return turn_left if toward_left else turn_right
+
+
+class RadarGuidance:
+    """Heads for the goal by its radar slice, as the tutorial's guidance.
+
+    Priorities, first match wins (sectors: front beams 56-142, left 143-199,
+    right 0-55, which tile the scan):
+
+    ===========================================  ====================  ===========
+    situation                                    (left, right)         manoeuvre
+    ===========================================  ====================  ===========
+    a front range < 13, or both bumpers          (-1.5, -1.5)          back up
+    a left range < 13, or the left bumper        (+0.75, -0.75)        spin right
+    a right range < 13, or the right bumper      (-0.75, +0.75)        spin left
+    goal slice 0 (front-left)                    (0.95*1.5, 1.5)       veer left
+    goal slice 7 (front-right)                   (1.5, 0.95*1.5)       veer right
+    goal slice 1 or 2 (left)                     (0.75, 1.5)           turn left
+    goal slice 5 or 6 (right)                    (1.5, 0.75)           turn right
+    goal slice 3 (behind-left)                   (-0.75, +0.75)        spin left
+    goal slice 4 (behind-right)                  (+0.75, -0.75)        spin right
+    ===========================================  ====================  ===========
+
+    Backing up uses -v_fwd on both wheels; both bumpers at once mean a head-on
+    contact, handled like a front obstacle. It has no memory.
+
+    After each `command`, ``last_situation`` names the row applied:
+    'back_up', 'avoid_left', 'avoid_right', 'goal_front', 'goal_side' or
+    'goal_behind'.
+    """
+
+    def __init__(self) -> None:
+        self.last_situation = ""
+
+    def reset(self) -> None:
+        """Nothing to forget; for symmetry with `WallFollower`."""
+        self.last_situation = ""
+
+    def command(self, p: Perception) -> WheelSpeeds:
+        """The wheel speeds for this perception."""
+        ranges = _checked_laser(p.laser)
+        radar = _checked_radar(p.radar)
+        v_fwd, v_turn = GUIDANCE_V_FWD, GUIDANCE_V_TURN
+
+        if (
+            ranges[GUIDANCE_FRONT_SECTOR.beams].min() < GUIDANCE_OBSTACLE_DISTANCE
+            or (p.left_bumper and p.right_bumper)
+        ):
+            self.last_situation = "back_up"
+            return WheelSpeeds(-v_fwd, -v_fwd)
+        if p.left_bumper or ranges[GUIDANCE_LEFT_SECTOR.beams].min() < GUIDANCE_OBSTACLE_DISTANCE:
+            self.last_situation = "avoid_left"
+            return _spin_away_from(Side.LEFT, v_turn)
+        if p.right_bumper or ranges[GUIDANCE_RIGHT_SECTOR.beams].min() < GUIDANCE_OBSTACLE_DISTANCE:
+            self.last_situation = "avoid_right"
+            return _spin_away_from(Side.RIGHT, v_turn)
+
+        if radar == 0:
+            self.last_situation = "goal_front"
+            return WheelSpeeds(GUIDANCE_VEER_FACTOR * v_fwd, v_fwd)
+        if radar == 7:
+            self.last_situation = "goal_front"
+            return WheelSpeeds(v_fwd, GUIDANCE_VEER_FACTOR * v_fwd)
+        if radar in (1, 2):
+            self.last_situation = "goal_side"
+            return WheelSpeeds(v_turn, v_fwd)
+        if radar in (5, 6):
+            self.last_situation = "goal_side"
+            return WheelSpeeds(v_fwd, v_turn)
+        self.last_situation = "goal_behind"
+        # Slice 3 is behind-left: spinning left faces the goal sooner.
+        return _spin_left(v_turn) if radar == 3 else _spin_right(v_turn)
+
