@@ -1,0 +1,222 @@
+"""Trial bookkeeping: rewards, goal and timeout, resets, bump and stall counts (pure, no ROS).
+
+One :class:`TrialRunner` is the whole run logic that the gating node and the
+headless runner share: give it each 10 Hz tick's time, pose and perception,
+and it says which strategy drives, what was learned, when a trial ended and
+where to teleport the robot.
+
+Per tick (:meth:`TrialRunner.tick`):
+
+==========================  ==================================================
+in                          ``now`` (s, sim time), robot centre ``x, y``,
+                            :class:`~navigation_strategies.strategies.Perception`
+                            (bumpers latched since the previous tick)
+reward                      -1 at a tick a bumper reads true (``bump_reward``
+                            ``tick``), or once per contact onset (``onset``);
+                            +1 when the centre is within ``goal_radius`` of
+                            the goal; with ``reward`` ``distance`` also
+                            ``DISTANCE_REWARD_SCALE`` x the decrease of the
+                            distance to the goal
+goal / timeout tick         the trial ends (:class:`TrialRecord`), the robot
+                            is sent back to the start with a new heading
+                            (``TickOutcome.reset_pose``); the gating is not
+                            run at this tick, and the goal reward reaches it
+                            at the next tick, with the state seen after the
+                            reset (DESIGN.md's ``terminal`` ``tutorial``)
+out                         :class:`TickOutcome`
+==========================  ==================================================
+
+The bump count of a trial is the number of ticks a bumper read true, as the
+tutorial counted, whatever ``bump_reward`` says (so variants stay comparable).
+A *stall* is ``STALL_SECONDS`` without ``STALL_DISTANCE`` of progress and no
+contact; each such episode counts once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from navigation_strategies.gating import (
+    WALL_FOLLOWER,
+    Choice,
+    GatingConfig,
+    GatingError,
+    QUpdateRecord,
+    make_gating,
+    state_string,
+)
+from navigation_strategies.results import RunInfo, TrialRecord
+from navigation_strategies.strategies import WALL_FOLLOWER_VARIANTS, Perception
+
+BUMP_REWARD = -1.0
+GOAL_REWARD = 1.0
+BUMP_REWARD_VARIANTS = ('tick', 'onset')
+START_HEADING_VARIANTS = ('uniform', 'original')
+REWARD_VARIANTS = ('tutorial', 'distance')
+STALL_SECONDS = 5.0
+STALL_DISTANCE = 5.0  # world units the robot must move within STALL_SECONDS
+
+
+class RunConfigError(ValueError):
+    """A run setting out of range or unknown."""
+
+
+class Pose2D(NamedTuple):
+    x: float
+    y: float
+    theta: float
+
+
+class TickOutcome(NamedTuple):
+    action: int  # the strategy whose speeds drive the robot until the next tick
+    state: str  # S(t), this tick's state
+    reward: float  # the reward given to the gating at this tick
+    choice: Choice | None
+    updates: list[QUpdateRecord]
+    trial_end: TrialRecord | None  # the trial that ended at this tick
+    reset_pose: Pose2D | None  # where to teleport the robot (a new trial starts)
+    done: bool  # nb_trials are complete
+
+
+def _choice(name: str, value: str, valid: tuple[str, ...]) -> None:
+    if value not in valid:
+        msg = f'unknown {name} {value!r}; valid: {", ".join(valid)}'
+        raise RunConfigError(msg)
+
+
+def validate_run(info: RunInfo) -> GatingConfig:
+    """Checks every setting of a run; returns the gating's configuration."""
+    try:
+        config = GatingConfig(
+            gating_type=info.gating_type,
+            alpha=info.alpha,
+            beta=info.beta,
+            gamma=info.gamma,
+            terminal=info.terminal,
+            nb_trials=info.nb_trials,
+        )
+    except GatingError as err:
+        raise RunConfigError(str(err)) from err
+    _choice('bump_reward', info.bump_reward, BUMP_REWARD_VARIANTS)
+    _choice('wall_follower', info.wall_follower, WALL_FOLLOWER_VARIANTS)
+    _choice('start_heading', info.start_heading, START_HEADING_VARIANTS)
+    _choice('reward', info.reward, REWARD_VARIANTS)
+    for name in ('goal_radius', 'max_trial_duration'):
+        value = getattr(info, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            msg = f'{name} must be a number > 0, got {value!r}'
+            raise RunConfigError(msg)
+    return config
+
+
+def draw_start_heading(rng: np.random.Generator, variant: str) -> float:
+    """``uniform`` in [0, 2 pi); ``original``: 0 or pi, what Python 2's randrange(360)/2*pi drew."""
+    if variant == 'original':
+        return math.pi * int(rng.integers(2))
+    return float(rng.uniform(0.0, 2 * math.pi))
+
+
+@dataclass
+class _TrialCounters:
+    start_time: float
+    bumps: int = 0
+    stalls: int = 0
+    anchor: tuple[float, float, float] | None = None  # (time, x, y) where progress was last seen
+    stalled: bool = False
+
+
+@dataclass
+class TrialRunner:
+    """The run logic of one run: gating, trials, rewards (see the module docstring)."""
+
+    info: RunInfo
+    goal: tuple[float, float]
+    start: tuple[float, float]
+    rng: np.random.Generator
+    trials: list[TrialRecord] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.gating_config = validate_run(self.info)
+        self.gating = make_gating(self.gating_config, self.rng)
+        self._counters: _TrialCounters | None = None
+        self._pending_reward = 0.0
+        self._pending_goal = False
+        self._bumping = False
+        self._last_distance: float | None = None
+        start_to_goal = math.dist(self.start, self.goal)
+        self.distance_reward_scale = 1.0 / start_to_goal if start_to_goal > 0 else 0.0
+
+    @property
+    def q_table(self):
+        return self.gating.q_table
+
+    @property
+    def done(self) -> bool:
+        return len(self.trials) >= self.info.nb_trials
+
+    def begin(self, now: float) -> Pose2D:
+        """Starts the first trial; returns the start pose to teleport to."""
+        return self._new_trial(now)
+
+    def _new_trial(self, now: float) -> Pose2D:
+        self._counters = _TrialCounters(start_time=now)
+        self._last_distance = None
+        self._bumping = False
+        return Pose2D(*self.start, draw_start_heading(self.rng, self.info.start_heading))
+
+    def _end_trial(self, now: float, timed_out: bool) -> TrialRecord:
+        c = self._counters
+        record = TrialRecord(len(self.trials) + 1, now - c.start_time, c.bumps, timed_out, c.stalls)
+        self.trials.append(record)
+        return record
+
+    def _track_stall(self, now: float, x: float, y: float, contact: bool) -> None:
+        c = self._counters
+        if contact or c.anchor is None or math.dist((x, y), c.anchor[1:]) >= STALL_DISTANCE:
+            c.anchor = (now, x, y)
+            c.stalled = False
+        elif not c.stalled and now - c.anchor[0] >= STALL_SECONDS:
+            c.stalls += 1
+            c.stalled = True
+
+    def tick(self, now: float, x: float, y: float, perception: Perception) -> TickOutcome:
+        if self._counters is None:
+            msg = 'TrialRunner.tick before begin()'
+            raise RunConfigError(msg)
+        c = self._counters
+        contact = bool(perception.left_bumper or perception.right_bumper)
+        reward = self._pending_reward
+        goal_reached, self._pending_goal = self._pending_goal, False
+        self._pending_reward = 0.0
+        if contact:
+            c.bumps += 1
+            if self.info.bump_reward == 'tick' or not self._bumping:
+                reward += BUMP_REWARD
+        self._bumping = contact
+        distance = math.dist((x, y), self.goal)
+        if self.info.reward == 'distance' and self._last_distance is not None:
+            reward += self.distance_reward_scale * (self._last_distance - distance)
+        self._last_distance = distance
+        self._track_stall(now, x, y, contact)
+        state = state_string(perception.laser, perception.radar)
+
+        at_goal = distance <= self.info.goal_radius
+        timed_out = not at_goal and now - c.start_time >= self.info.max_trial_duration
+        if at_goal or timed_out:
+            record = self._end_trial(now, timed_out)
+            # The gating learns of it at the next tick, from the state after the reset.
+            self._pending_reward = reward + (GOAL_REWARD if at_goal else 0.0)
+            self._pending_goal = at_goal
+            if timed_out:
+                self.gating.reset_trial()
+            reset = None if self.done else self._new_trial(now)
+            action = self.gating.action if self.gating.action is not None else WALL_FOLLOWER
+            return TickOutcome(action, state, 0.0, None, [], record, reset, self.done)
+
+        result = self.gating.tick(state, reward, goal_reached)
+        return TickOutcome(result.action, state, reward, result.choice, result.updates, None, None, False)
+
