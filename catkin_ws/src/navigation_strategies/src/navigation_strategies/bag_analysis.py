@@ -143,6 +143,9 @@ def decode_odometry_pose(data: bytes | memoryview) -> Pose2D:
     (child_len,) = _odom_strlen(data, offset)
     x, y, _z, qx, qy, qz, qw = _odom_pose(data, offset + 4 + child_len)
     theta = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
+        msg = 'a non-finite pose'
+        raise ValueError(msg)
     return Pose2D(x, y, theta)
 
 
@@ -150,6 +153,9 @@ def _pose_from_odometry(message) -> Pose2D:
     pose = message.pose.pose
     q = pose.orientation
     theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    if not (math.isfinite(pose.position.x) and math.isfinite(pose.position.y) and math.isfinite(theta)):
+        msg = 'a non-finite pose'
+        raise ValueError(msg)
     return Pose2D(pose.position.x, pose.position.y, theta)
 
 
@@ -218,56 +224,82 @@ class _Scanned(NamedTuple):
     data: bytes
 
 
+class _BadRecord(Exception):
+    """A record that cannot be read where one should start."""
+
+
 class _RecordScanner:
     """Reads a bag's records in file order, without its index (ROS bag format 2.0).
 
-    Yields the message records of every chunk it can read; stops at the
-    first record that is cut short and says where (``self.truncated_at``).
+    Yields the message records of every chunk it can read. A record that
+    runs past the end of the file ends the scan (``truncated_at``); a record
+    that cannot be read elsewhere is corruption: the scan resumes at the next
+    chunk record found after it (``corrupt_at`` lists where).
     """
 
-    OP_MSG_DATA, OP_BAG_HEADER, OP_INDEX_DATA, OP_CHUNK, OP_CHUNK_INFO, OP_CONNECTION = 2, 3, 4, 5, 6, 7
+    OP_MSG_DATA, OP_CHUNK, OP_CONNECTION = 2, 5, 7
+    _CHUNK_OP_FIELD = struct.pack('<I', 4) + b'op=\x05'
+    _MAX_HEADER = 1 << 20  # a record header longer than this is garbage (connection headers are a few kB)
 
     def __init__(self, path: Path) -> None:
         self.path = path
         self.connections: dict[int, BagConnection] = {}
         self.truncated_at: int | None = None
+        self.corrupt_at: list[int] = []
         self.last_time_ns: int | None = None
 
     @staticmethod
     def _fields(header: bytes) -> dict[str, bytes]:
         fields, pos = {}, 0
-        while pos + 4 <= len(header):
+        while pos < len(header):
+            if pos + 4 > len(header):
+                raise _BadRecord
             (size,) = struct.unpack_from('<I', header, pos)
             entry = header[pos + 4 : pos + 4 + size]
             if len(entry) != size or b'=' not in entry:
-                msg = 'bad record header'
-                raise ValueError(msg)
+                raise _BadRecord
             name, value = entry.split(b'=', 1)
-            fields[name.decode()] = value
+            try:
+                fields[name.decode()] = value
+            except UnicodeDecodeError as err:
+                raise _BadRecord from err
             pos += 4 + size
         return fields
 
     @classmethod
-    def _records(cls, read: Callable[[int], bytes]) -> Iterator[tuple[dict[str, bytes], bytes]]:
-        """(header fields, data) of the complete records readable through ``read``; EOFError when cut short."""
-        while True:
-            size_bytes = read(4)
-            if not size_bytes:
-                return
-            if len(size_bytes) < 4:
-                raise EOFError
-            (header_len,) = struct.unpack('<I', size_bytes)
-            header = read(header_len)
-            size_bytes = read(4)
-            if len(header) < header_len or len(size_bytes) < 4:
-                raise EOFError
-            (data_len,) = struct.unpack('<I', size_bytes)
-            fields = cls._fields(header)
-            data = read(data_len)
-            if len(data) < data_len:
-                yield fields, data  # the caller decides whether a partial chunk is usable
-                raise EOFError
-            yield fields, data
+    def _record_at(cls, buffer: bytes, pos: int) -> tuple[dict[str, bytes], int, int, int]:
+        """(fields, data start, data length, next position) of the record at ``pos`` of ``buffer``.
+
+        EOFError when the record runs past the end, _BadRecord when it cannot be one.
+        """
+        if pos + 4 > len(buffer):
+            raise EOFError
+        (header_len,) = struct.unpack_from('<I', buffer, pos)
+        if header_len > cls._MAX_HEADER:
+            raise _BadRecord
+        data_len_at = pos + 4 + header_len
+        if data_len_at + 4 > len(buffer):
+            raise EOFError
+        fields = cls._fields(buffer[pos + 4 : data_len_at])
+        if 'op' not in fields or len(fields['op']) != 1:
+            raise _BadRecord
+        (data_len,) = struct.unpack_from('<I', buffer, data_len_at)
+        data_at = data_len_at + 4
+        return fields, data_at, data_len, data_at + data_len
+
+    def _resync(self, buffer: bytes, after: int) -> int | None:
+        """The position of the next readable chunk record after ``after``."""
+        search = after
+        while (found := buffer.find(self._CHUNK_OP_FIELD, search)) != -1:
+            for start in range(max(after, found - 256), found):
+                try:
+                    fields, _, data_len, end = self._record_at(buffer, start)
+                except (EOFError, _BadRecord, struct.error):
+                    continue
+                if fields['op'][0] == self.OP_CHUNK and start + 4 <= found < end - data_len:
+                    return start
+            search = found + 1
+        return None
 
     def _connection(self, fields: dict[str, bytes], data: bytes) -> None:
         from rosbags.typesys.msg import normalize_msgtype  # noqa: PLC0415
@@ -286,54 +318,75 @@ class _RecordScanner:
         )
 
     def _chunk_messages(self, chunk: bytes) -> Iterator[_Scanned]:
-        from io import BytesIO  # noqa: PLC0415
+        """The messages of a (decompressed) chunk; EOFError at a record cut short, _BadRecord at garbage."""
+        pos = 0
+        while pos < len(chunk):
+            fields, data_at, data_len, pos = self._record_at(chunk, pos)
+            if pos > len(chunk):
+                raise EOFError
+            op = fields['op'][0]
+            if op == self.OP_CONNECTION:
+                self._connection(fields, chunk[data_at:pos])
+            elif op == self.OP_MSG_DATA:
+                conn_id = struct.unpack('<I', fields['conn'])[0]
+                sec, nsec = struct.unpack('<II', fields['time'])
+                yield _Scanned(conn_id, sec * 10**9 + nsec, chunk[data_at:pos])
 
-        records = self._records(BytesIO(chunk).read)
-        try:
-            for fields, data in records:
-                op = fields.get('op', b'\0')[0]
-                if op == self.OP_CONNECTION:
-                    self._connection(fields, data)
-                elif op == self.OP_MSG_DATA:
-                    conn_id = struct.unpack('<I', fields['conn'])[0]
-                    sec, nsec = struct.unpack('<II', fields['time'])
-                    yield _Scanned(conn_id, sec * 10**9 + nsec, data)
-        except EOFError:
-            return  # the partial last record of a cut chunk
+    @staticmethod
+    def _decompress(compression: str, data: bytes) -> bytes:
+        if compression == 'bz2':
+            return bz2.BZ2Decompressor().decompress(data)
+        if compression == 'lz4':
+            from lz4.frame import LZ4FrameDecompressor  # noqa: PLC0415
+
+            return LZ4FrameDecompressor().decompress(data)
+        if compression == 'none':
+            return data
+        raise _BadRecord
 
     def messages(self) -> Iterator[_Scanned]:
-        with self.path.open('rb') as f:
-            if f.readline() != b'#ROSBAG V2.0\n':
+        import mmap  # noqa: PLC0415
+
+        with self.path.open('rb') as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buffer:
+            if buffer[:13] != b'#ROSBAG V2.0\n':
                 msg = 'not a ROS1 bag (format 2.0)'
                 raise ValueError(msg)
-            position = f.tell()
-            try:
-                for fields, data in self._records(f.read):
-                    op = fields.get('op', b'\0')[0]
-                    if op == self.OP_CHUNK:
-                        compression = fields.get('compression', b'none').decode()
-                        size = struct.unpack('<I', fields['size'])[0]
-                        complete = True
-                        if compression == 'bz2':
-                            chunk = bz2.BZ2Decompressor().decompress(data)
-                        elif compression == 'lz4':
-                            from lz4.frame import decompress  # noqa: PLC0415
+            yield from self._scan(buffer)
 
-                            chunk = decompress(data)
-                        else:
-                            chunk = data
-                        complete = len(chunk) >= size
+    def _scan(self, buffer) -> Iterator[_Scanned]:
+        pos = len(b'#ROSBAG V2.0\n')
+        while pos < len(buffer):
+            try:
+                fields, data_at, data_len, end = self._record_at(buffer, pos)
+                op = fields['op'][0]
+                if op == self.OP_CONNECTION:
+                    self._connection(fields, buffer[data_at:end])
+                elif op == self.OP_CHUNK:
+                    size = struct.unpack('<I', fields['size'])[0]
+                    chunk = self._decompress(fields.get('compression', b'none').decode(), buffer[data_at:end])
+                    try:
                         for scanned in self._chunk_messages(chunk):
                             self.last_time_ns = scanned.time_ns
                             yield scanned
-                        if not complete:
-                            self.truncated_at = position
-                            return
-                    elif op == self.OP_CONNECTION:
-                        self._connection(fields, data)
-                    position = f.tell()
+                    except EOFError:
+                        if end <= len(buffer) and len(chunk) >= size:
+                            raise _BadRecord from None  # a record cut inside a complete chunk
+                    if end > len(buffer):
+                        raise EOFError
+                if end > len(buffer):
+                    raise EOFError
+                pos = end
             except EOFError:
-                self.truncated_at = position
+                if (resume := self._resync(buffer, pos + 1)) is None:
+                    self.truncated_at = pos
+                    return
+                self.corrupt_at.append(pos)
+                pos = resume
+            except (_BadRecord, struct.error, KeyError, ValueError, OSError, RuntimeError):
+                self.corrupt_at.append(pos)
+                if (resume := self._resync(buffer, pos + 1)) is None:
+                    return
+                pos = resume
 
 
 def _describe_time(time_ns: int | None) -> str:
@@ -429,18 +482,29 @@ class BagFile:
         chosen = [c for c in self._reader.connections if wanted is None or c.topic in wanted]
         if not chosen:
             return
-        last_time = None
+        last_time: int | None = None
+        at_last_time: set[tuple[str, bytes]] = set()  # what was yielded at last_time
         try:
             for connection, time_ns, data in self._reader.messages(connections=chosen):
-                last_time = time_ns
+                if time_ns != last_time:
+                    last_time, at_last_time = time_ns, set()
+                at_last_time.add((connection.topic, bytes(data)))
                 yield by_id[connection.id], time_ns, data
+            return
         except _read_errors() as err:
-            self.problems.append(
-                _error(f'{self.path} is corrupt after {_describe_time(last_time)} ({err}); what came before is analysed')
-            )
+            reason = str(err) or type(err).__name__
+        # Corrupt in a chunk: the rest of the file is read by scanning its records, past what was yielded.
+        self._index_problem = f'is corrupt after {_describe_time(last_time)} ({reason})'
+        for connection, time_ns, data in self._scanned_raw(wanted):
+            if last_time is not None and (
+                time_ns < last_time or (time_ns == last_time and (connection.topic, bytes(data)) in at_last_time)
+            ):
+                continue
+            yield connection, time_ns, data
 
     def _scanned_raw(self, wanted: set[str] | None) -> Iterator[tuple[BagConnection, int, bytes]]:
         scanner = _RecordScanner(self.path)
+        failure = ''
         try:
             for scanned in scanner.messages():
                 connection = scanner.connections.get(scanned.connection_id)
@@ -449,22 +513,21 @@ class BagFile:
                 if wanted is None or connection.topic in wanted:
                     yield connection, scanned.time_ns, scanned.data
         except _read_errors() as err:
-            self.problems.append(
-                _error(
-                    f'{self.path} is corrupt after {_describe_time(scanner.last_time_ns)} ({err}); '
-                    'what came before is analysed'
-                )
-            )
+            failure = f', unreadable after {_describe_time(scanner.last_time_ns)} ({err})'
         finally:
-            self.connections = list(scanner.connections.values())
-        advice = f'`rosbag reindex {self.path}` repairs the file'
+            if self._reader is None:
+                self.connections = list(scanner.connections.values())
+        what = [self._index_problem]
+        if scanner.corrupt_at:
+            places = ', '.join(str(p) for p in scanner.corrupt_at[:3]) + (', ...' if len(scanner.corrupt_at) > 3 else '')
+            what.append(f'has unreadable records at byte {places} (the chunks holding them are skipped)')
         if scanner.truncated_at is not None:
-            problem = (
-                f'{self.path} {self._index_problem} and cut short at byte {scanner.truncated_at}: '
-                f'read by scanning its records, messages up to {_describe_time(scanner.last_time_ns)} are analysed'
-            )
-        else:
-            problem = f'{self.path} {self._index_problem}: read by scanning its records; {advice}'
+            what.append(f'is cut short at byte {scanner.truncated_at}')
+        problem = f'{self.path} {" and ".join(what)}{failure}: read by scanning its records'
+        if scanner.truncated_at is not None or failure:
+            problem += f', messages up to {_describe_time(scanner.last_time_ns)} are analysed'
+        if self._reader is None and not scanner.corrupt_at and scanner.truncated_at is None and not failure:
+            problem += f'; `rosbag reindex {self.path}` repairs the file'
         self.problems.insert(0, _error(problem))
 
     def messages(self, topics: Iterable[str] = DECODED_TOPICS) -> Iterator[BagMessage]:
@@ -564,7 +627,7 @@ class Trajectory:
 
 @dataclass(frozen=True)
 class TrialSpan:
-    """A trial's bag-time interval (ns): (start, end]."""
+    """A trial's bag-time interval (ns), bounds included."""
 
     trial: int
     start_ns: int
@@ -598,7 +661,8 @@ class RunRecording:
             have = f'{numbers[0]} to {numbers[-1]}' if numbers else 'none'
             msg = f'run {self.info.run_id} has no trial {trial} (its trials: {have})'
             raise BagAnalysisError(msg)
-        lo, hi = np.searchsorted(self.odom_times_ns, [span.start_ns, span.end_ns], side='right')
+        lo = np.searchsorted(self.odom_times_ns, span.start_ns, side='left')
+        hi = np.searchsorted(self.odom_times_ns, span.end_ns, side='right')
         times, poses = self.odom_times_ns[lo:hi], self.odom_poses[lo:hi]
         # The first samples of a trial may still show the pose before the teleport to the start.
         jumps = np.flatnonzero(np.hypot(*np.diff(poses[:, :2], axis=0).T) > TELEPORT_JUMP) if len(poses) > 1 else []
