@@ -25,18 +25,21 @@ def free_port() -> int:
 class RosLaunch:
     """A roslaunch (with its own roscore) in its own process group, on a free port."""
 
-    def __init__(self, tmp_path: Path, *args: str, port: int | None = None, cwd: Path | None = None):
+    def __init__(self, tmp_path: Path, *args: str, port: int | None = None, cwd: Path | None = None,
+                 command: tuple[str, ...] = ('roslaunch',)):
         self.port = port or free_port()
         self.env = dict(os.environ)
         self.env['ROS_MASTER_URI'] = f'http://127.0.0.1:{self.port}'
         self.env['ROS_HOSTNAME'] = '127.0.0.1'
         self.env['ROS_HOME'] = str(tmp_path / 'ros_home')
+        self.cwd = cwd or tmp_path
+        self.env['PWD'] = str(self.cwd)  # as a shell started in cwd would set it
         self.log_path = tmp_path / f'roslaunch_{self.port}.log'
         self._log = open(self.log_path, 'wb')  # noqa: SIM115 - closed in stop()
         self.proc = subprocess.Popen(
-            ['roslaunch', '-p', str(self.port), *args],
+            [*command, '-p', str(self.port), *args],
             env=self.env,
-            cwd=cwd or tmp_path,
+            cwd=self.cwd,
             stdout=self._log,
             stderr=subprocess.STDOUT,
             start_new_session=True,
@@ -126,6 +129,18 @@ def roslaunch(tmp_path):
     yield start
     for launch in started:
         launch.stop()
+
+
+@pytest.fixture
+def roscore(roslaunch):
+    """A bare roscore on a free port (a RosLaunch: .env, .run(), .log())."""
+    core = roslaunch(command=('roscore',))
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        if core.run('rosnode', 'list', timeout=10).returncode == 0:
+            return core
+        time.sleep(0.3)
+    pytest.fail('roscore did not start: ' + core.log())
 
 
 @pytest.fixture

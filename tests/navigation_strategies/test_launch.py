@@ -1,0 +1,116 @@
+"""Integration: the launch files with a real roscore, on free ports; every process ended."""
+
+import re
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+LAUNCH_XML = Path(__file__).resolve().parents[2] / 'catkin_ws/src/navigation_strategies/launch/navstrat.launch.xml'
+
+
+def outputs(results: Path) -> dict[str, Path]:
+    found = {}
+    for path in results.iterdir():
+        for kind in ('Trials', 'Stats', 'Bumps', 'Q-values'):
+            if f'_{kind}_' in path.name:
+                found[kind] = path
+        if path.name.endswith('.bag') or path.name.endswith('.bag.active'):
+            found['bag'] = path
+    return found
+
+
+def wait_for(launch, pattern: str, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if re.search(pattern, launch.log()):
+            return True
+        if launch.proc.poll() is not None:
+            return False
+        time.sleep(0.2)
+    return False
+
+
+def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(roslaunch, tmp_path, python):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=2', 'real_time_factor:=20',
+                       'max_trial_duration:=200', 'seed:=3')
+    assert launch.wait(240) == 0, launch.log()  # ends by itself
+    log = launch.log()
+    assert 'Traceback' not in log
+    found = outputs(results)  # output_dir defaults to results/ under roslaunch's directory
+    assert set(found) == {'Trials', 'Stats', 'Bumps', 'Q-values', 'bag'}, found
+    assert found['bag'].name.endswith('_qlearning.bag')
+    run_id = found['bag'].name.split('_')[0]
+    assert found['Trials'].name == f'{run_id}_Trials_qlearning_a_0.4_b_8.0_g_0.9.csv'
+    assert found['Q-values'].name == f'{run_id}_Q-values_nbTrials_2_a_0.4_b_8.0_g_0.9.csv'
+    rows = found['Trials'].read_text().splitlines()
+    assert rows[0] == 'Trial,Duration,Number of bumps into walls' and len(rows) == 3
+    assert [r.split(',')[0] for r in rows[1:]] == ['1', '2']
+    q_rows = found['Q-values'].read_text().splitlines()
+    assert [r.split(',')[0] for r in q_rows[1:5]] == ['1110', '1117', '0000', '0007']
+    assert 'bag_recorder: bag' in log and 'closed' in log
+
+    # The round trip: the analyser reads the recorded bag and writes byte-identical CSVs.
+    analysis = tmp_path / 'analysis'
+    result = launch.run(python, '-m', 'navigation_strategies.analyze_cli', str(found['bag']), '--out', str(analysis),
+                        '--no-plots', timeout=120)
+    assert result.returncode == 0, result.stderr
+    for kind in ('Trials', 'Stats', 'Bumps', 'Q-values'):
+        mine = analysis / found[kind].name
+        assert mine.read_bytes() == found[kind].read_bytes(), kind
+
+
+def test_ctrl_c_keeps_the_finished_trials_and_closes_the_bag(roslaunch, tmp_path):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'nb_trials:=50', 'real_time_factor:=20',
+                       f'output_dir:={results}', 'max_trial_duration:=60')
+    assert wait_for(launch, r'trial 1/50', 240), launch.log()
+    launch.interrupt()
+    assert launch.wait(60) is not None, 'roslaunch did not end on Ctrl-C'
+    found = outputs(results)
+    assert found['bag'].name.endswith('.bag'), 'bag left active'
+    rows = found['Trials'].read_text().splitlines()
+    assert 2 <= len(rows) < 51  # the finished trials, not all 50
+    assert 'Q-values' not in found  # randomPersist learns nothing
+
+
+def test_unknown_gating_type_stops_the_run_with_the_valid_ones(roslaunch):
+    launch = roslaunch(str(LAUNCH_XML), 'gating_type:=bogus', 'record:=false', 'real_time_factor:=5')
+    assert launch.wait(90) is not None, 'the run did not stop'
+    log = launch.log()
+    assert "strategy_gating: unknown gating type 'bogus'; valid types: random, randomPersist, wallFollower, " \
+           'guidance, qlearning' in log
+    assert 'Traceback' not in log
+
+
+@pytest.mark.parametrize('param, message', [
+    ('_alpha:=1.5', 'alpha must be in (0, 1], got 1.5'),
+    ('_nb_trials:=0', 'nb_trials must be >= 1'),
+])
+def test_out_of_range_params_stop_the_node_with_exit_2(roscore, param, message):
+    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', param, timeout=60)
+    assert result.returncode == 2
+    assert message in result.stderr and 'Traceback' not in result.stderr
+
+
+def test_no_simulator_gives_up_with_a_clear_message(roscore, tmp_path):
+    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', '_sim_timeout:=2',
+                         f'_output_dir:={tmp_path}/r', timeout=60)
+    assert result.returncode == 1
+    assert 'no simulator answered on /simu_fastsim/teleport within 2 s' in result.stderr
+    assert 'Traceback' not in result.stderr
+
+
+def test_silent_strategy_is_treated_as_stopped_and_the_trial_times_out(roslaunch, tmp_path):
+    results = tmp_path / 'r'
+    sim = roslaunch('navstrat_sim', 'sim.launch', 'real_time_factor:=10')
+    result = sim.run('rosrun', 'navigation_strategies', 'strategy_gating', '_gating_type:=guidance',
+                     '_nb_trials:=1', '_max_trial_duration:=3', f'_output_dir:={results}', timeout=120)
+    assert result.returncode == 0, result.stderr
+    text = result.stdout + result.stderr
+    assert 'no recent speeds from the guidance (channel1); using 0' in text
+    rows = outputs(results)['Trials'].read_text().splitlines()
+    assert len(rows) == 2 and rows[1].startswith('1,3')  # timed out after 3 s of sim time

@@ -1,0 +1,133 @@
+import math
+
+import numpy as np
+import pytest
+
+from navigation_strategies.results import RunInfo
+from navigation_strategies.strategies import Perception
+from navigation_strategies.trials import (
+    BUMP_REWARD,
+    GOAL_REWARD,
+    STALL_SECONDS,
+    RunConfigError,
+    TrialRunner,
+    draw_start_heading,
+    validate_run,
+)
+
+GOAL, START = (300.0, 480.0), (300.0, 40.0)
+OPEN = np.full(200, 100.0)  # no wall near: state '000k'
+
+
+def runner(**kwargs) -> TrialRunner:
+    info = RunInfo(run_id='t', **{'gating_type': 'qlearning', 'nb_trials': 3, **kwargs})
+    return TrialRunner(info, GOAL, START, np.random.default_rng(0))
+
+
+def see(radar=2, left=False, right=False):
+    return Perception(OPEN, radar, left, right)
+
+
+def test_first_trial_starts_at_the_start_with_a_drawn_heading():
+    r = runner()
+    pose = r.begin(0.0)
+    assert (pose.x, pose.y) == START and 0 <= pose.theta < 2 * math.pi
+    assert runner().begin(0.0) == pose  # same seed, same heading
+
+
+def test_goal_ends_the_trial_and_the_reward_reaches_the_gating_at_the_next_tick():
+    r = runner()
+    r.begin(0.0)
+    out = r.tick(0.1, 300, 100, see())
+    assert out.trial_end is None and out.reward == 0
+    out = r.tick(12.3, 300, 480 - 29.9, see())  # within the goal radius (30)
+    assert out.trial_end is not None and out.trial_end.trial == 1
+    assert out.trial_end.duration == pytest.approx(12.3) and not out.trial_end.timed_out
+    assert out.reset_pose is not None and (out.reset_pose.x, out.reset_pose.y) == START
+    assert out.updates == [] and not out.done
+    nxt = r.tick(12.4, 300, 40, see(radar=2))
+    assert nxt.reward == GOAL_REWARD
+    assert [u.reward for u in nxt.updates] == [GOAL_REWARD]  # one update, carrying the goal reward
+    assert nxt.updates[0].next_state == '0002'  # bootstrapped from the state after the reset
+
+
+def test_bump_ticks_are_counted_and_punished():
+    r = runner()
+    r.begin(0.0)
+    r.tick(0.1, 300, 100, see())
+    rewards = [r.tick(0.2 + 0.1 * i, 300, 100, see(left=True)).reward for i in range(3)]
+    assert rewards == [BUMP_REWARD] * 3
+    end = r.tick(1.0, 300, 470, see()).trial_end
+    assert end.bumps == 3
+
+
+def test_onset_bump_reward_punishes_once_per_contact():
+    r = runner(bump_reward='onset')
+    r.begin(0.0)
+    r.tick(0.1, 300, 100, see())
+    rewards = [r.tick(0.2 + 0.1 * i, 300, 100, see(right=b)).reward for i, b in enumerate([1, 1, 1, 0, 1])]
+    assert rewards == [BUMP_REWARD, 0, 0, 0, BUMP_REWARD]
+    assert r.tick(1.0, 300, 470, see()).trial_end.bumps == 4  # the count is the tutorial's ticks either way
+
+
+def test_timeout_ends_the_trial_without_goal_reward():
+    r = runner(max_trial_duration=5.0)
+    r.begin(0.0)
+    r.tick(0.1, 300, 100, see())
+    out = r.tick(5.0, 300, 100, see())
+    assert out.trial_end.timed_out and out.trial_end.duration == pytest.approx(5.0)
+    assert r.tick(5.1, 300, 40, see(radar=3)).reward == 0
+
+
+def test_run_is_done_after_nb_trials():
+    r = runner(nb_trials=2)
+    r.begin(0.0)
+    assert not r.tick(1.0, 300, 470, see()).done
+    last = r.tick(2.0, 300, 470, see())
+    assert last.done and last.reset_pose is None
+    assert [t.trial for t in r.trials] == [1, 2]
+
+
+def test_distance_reward_shapes_by_progress():
+    r = runner(reward='distance')
+    r.begin(0.0)
+    r.tick(0.1, 300, 100, see())
+    out = r.tick(0.2, 300, 144, see())  # 44 units closer; the whole approach is worth the goal reward
+    assert out.reward == pytest.approx(44 / 440)
+
+
+def test_stall_is_counted_once_per_episode():
+    r = runner()
+    r.begin(0.0)
+    t = 0.0
+    for _ in range(int(3 * STALL_SECONDS / 0.1)):
+        t += 0.1
+        r.tick(t, 300, 100, see())  # not moving, no contact
+    r.tick(t + 0.1, 300, 200, see())  # progress
+    end = r.tick(t + 0.2, 300, 470, see()).trial_end
+    assert end.stalls == 1
+
+
+def test_original_start_heading_is_zero_or_pi():
+    rng = np.random.default_rng(1)
+    headings = {draw_start_heading(rng, 'original') for _ in range(200)}
+    assert headings == {0.0, math.pi}
+
+
+@pytest.mark.parametrize('field, value, words', [
+    ('gating_type', 'bogus', 'valid types: random, randomPersist, wallFollower, guidance, qlearning'),
+    ('alpha', 0.0, 'alpha must be in (0, 1]'),
+    ('gamma', 1.0, 'gamma must be in [0, 1)'),
+    ('beta', -1.0, 'beta must be >= 0'),
+    ('nb_trials', 0, 'nb_trials must be >= 1'),
+    ('bump_reward', 'always', "unknown bump_reward 'always'"),
+    ('wall_follower', 'clever', "unknown wall_follower 'clever'"),
+    ('start_heading', 'north', "unknown start_heading 'north'"),
+    ('reward', 'money', "unknown reward 'money'"),
+    ('goal_radius', -3.0, 'goal_radius must be a number > 0'),
+])
+def test_bad_settings_are_refused_with_a_clear_message(field, value, words):
+    info = RunInfo(run_id='t', gating_type='qlearning', nb_trials=3)
+    with pytest.raises(RunConfigError) as err:
+        validate_run(RunInfo(**{**info.__dict__, field: value}))
+    assert words in str(err.value)
