@@ -69,6 +69,8 @@ _WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP = 8, 2, 4
 _RAY_CALLBACK_GROUP = 1  # Bullet's RayResultCallback default filter group
 
 BEAM_ANGLES = np.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * np.arange(LASER_BEAMS))
+# Beam end points at heading 0, relative to the robot; rotated per scan.
+_BEAM_REACH = LASER_MAX_RANGE * np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
 
 
 class SimulatorError(RuntimeError):
@@ -301,11 +303,12 @@ class Simulator:
     def laser(self) -> np.ndarray:
         """The 200 laser ranges at the current pose."""
         x, y, theta = self.pose
-        angles = BEAM_ANGLES + theta
+        c, s = math.cos(theta), math.sin(theta)
         self._ray_from[:, 0] = x
         self._ray_from[:, 1] = y
-        self._ray_to[:, 0] = x + LASER_MAX_RANGE * np.cos(angles)
-        self._ray_to[:, 1] = y + LASER_MAX_RANGE * np.sin(angles)
+        np.matmul(_BEAM_REACH, np.array([[c, s], [-s, c]]), out=self._ray_to[:, :2])
+        self._ray_to[:, 0] += x
+        self._ray_to[:, 1] += y
         hits = pybullet.rayTestBatch(
             self._ray_from,
             self._ray_to,
@@ -313,9 +316,8 @@ class Simulator:
             collisionFilterMask=_RAYS_GROUP,
             physicsClientId=self._client,
         )
-        return np.fromiter(
-            (LASER_MAX_RANGE * h[2] if h[0] >= 0 else LASER_MAX_RANGE for h in hits), dtype=float, count=LASER_BEAMS
-        )
+        # A miss reports hit fraction 1.0, i.e. the max range.
+        return LASER_MAX_RANGE * np.array([h[2] for h in hits])
 
     def radar(self) -> list[int]:
         """One slice per goal (the worlds have one goal)."""
