@@ -282,46 +282,63 @@ def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
 
 
 def animate_trajectory(
-    field: FieldPicture, trajectory, path: str | Path, *, title: str = '', fps: int = 15, max_frames: int = 120
+    field: FieldPicture, trajectory, path: str | Path, *, title: str = '', fps: int = 12, max_frames: int = 90
 ) -> Path:
-    """An animated GIF of the trial: the path grows, coloured by strategy, with the robot as a disc."""
-    from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: PLC0415
+    """An animated GIF of the trial: the path grows, coloured by strategy, the robot drawn as a disc.
+
+    The field is drawn once; each frame redraws only the path, the robot and
+    the title on it (Agg blitting), and Pillow writes the frames.
+    """
     from matplotlib.collections import LineCollection  # noqa: PLC0415
     from matplotlib.patches import Circle  # noqa: PLC0415
+    from PIL import Image  # noqa: PLC0415
 
     if len(trajectory) < 2:
         msg = f'trial {trajectory.trial}: too few poses to animate'
         raise PlotError(msg)
     figure, axes = _figure(5, 5)
+    figure.set_dpi(80)
     ax = axes[0, 0]
     _draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
     colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
-    lines = LineCollection([], linewidths=2.0)
-    ax.add_collection(lines)
-    robot = Circle((trajectory.x[0], trajectory.y[0]), 10, facecolor='white', edgecolor='black')
-    ax.add_patch(robot)
     _strategy_legend(ax, strategies)
     base_title = title or f'trial {trajectory.trial}'
-    frame_ends = np.unique(np.linspace(1, len(trajectory), min(max_frames, len(trajectory))).astype(int))
-    # index of the last segment drawn for each pose count: segments are in pose order
-    keep = np.hypot(np.diff(trajectory.x), np.diff(trajectory.y)) <= TELEPORT_JUMP
-    drawn = np.concatenate([[0], np.cumsum(keep)])
+    ax.set_title(f'{base_title}  t = {trajectory.t[-1]:.1f} s')
+    lines = LineCollection([], linewidths=2.0, animated=True)
+    ax.add_collection(lines)
+    robot = Circle((trajectory.x[0], trajectory.y[0]), 10, facecolor='white', edgecolor='black', animated=True)
+    ax.add_patch(robot)
+    ax.title.set_animated(True)
+    canvas = figure.canvas
+    canvas.draw()  # the layout, once, and the static background
+    figure.set_layout_engine('none')
+    background = canvas.copy_from_bbox(figure.bbox)
 
-    def update(frame: int):
-        end = frame_ends[frame]
+    keep = np.hypot(np.diff(trajectory.x), np.diff(trajectory.y)) <= TELEPORT_JUMP
+    drawn = np.concatenate([[0], np.cumsum(keep)])  # segments drawn once the first k poses are shown
+    frames = []
+    for end in np.unique(np.linspace(1, len(trajectory), min(max_frames, len(trajectory))).astype(int)):
+        canvas.restore_region(background)
         count = drawn[end - 1]
         lines.set_segments(segments[:count])
         lines.set_colors(colours[:count])
         robot.center = (trajectory.x[end - 1], trajectory.y[end - 1])
-        ax.set_title(f'{base_title}  t = {trajectory.t[end - 1]:.1f} s')
-        return lines, robot
-
-    animation = FuncAnimation(figure, update, frames=len(frame_ends), blit=False)
+        ax.title.set_text(f'{base_title}  t = {trajectory.t[end - 1]:.1f} s')
+        for artist in (lines, robot, ax.title):
+            ax.draw_artist(artist)
+        width, height = canvas.get_width_height()
+        frame = Image.frombuffer('RGBA', (width, height), bytes(canvas.buffer_rgba()), 'raw', 'RGBA', 0, 1)
+        frames.append(frame.convert('RGB'))
+    # one palette for all frames (from the last, which shows every colour): much faster than one per frame
+    palette = frames[-1].quantize(colors=64)
+    frames = [frame.quantize(palette=palette, dither=Image.Dither.NONE) for frame in frames]
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        animation.save(path, writer=PillowWriter(fps=fps), dpi=70)
+        frames[0].save(
+            path, format='GIF', save_all=True, append_images=frames[1:], duration=round(1000 / fps), loop=0
+        )
     except OSError as err:
         msg = f'cannot write {path}: {err.strerror or err}'
         raise PlotError(msg) from err
