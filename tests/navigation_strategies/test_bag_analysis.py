@@ -198,6 +198,19 @@ def test_duplicate_trial_messages_are_ignored_with_a_warning(tmp_path):
     assert any('repeated trial' in w for w in warnings(analysis))
 
 
+def test_recording_that_misses_the_first_choice_is_warned_about(tmp_path):
+    path = tmp_path / 'late.bag'
+    with RunBagWriter(path) as bag:
+        bag.run_info(0.0, qlearning_info(nb_trials=1))
+        bag.q_update(0.5, '0002', 0, 0.25, next_state='0001')  # its choice in 0002 was not recorded
+        bag.choice(0.5, 1, '0001')
+        bag.trial(1.0, TrialRecord(1, 1.0, 0))
+    analysis = analyse_bags([path])
+    (warning,) = warnings(analysis)
+    assert 'misses the first learning messages' in warning and 'rosbag play -d' in warning
+    assert analysis.runs[0].first_messages_missing
+
+
 def test_same_bag_twice_is_read_once(run_bag):
     analysis = analyse_bags([run_bag[0], run_bag[0]])
     assert len(analysis.runs) == 1 and analysis.problems == []

@@ -11,7 +11,12 @@ Reading (:class:`BagFile`, :func:`iter_bag_messages`):
 * an indexed bag is read with ``rosbags.rosbag1.Reader`` in time order;
 * a bag without a usable index (a ``.bag.active`` left by an interrupted
   recording, a truncated copy) is read by scanning its records in file
-  order; what could be read is analysed, and the problem reported;
+  order (:class:`_RecordScanner`); unreadable records (corruption) are
+  skipped up to the next readable chunk; an indexed bag that turns out
+  corrupt in a chunk is read on past it the same way; what could be read
+  is analysed, and the problem reported as one error line;
+* a message that does not decode (or an odometry pose that is not finite)
+  is skipped, and counted in one error line per topic;
 * only the topics the analysis needs are decoded (see ``DECODED_TOPICS``).
 
 Runs (:func:`assemble_runs`, :func:`analyse_bags`), from the messages of
@@ -483,23 +488,26 @@ class BagFile:
         if not chosen:
             return
         last_time: int | None = None
-        at_last_time: set[tuple[str, bytes]] = set()  # what was yielded at last_time
+        at_last_time: Counter[str] = Counter()  # messages yielded at last_time, per topic
         try:
             for connection, time_ns, data in self._reader.messages(connections=chosen):
                 if time_ns != last_time:
-                    last_time, at_last_time = time_ns, set()
-                at_last_time.add((connection.topic, bytes(data)))
+                    last_time, at_last_time = time_ns, Counter()
+                at_last_time[connection.topic] += 1
                 yield by_id[connection.id], time_ns, data
             return
         except _read_errors() as err:
             reason = str(err) or type(err).__name__
-        # Corrupt in a chunk: the rest of the file is read by scanning its records, past what was yielded.
+        # Corrupt in a chunk: the rest of the file is read by scanning its records, after what was yielded
+        # (same-time messages of a topic are in file order in both).
         self._index_problem = f'is corrupt after {_describe_time(last_time)} ({reason})'
         for connection, time_ns, data in self._scanned_raw(wanted):
-            if last_time is not None and (
-                time_ns < last_time or (time_ns == last_time and (connection.topic, bytes(data)) in at_last_time)
-            ):
-                continue
+            if last_time is not None:
+                if time_ns < last_time:
+                    continue
+                if time_ns == last_time and at_last_time[connection.topic] > 0:
+                    at_last_time[connection.topic] -= 1
+                    continue
             yield connection, time_ns, data
 
     def _scanned_raw(self, wanted: set[str] | None) -> Iterator[tuple[BagConnection, int, bytes]]:
@@ -644,6 +652,7 @@ class RunRecording:
     trials: list[TrialRecord]
     q_values: dict[str, tuple[float, float]]  # visited-state order
     q_update_count: int
+    first_messages_missing: bool  # a Q-update of a state never chosen before: the recording started late
     spans: dict[int, TrialSpan]
     odom_times_ns: np.ndarray
     odom_poses: np.ndarray  # (n, 3): x, y, theta
@@ -790,10 +799,12 @@ class _RunBuilder:
             spans[number] = TrialSpan(number, start_ns, end_ns)
             previous = (number, end_ns)
         q_table = QTable()
+        update_before_its_choice = False  # the node chooses in a state before it updates it
         for event in sorted(self.q_events, key=lambda e: e.time_ns):  # stable: ties keep bag order
             if event.action is None:
                 q_table.record_choice(event.state)
             else:
+                update_before_its_choice = update_before_its_choice or event.state not in q_table.values
                 q_table.record_update(event.state, event.action, event.next_state, event.value)
         odom_times = np.asarray(self.odom_times, dtype=np.int64)
         odom_order = np.argsort(odom_times, kind='stable')
@@ -806,6 +817,7 @@ class _RunBuilder:
             trials=[trial for trial, _ in trials_by_number.values()],
             q_values=q_table.q_values(),
             q_update_count=self.q_update_count,
+            first_messages_missing=update_before_its_choice,
             spans=spans,
             odom_times_ns=odom_times[odom_order],
             odom_poses=np.asarray(self.odom_poses, dtype=float).reshape(-1, 3)[odom_order],
@@ -866,6 +878,14 @@ def assemble_runs(messages: Iterable[tuple[Path, BagMessage]], problems: list[Pr
                     f'{", ".join(str(b) for b in builder.bags)}: trial messages but no run_info; analysed as one run '
                     f'with run id {run.info.run_id!r}, gating type {run.info.gating_type!r} and default parameters '
                     f'({run.info.params_tag})'
+                )
+            )
+        if run.first_messages_missing and run.info.gating_type == 'qlearning':
+            problems.append(
+                _warning(
+                    f'run {run.info.run_id}: the recording misses the first learning messages (a Q-update of a state '
+                    'never chosen before; a re-recording made without `rosbag play -d 3`?): the Q-values may differ '
+                    "from the node's"
                 )
             )
         if builder.duplicate_trials:
