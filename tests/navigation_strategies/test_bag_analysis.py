@@ -303,6 +303,23 @@ def test_unindexed_active_bag_is_read_by_scanning(tmp_path):
     assert len(run.trajectory(2)) == expected.odom_per_trial[2]
 
 
+def test_bag_of_a_killed_recorder_with_its_open_chunk(tmp_path):
+    """rosbag record killed: no index, the last chunk's header says size 0 and its records follow it."""
+    path = tmp_path / 'killed.bag.active'
+    bag = RunBagWriter(path, chunk_threshold=30000)
+    bag.__enter__()
+    expected = write_run(bag, qlearning_info(nb_trials=3), trial_records([2.5, 3.5, 2.25], [1, 2, 3]))
+    assert bag.writer.chunks[-1].data.tell() > 0, 'the test needs an open chunk'
+    bag.kill()
+    analysis = analyse_bags([path])
+    (error,) = errors(analysis)
+    assert 'is not indexed' in error
+    (run,) = analysis.runs
+    assert run.trials == expected.trials  # the last trial is in the open chunk
+    assert run.q_values == expected.q_values
+    assert len(run.trajectory(3)) == expected.odom_per_trial[3]
+
+
 def test_truncated_bag_gives_the_trials_before_the_cut(run_bag, tmp_path):
     path = tmp_path / 'cut.bag'
     source, expected = run_bag

@@ -236,7 +236,9 @@ class _BadRecord(Exception):
 class _RecordScanner:
     """Reads a bag's records in file order, without its index (ROS bag format 2.0).
 
-    Yields the message records of every chunk it can read. A record that
+    Yields the message records of every chunk it can read, and those that
+    follow the last chunk header of a killed ``rosbag record`` (which leaves
+    that header with size 0 and writes the records after it). A record that
     runs past the end of the file ends the scan (``truncated_at``); a record
     that cannot be read elsewhere is corruption: the scan resumes at the next
     chunk record found after it (``corrupt_at`` lists where).
@@ -366,6 +368,14 @@ class _RecordScanner:
                 op = fields['op'][0]
                 if op == self.OP_CONNECTION:
                     self._connection(fields, buffer[data_at:end])
+                elif op == self.OP_MSG_DATA:
+                    # the open chunk of a killed recorder: its header still says size 0, its records follow
+                    if end > len(buffer):
+                        raise EOFError
+                    conn_id = struct.unpack('<I', fields['conn'])[0]
+                    sec, nsec = struct.unpack('<II', fields['time'])
+                    self.last_time_ns = sec * 10**9 + nsec
+                    yield _Scanned(conn_id, self.last_time_ns, bytes(buffer[data_at:end]))
                 elif op == self.OP_CHUNK:
                     size = struct.unpack('<I', fields['size'])[0]
                     chunk = self._decompress(fields.get('compression', b'none').decode(), buffer[data_at:end])

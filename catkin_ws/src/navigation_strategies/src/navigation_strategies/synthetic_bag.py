@@ -14,8 +14,9 @@ ones: ROS Noetic's, as rosbags generates them) with the matching md5sums::
 Times are bag (record) times in seconds. ``legacy=True`` writes the
 RunInfo and Trial definitions without the fields that came later (the
 variants, ``stalls``), as an older recording has them. ``abort()``
-instead of closing leaves the bag unindexed, as a killed recorder leaves a
-``.bag.active``.
+instead of closing leaves the bag unindexed (its chunks complete);
+``kill()`` leaves it as a killed ``rosbag record`` leaves a ``.bag.active``:
+unindexed, and the last chunk's records after a header that says size 0.
 """
 
 from __future__ import annotations
@@ -95,6 +96,22 @@ class RunBagWriter:
             if chunk.pos == -1 and chunk.data.tell():
                 self.writer.write_chunk(chunk)
         self.writer.abort()
+
+    def kill(self) -> None:
+        """Stops writing as a killed ``rosbag record`` does: no index, and the open chunk's header still says
+        size 0, with its records written after it."""
+        from rosbags.rosbag1.reader import RecordType  # noqa: PLC0415
+        from rosbags.rosbag1.writer import Header  # noqa: PLC0415
+
+        writer = self.writer
+        chunk = writer.chunks[-1]
+        header = Header()
+        header.set_string('compression', 'none')
+        header.set_uint32('size', 0)
+        header.write(writer.bio, RecordType.CHUNK)
+        writer.bio.write((0).to_bytes(4, 'little'))
+        writer.bio.write(chunk.data.getvalue())
+        writer.abort()
 
     # -- low level
     def connection(self, topic: str, msgtype: str, *, latching: bool = False):
