@@ -163,7 +163,7 @@ def test_active_bag_is_analysed_and_reported(tmp_path, capsys):
     ]
 
 
-def test_truncated_bag(run_bag, tmp_path, capsys):
+def test_truncated_bag(tmp_path, capsys):
     path = tmp_path / 'cut.bag'
     with RunBagWriter(path, chunk_threshold=8192) as bag:
         write_run(bag, qlearning_info(), trial_records(DURATIONS, BUMPS))

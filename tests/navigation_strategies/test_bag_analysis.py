@@ -320,9 +320,8 @@ def test_bag_of_a_killed_recorder_with_its_open_chunk(tmp_path):
     assert len(run.trajectory(3)) == expected.odom_per_trial[3]
 
 
-def test_truncated_bag_gives_the_trials_before_the_cut(run_bag, tmp_path):
+def test_truncated_bag_gives_the_trials_before_the_cut(tmp_path):
     path = tmp_path / 'cut.bag'
-    source, expected = run_bag
     # small chunks so that the cut loses only the end
     with RunBagWriter(path, chunk_threshold=8192) as bag:
         expected = write_run(bag, qlearning_info(), trial_records(DURATIONS_12, BUMPS_12, timed_out={7}))
