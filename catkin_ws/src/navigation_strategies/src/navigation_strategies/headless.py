@@ -1,0 +1,649 @@
+"""The headless runner: simulator, strategies and gating wired in one process, with the ROS graph's timing.
+
+Pure core (numpy, pybullet through :mod:`navstrat_sim.simulator`; no rospy,
+no messages, no matplotlib). It runs the very objects the nodes run:
+:class:`~navstrat_sim.simulator.Simulator` (what ``simu_fastsim`` steps),
+:class:`~navigation_strategies.strategies.WallFollower` and
+:class:`~navigation_strategies.strategies.RadarGuidance` (what
+``wall_follower`` / ``radar_guidance`` call), and
+:class:`~navigation_strategies.trials.TrialRunner` fed through
+:class:`~navigation_strategies.sensing.SensorLatch` (what
+``strategy_gating`` does), with the same generator seeding as the gating
+node (``np.random.default_rng(seed)``), so the gating's draws are the same
+sequence.
+
+Timeline
+========
+
+Steps are numbered 1, 2, ...; one step is 1/30 s of simulated time. The
+*boundary* k is the moment after step k (boundary 0: the start). After each
+step the simulator publishes what it senses at its new pose (laser, radar,
+odometry) and the bumpers of that step. A tick at boundary k has the sim time
+``now = k / 30``; the wheel speeds it decides are applied from step k + 1
+until the next tick's speeds take over. A node that *reads step s* uses the
+laser, radar and pose published after step s, and the bumpers OR-ed over every
+step since its previous read (one latch for the gating, one for the two
+strategies, as each node has its own subscribers).
+
+Timing models (``timing``), DESIGN.md section 7
+-----------------------------------------------
+
+``lockstep``
+    Tick n at boundary 3n; every node reads step 3n (fresh data: the data
+    age, first applied step minus read step, is 1); the strategies compute
+    first and the gating applies the values they computed at this very tick.
+
+``ros`` (default)
+    A seeded model of the graph's asynchrony, drawn from its own generator
+    ``np.random.default_rng([seed, 1])`` (so the gating's generator gives the
+    same sequence as in the node). The three nodes run ``rospy.Rate(10)`` on
+    sim time: its sleep targets stay on a fixed 0.1 s grid, but a node wakes
+    at the /clock message of its target step or one step later, and the sim's
+    sensor messages of the latest step may not have reached it yet. So, for
+    grid tick n >= 1 (draws in this order, one pair per grid tick):
+
+    * ``late`` ~ Bernoulli(``P_LATE`` = 0.5): the tick is at boundary
+      ``3n + late``, so consecutive ticks are 2, 3 or 4 steps apart
+      (probabilities 1/4, 1/2, 1/4 with ``P_LATE`` = 0.5; 3 on average, no
+      drift);
+    * ``age`` = 1 + Bernoulli(``P_OLD`` = 0.5): every node reads step
+      ``boundary + 1 - age``, i.e. data 1 or 2 steps old relative to the first
+      step its command drives (never older than the previous tick's read);
+    * the strategies compute from that data, but the gating applies the
+      channel values the strategies published at their *previous* tick (their
+      new message has not reached it yet), i.e. from data of the previous
+      read step.
+
+    All three nodes share the tick's draws (the sim publishes every sensor at
+    once, and the nodes' grids coincide), so one laser scan serves a tick.
+
+Trial ends and resets (both models mirror ``gating_node``): at the tick where
+the trial ends, the speeds become 0 and the robot is teleported at that
+boundary (b). The gating then waits for the first post-teleport sensors and
+ticks again at once, outside the grid, with the goal reward: in ``ros`` that
+*reset tick* reads step b + 1 and happens at boundary b + age (age drawn as
+above), and applies the strategies' latest channel values (computed before the
+teleport: the strategies do not tick there); in ``lockstep`` it is at
+boundary b itself, reading the post-teleport pose, and the strategies compute
+afresh. The grid goes on afterwards (the next grid tick is never before the
+boundary after the reset tick). The first tick of a run (boundary 0) reads
+step 0 after the start teleport; there the strategies' "previous" values are
+those of the same data (the robot has not moved since the teleport).
+
+Values cross the process as they cross the graph: the laser ranges and the
+wheel speeds (Channel, Float32) as float32, the pose as float64.
+
+Laser scans are taken only at the steps a node reads (one 200-ray batch per
+10 Hz decision, two at a reset); the other steps only move the robot and
+latch the bumpers.
+
+Usage::
+
+    run = HeadlessRun(RunInfo('qlearning-s0', 'qlearning', nb_trials=50, seed=0), timing='ros')
+    result = run.run()            # a RunResult: trials, Q-values, sim time, wall time
+    results.write_run_outputs('results', run.info, result.trials, result.q_values)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import NamedTuple
+
+import numpy as np
+
+from navigation_strategies import results
+from navigation_strategies.gating import GUIDANCE, WALL_FOLLOWER, Choice, QUpdateRecord
+from navigation_strategies.results import RunInfo, TrialRecord
+from navigation_strategies.sensing import SensorLatch
+from navigation_strategies.strategies import RadarGuidance, WallFollower
+from navigation_strategies.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
+
+TIMING_MODELS = ('ros', 'lockstep')
+STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
+STEP_DT = 1.0 / 30.0
+P_LATE = 0.5  # ros model: a node wakes one step after its grid target
+P_OLD = 0.5  # ros model: the newest sensor messages have not arrived yet (data 2 steps old)
+DRAW_BLOCK = 1024  # uniform draws of the timing generator fetched at once
+STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker processes)
+
+
+def import_simulator():
+    """Imports :mod:`navstrat_sim.simulator` with C-level stderr silenced (pybullet prints its build time there)."""
+    import os  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    module = sys.modules.get('navstrat_sim.simulator')
+    if module is not None:
+        return module
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(null, 2)
+            import navstrat_sim.simulator as module  # noqa: PLC0415
+        finally:
+            os.dup2(saved, 2)
+            os.close(null)
+    finally:
+        os.close(saved)
+    return module
+
+
+def _float32(value: float) -> float:
+    """The value as a float32 message field carries it."""
+    return float(np.float32(value))
+
+
+class HeadlessError(ValueError):
+    """A headless run that cannot be set up (bad timing model, world, start pose)."""
+
+
+class TickSlot(NamedTuple):
+    """Where a tick falls: its boundary (``now = boundary / 30``) and the step whose data it reads."""
+
+    boundary: int
+    read_step: int
+    kind: str  # 'first', 'grid' or 'reset'
+
+    @property
+    def age(self) -> int:
+        """Data age: the first step the tick's command drives minus the step read (1 = fresh)."""
+        return self.boundary + 1 - self.read_step
+
+
+class TimingModel:
+    """Draws the tick slots of a run (see the module docstring)."""
+
+    def __init__(self, name: str, rng: np.random.Generator | None = None,
+                 p_late: float = P_LATE, p_old: float = P_OLD) -> None:
+        if name not in TIMING_MODELS:
+            msg = f'unknown timing model {name!r}; valid: {", ".join(TIMING_MODELS)}'
+            raise HeadlessError(msg)
+        if name == 'ros' and rng is None:
+            msg = 'the ros timing model needs a generator'
+            raise HeadlessError(msg)
+        self.name = name
+        self.rng = rng
+        self.p_late = p_late
+        self.p_old = p_old
+        self.grid_index = 0
+        self.last_boundary = -1
+        self.last_read = 0
+        self._block: list[float] = []
+        self._next = 0
+
+    @property
+    def stale_channels(self) -> bool:
+        """True when the gating applies the strategies' previous values (ros), False for fresh ones."""
+        return self.name == 'ros'
+
+    def _draw(self) -> float:
+        """The next uniform draw of the model's generator (drawn in blocks: the same sequence, faster)."""
+        if self._next >= len(self._block):
+            self._block = self.rng.random(DRAW_BLOCK).tolist()
+            self._next = 0
+        self._next += 1
+        return self._block[self._next - 1]
+
+    def _age(self) -> int:
+        return 2 if self._draw() < self.p_old else 1
+
+    def first(self) -> TickSlot:
+        self.last_boundary, self.last_read = 0, 0
+        return TickSlot(0, 0, 'first')
+
+    def grid(self) -> TickSlot:
+        self.grid_index += 1
+        boundary = STEPS_PER_TICK * self.grid_index
+        read = boundary
+        if self.name == 'ros':
+            boundary += 1 if self._draw() < self.p_late else 0
+            read = boundary + 1 - self._age()
+        boundary = max(boundary, self.last_boundary + 1)
+        read = min(max(read, self.last_read), boundary)
+        self.last_boundary, self.last_read = boundary, read
+        return TickSlot(boundary, read, 'grid')
+
+    def reset(self, teleport_boundary: int) -> TickSlot:
+        if self.name == 'ros':
+            slot = TickSlot(teleport_boundary + self._age(), teleport_boundary + 1, 'reset')
+        else:
+            slot = TickSlot(teleport_boundary, teleport_boundary, 'reset')
+        self.last_boundary, self.last_read = slot.boundary, slot.read_step
+        return slot
+
+
+class TickTrace(NamedTuple):
+    """One tick as the headless runner did it (for tests and debugging)."""
+
+    slot: TickSlot
+    now: float
+    x: float
+    y: float
+    state: str
+    bumpers: tuple[bool, bool]
+    outcome: TickOutcome
+    channels: tuple[tuple[float, float], tuple[float, float]] | None  # values computed at this tick (None: no strategy tick)
+    speeds: tuple[float, float]  # applied from the next step
+
+
+@dataclass
+class RunResult:
+    """What a headless run produced."""
+
+    info: RunInfo
+    timing: str
+    trials: list[TrialRecord]
+    q_values: dict[str, tuple[float, float]] | None
+    sim_time: float  # s simulated
+    wall_time: float  # s of wall time
+    ticks: int
+    scans: int
+    interrupted: bool = False
+
+    @property
+    def complete(self) -> bool:
+        return len(self.trials) >= self.info.nb_trials and not self.interrupted
+
+    @property
+    def speed(self) -> float:
+        """Simulated seconds per wall second."""
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float('inf')
+
+
+@dataclass
+class HeadlessRun:
+    """One run of ``info`` under a timing model; :meth:`run` runs it to the end (or until stopped).
+
+    ``trace``: called with a :class:`TickTrace` after every tick. ``bag``: a
+    :class:`~navigation_strategies.synthetic_bag.RunBagWriter` (opened) that
+    receives the live topics. ``on_trial``: called with each finished
+    :class:`TrialRecord`. ``should_stop``: polled every ``STOP_CHECK_TICKS``
+    ticks; True ends the run early (``interrupted``).
+    """
+
+    info: RunInfo
+    timing: str = 'ros'
+    trace: Callable[[TickTrace], None] | None = None
+    bag: object | None = None
+    on_trial: Callable[[TrialRecord], None] | None = None
+    should_stop: Callable[[], bool] | None = None
+    world: object | None = None
+    p_late: float = P_LATE
+    p_old: float = P_OLD
+    _sim: object | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
+
+        simulator = import_simulator()
+        Simulator, SimulatorError = simulator.Simulator, simulator.SimulatorError  # noqa: N806
+
+        if self.timing not in TIMING_MODELS:
+            msg = f'unknown timing model {self.timing!r}; valid: {", ".join(TIMING_MODELS)}'
+            raise HeadlessError(msg)
+        validate_run(self.info)
+        if self.world is None:
+            try:
+                self.world = load_world(self.info.world or DEFAULT_WORLD)
+            except WorldError as err:
+                raise HeadlessError(str(err)) from err
+        seed = int(self.info.seed)
+        self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed))
+        self.model = TimingModel(self.timing, np.random.default_rng([seed, 1]) if self.timing == 'ros' else None,
+                                 self.p_late, self.p_old)
+        try:
+            self.sim = self._sim or Simulator(self.world, laser_threads=1)
+        except SimulatorError as err:
+            raise HeadlessError(str(err)) from err
+        self.wall_follower = WallFollower(self.info.wall_follower)
+        self.guidance = RadarGuidance()
+        self.gating_latch = SensorLatch()
+        self.strategy_latch = SensorLatch()
+        self.q_record = results.QTable()
+        self.speeds = (0.0, 0.0)
+        self.channels: tuple[tuple[float, float], tuple[float, float]] | None = None
+        self.ticks = 0
+        self.scans = 0
+        self._sensed_step = -1
+        self._sensed_pose = (math.nan, math.nan)
+        self._sensed_theta = 0.0
+
+    def close(self) -> None:
+        self.sim.close()
+
+    # -- the simulator side ----------------------------------------------------------
+
+    def _advance(self, to_step: int) -> None:
+        """Steps the simulator with the current speeds up to step ``to_step``, latching the bumpers."""
+        sim = self.sim
+        left, right = self.speeds
+        step = sim.step
+        bag = self.bag
+        latches = (self.gating_latch, self.strategy_latch)
+        while sim.steps < to_step:
+            result = step(left, right)
+            if result[1] or result[2]:
+                for latch in latches:
+                    latch.on_bumpers(result[1], result[2])
+            if bag is not None:
+                t = sim.steps * STEP_DT
+                bag.odom(t, *sim.pose)
+                bag.bumpers(t, result[1], result[2])
+
+    def _sense(self, step: int) -> None:
+        """The sensor messages published after ``step`` (the simulator is there), into both latches."""
+        if step == self._sensed_step:
+            return
+        sim = self.sim
+        laser = sim.laser().astype(np.float32)  # LaserScan.ranges is float32[]
+        radar = sim.radar()
+        self.scans += 1
+        stamp = step * STEP_DT
+        for latch in (self.gating_latch, self.strategy_latch):
+            latch.on_laser(laser, stamp)
+            latch.on_radar(radar)
+        x, y, theta = sim.pose
+        self._sensed_step, self._sensed_pose, self._sensed_theta = step, (x, y), theta
+        if self.bag is not None:
+            self.bag.laser(stamp, laser)
+            self.bag.radars(stamp, radar)
+
+    def _teleport(self, pose) -> None:
+        if not self.sim.teleport(pose.x, pose.y, pose.theta):
+            msg = f'the simulator refused the start pose ({pose.x:g}, {pose.y:g})'
+            raise HeadlessError(msg)
+        self._sensed_step = -1
+        if self.bag is not None:
+            self.bag.odom(self.sim.steps * STEP_DT, *self.sim.pose)
+
+    # -- the nodes' side -------------------------------------------------------------------
+
+    def _strategies_tick(self, now: float) -> list:
+        """The strategy nodes' tick: both read their latch; returns [wall follower speeds, guidance speeds or None].
+
+        The wall follower has a memory, so it computes at every tick; the
+        guidance is a pure function of the perception, so without a bag its
+        values are computed only if the gating applies them (``_channel``).
+        """
+        perception = self.strategy_latch.read()
+        values = [self.wall_follower.command(perception), None, perception]
+        if self.bag is not None:
+            values[GUIDANCE] = self.guidance.command(perception)
+            for index in (WALL_FOLLOWER, GUIDANCE):
+                self.bag.channel(now, index, True, *values[index])
+        return values
+
+    def _channel(self, values: list, action: int) -> tuple[float, float]:
+        """The speeds of channel ``action`` as the gating receives them (Channel's fields are float32)."""
+        speeds = values[action]
+        if speeds is None:
+            speeds = values[action] = self.guidance.command(values[2])
+        return _float32(speeds[0]), _float32(speeds[1])
+
+    def _tick(self, slot: TickSlot) -> TickOutcome:
+        boundary, read_step, kind = slot
+        self._advance(read_step)
+        self._sense(read_step)
+        x, y = self._sensed_pose
+        self._advance(boundary)
+        now = boundary * STEP_DT
+        stale = self.model.stale_channels
+        if kind == 'reset':
+            self.gating_latch.read()  # bumpers from before the reset belong to the old trial (gating_node)
+        fresh = None
+        if kind != 'reset' or not stale:
+            fresh = self._strategies_tick(now)
+            if self.channels is None or not stale:
+                self.channels = fresh
+        applied = self.channels
+        perception = self.gating_latch.read()
+        outcome = self.runner.tick(now, x, y, perception)
+        self.ticks += 1
+        bag = self.bag
+        if outcome.updates:
+            for update in outcome.updates:
+                self.q_record.record_update(update.state, update.action, update.next_state, update.value)
+                if bag is not None:
+                    bag.q_update(now, update.state, update.action, update.value, next_state=update.next_state,
+                                 reward=update.reward, delta=update.delta)
+        if outcome.choice is not None:
+            self.q_record.record_choice(outcome.choice.state)
+            if bag is not None:
+                bag.choice(now, outcome.choice.strategy, outcome.choice.state)
+        if outcome.trial_end is not None:
+            if bag is not None:
+                bag.trial(now, outcome.trial_end)
+            if self.on_trial is not None:
+                self.on_trial(outcome.trial_end)
+            self.speeds = (0.0, 0.0)
+        elif outcome.done:
+            self.speeds = (0.0, 0.0)
+        else:
+            self.speeds = self._channel(applied, outcome.action)
+        if stale and fresh is not None:
+            self.channels = fresh  # what the gating will apply at its next tick
+        if bag is not None:
+            bag.speeds(now, *self.speeds)
+        if self.trace is not None:
+            computed = None
+            if fresh is not None:
+                computed = (self._channel(fresh, WALL_FOLLOWER), self._channel(fresh, GUIDANCE))
+            self.trace(TickTrace(slot, now, x, y, outcome.state, (perception.left_bumper, perception.right_bumper),
+                                 outcome, computed, self.speeds))
+        return outcome
+
+    def run(self) -> RunResult:
+        """Runs the trials; Ctrl-C (KeyboardInterrupt) or ``should_stop`` end it early, trials so far kept."""
+        wall_start = time.perf_counter()
+        interrupted = False
+        if self.bag is not None:
+            self.bag.run_info(0.0, self.info)
+        try:
+            self._teleport(self.runner.begin(0.0))
+            slot = self.model.first()
+            while True:
+                outcome = self._tick(slot)
+                if outcome.done:
+                    break
+                if outcome.reset_pose is not None:
+                    self._teleport(outcome.reset_pose)
+                    slot = self.model.reset(self.sim.steps)
+                else:
+                    slot = self.model.grid()
+                if self.should_stop is not None and self.ticks % STOP_CHECK_TICKS == 0 and self.should_stop():
+                    interrupted = True
+                    break
+        except KeyboardInterrupt:
+            interrupted = True
+        q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
+        return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
+                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted)
+
+
+# --------------------------------------------------------------------------- run specs
+
+
+#: The settings of a run that the CLI and the sweeps vary, with their defaults.
+SPEC_DEFAULTS = {
+    'gating': 'qlearning',
+    'alpha': 0.4,
+    'beta': 8.0,
+    'gamma': 0.9,
+    'timing': 'ros',
+    'bump_reward': 'tick',
+    'wall_follower': 'original',
+    'start_heading': 'uniform',
+    'terminal': 'tutorial',
+    'reward': 'tutorial',
+    'goal_radius': 30.0,
+    'max_trial_duration': 600.0,
+    'trials': 50,
+    'world': '',
+    'seed': 0,
+}
+#: Settings whose non-default values name a run (run ids, sweep combinations).
+VARIANT_KEYS = ('timing', 'bump_reward', 'wall_follower', 'start_heading', 'terminal', 'reward', 'goal_radius')
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that determines a headless run (results depend on nothing else)."""
+
+    gating: str = 'qlearning'
+    alpha: float = 0.4
+    beta: float = 8.0
+    gamma: float = 0.9
+    timing: str = 'ros'
+    bump_reward: str = 'tick'
+    wall_follower: str = 'original'
+    start_heading: str = 'uniform'
+    terminal: str = 'tutorial'
+    reward: str = 'tutorial'
+    goal_radius: float = 30.0
+    max_trial_duration: float = 600.0
+    trials: int = 50
+    world: str = ''
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ('alpha', 'beta', 'gamma', 'goal_radius', 'max_trial_duration'):
+            value = getattr(self, name)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                object.__setattr__(self, name, float(value))
+
+    def variant_tag(self) -> str:
+        """The non-default variant settings, e.g. ``lockstep-fixed-r50`` ('' for the tutorial's)."""
+        parts = []
+        for key in VARIANT_KEYS:
+            value = getattr(self, key)
+            if value != SPEC_DEFAULTS[key]:
+                parts.append(f'r{value:g}' if key == 'goal_radius' else str(value))
+        return '-'.join(parts)
+
+    @property
+    def run_id(self) -> str:
+        """``<gating>[-<variants>]-s<seed>``, e.g. ``qlearning-s3``, ``qlearning-lockstep-fixed-s3``.
+
+        The file names add the alpha/beta/gamma tag (DESIGN.md section 6).
+        """
+        tag = self.variant_tag()
+        return f'{self.gating}-{tag}-s{self.seed}' if tag else f'{self.gating}-s{self.seed}'
+
+    def run_info(self) -> RunInfo:
+        return RunInfo(
+            run_id=self.run_id,
+            gating_type=self.gating,
+            alpha=self.alpha,
+            beta=self.beta,
+            gamma=self.gamma,
+            nb_trials=int(self.trials),
+            seed=int(self.seed),
+            bump_reward=self.bump_reward,
+            wall_follower=self.wall_follower,
+            start_heading=self.start_heading,
+            terminal=self.terminal,
+            reward=self.reward,
+            goal_radius=self.goal_radius,
+            max_trial_duration=self.max_trial_duration,
+            world=self.world,
+        )
+
+    def validate(self) -> None:
+        """Raises RunConfigError / HeadlessError for a bad setting (not the world: see :func:`check_world`)."""
+        if self.timing not in TIMING_MODELS:
+            msg = f'unknown timing model {self.timing!r}; valid: {", ".join(TIMING_MODELS)}'
+            raise RunConfigError(msg)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            msg = f'seed must be an integer >= 0, got {self.seed!r}'
+            raise RunConfigError(msg)
+        validate_run(self.run_info())
+
+    def with_(self, **changes) -> RunSpec:
+        return replace(self, **changes)
+
+
+def check_world(world: str) -> None:
+    """Loads the world (and places the robot at its start) once; HeadlessError with the loader's message."""
+    from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
+
+    try:
+        loaded = load_world(world or DEFAULT_WORLD)
+    except WorldError as err:
+        raise HeadlessError(str(err)) from err
+    simulator = import_simulator()
+    try:
+        simulator.Simulator(loaded).close()
+    except simulator.SimulatorError as err:
+        raise HeadlessError(str(err)) from err
+
+
+def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None) -> RunResult:
+    """Runs one spec; with ``out_dir`` writes its section 6 CSVs (also when interrupted); ``bag_path``: a bag too."""
+    info = spec.run_info()
+    bag = None
+    if bag_path is not None:
+        from navigation_strategies.synthetic_bag import RunBagWriter  # noqa: PLC0415
+
+        bag = RunBagWriter(bag_path)
+        bag.__enter__()
+    run = HeadlessRun(info, spec.timing, bag=bag, on_trial=on_trial, should_stop=should_stop)
+    try:
+        result = run.run()
+    finally:
+        run.close()
+        if bag is not None:
+            bag.writer.close()  # a properly closed (indexed) bag, also after an interrupt
+    if out_dir is not None:
+        write_outputs(out_dir, result)
+    return result
+
+
+TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls')
+
+
+def trial_details_path(out_dir, info: RunInfo):
+    from pathlib import Path  # noqa: PLC0415
+
+    return Path(out_dir) / f'{info.run_id}_TrialDetails_{info.gating_type}_{info.params_tag}.csv'
+
+
+def write_outputs(out_dir, result: RunResult) -> list:
+    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
+    import csv  # noqa: PLC0415
+
+    paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
+    details = trial_details_path(out_dir, result.info)
+    with details.open('w', newline='') as f:
+        writer = csv.writer(f)
+        writer.writerow(TRIAL_DETAILS_HEADER)
+        for t in result.trials:
+            writer.writerow([t.trial, results.truncate(t.duration), t.bumps, int(t.timed_out), t.stalls])
+    return [*paths, details]
+
+
+__all__ = [
+    'GUIDANCE',
+    'P_LATE',
+    'P_OLD',
+    'SPEC_DEFAULTS',
+    'STEPS_PER_TICK',
+    'TIMING_MODELS',
+    'WALL_FOLLOWER',
+    'Choice',
+    'HeadlessError',
+    'HeadlessRun',
+    'QUpdateRecord',
+    'RunResult',
+    'RunSpec',
+    'TickSlot',
+    'TickTrace',
+    'TimingModel',
+    'check_world',
+    'run_spec',
+    'write_outputs',
+]

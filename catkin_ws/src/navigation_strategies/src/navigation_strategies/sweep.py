@@ -1,0 +1,525 @@
+"""Many headless runs: a process pool, a text progress bar, and parameter sweeps that resume.
+
+Pure core (numpy, multiprocessing; matplotlib only inside :func:`write_sweep_boxplots`).
+
+* :func:`run_many` runs :class:`~navigation_strategies.headless.RunSpec` s in
+  the calling process (``jobs=1``) or in ``jobs`` worker processes (fork;
+  each worker builds its own Simulator per run). Results do not depend on
+  ``jobs``: a run depends on its spec only.
+* Ctrl-C: workers ignore SIGINT; the parent tells them to stop, each running
+  run ends within ``STOP_CHECK_TICKS`` ticks with the trials it completed
+  (its CSVs are still written when an output directory is given), runs not
+  yet started are skipped, and :class:`Interrupted` is raised after every
+  worker has returned.
+* A sweep (:class:`SweepPlan`, :func:`run_sweep`) stores each finished run as
+  ``<out>/runs/<key>.json`` the moment it finishes (written by the worker,
+  atomically), and skips runs whose record exists: an interrupted sweep
+  resumes where it stopped. Then it writes, from the records of the plan:
+  ``sweep.csv`` (tidy: one row per run and trial), ``summary.csv`` /
+  ``summary.md`` (per combination: average duration and bumps, mean and
+  spread over seeds; first-10 / last-10 medians pooled over seeds; timeouts,
+  stalls) and ``boxplots.png``.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import signal
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from navigation_strategies import results
+from navigation_strategies.headless import RunResult, RunSpec, run_spec
+from navigation_strategies.results import TrialRecord
+
+RECORD_VERSION = 1
+SPEC_FIELDS = tuple(f.name for f in fields(RunSpec))
+#: The fields that make a combination (every spec field but the seed).
+COMBINATION_FIELDS = tuple(name for name in SPEC_FIELDS if name != 'seed')
+TIDY_HEADER = ('run_key', 'run_id', *SPEC_FIELDS, 'trial', 'duration', 'bumps', 'timed_out', 'stalls')
+
+
+class SweepError(ValueError):
+    """A sweep that cannot run (e.g. a grid with no runs)."""
+
+
+class Interrupted(Exception):  # noqa: N818 - it is what happened
+    """Ctrl-C: the finished runs (and partial ones) are in ``results``."""
+
+    def __init__(self, results_so_far: list[RunResult]):
+        super().__init__('interrupted')
+        self.results = results_so_far
+
+
+# --------------------------------------------------------------------------- progress bar
+
+
+class Progress:
+    """A simple text progress bar on stderr: trials done over trials planned, runs, simulated time, speed."""
+
+    WIDTH = 24
+
+    def __init__(self, total_trials: int, total_runs: int, *, enabled: bool = True, stream=None, label: str = ''):
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.tty = enabled and hasattr(self.stream, 'isatty') and self.stream.isatty()
+        self.total_trials = max(1, total_trials)
+        self.total_runs = total_runs
+        self.label = label
+        self.trials = 0
+        self.runs = 0
+        self.sim_time = 0.0
+        self.start = time.monotonic()
+        self._last_draw = 0.0
+
+    def _line(self) -> str:
+        fraction = min(1.0, self.trials / self.total_trials)
+        filled = round(fraction * self.WIDTH)
+        elapsed = time.monotonic() - self.start
+        speed = self.sim_time / elapsed if elapsed > 0 else 0.0
+        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float('nan')
+        eta_text = f'{int(eta // 60)}:{int(eta % 60):02d}' if math.isfinite(eta) else '?'
+        return (f'{self.label}[{"#" * filled}{"." * (self.WIDTH - filled)}] {self.trials}/{self.total_trials} trials, '
+                f'{self.runs}/{self.total_runs} runs, {self.sim_time:.0f} s simulated ({speed:.0f} s/s), ETA {eta_text}')
+
+    def draw(self, force: bool = False) -> None:
+        if not self.tty:
+            return
+        now = time.monotonic()
+        if force or now - self._last_draw >= 0.2:
+            self._last_draw = now
+            self.stream.write('\r' + self._line() + '\x1b[K')
+            self.stream.flush()
+
+    def trial(self, sim_time_delta: float = 0.0) -> None:
+        self.trials += 1
+        self.sim_time += sim_time_delta
+        self.draw()
+
+    def run_done(self, text: str = '') -> None:
+        self.runs += 1
+        if self.tty:
+            self.draw(force=True)
+        elif self.enabled:
+            self.stream.write(f'{self.label}{self.runs}/{self.total_runs} runs done{": " + text if text else ""}\n')
+            self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            self.draw(force=True)
+            self.stream.write('\n')
+            self.stream.flush()
+
+
+# --------------------------------------------------------------------------- the pool
+
+
+class Task:
+    """One run to do: its spec, where to write its CSVs / bag / sweep record."""
+
+    def __init__(self, index: int, spec: RunSpec, out_dir=None, bag_path=None, record_path=None):
+        self.index = index
+        self.spec = spec
+        self.out_dir = out_dir
+        self.bag_path = bag_path
+        self.record_path = record_path
+
+
+_STOP = None
+_PROGRESS = None
+
+
+def _worker_init(stop_event, progress_queue) -> None:
+    global _STOP, _PROGRESS  # noqa: PLW0603 - the worker's own state
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides, through _STOP
+    _STOP, _PROGRESS = stop_event, progress_queue
+
+
+def _execute(task: Task, should_stop=None, on_trial=None) -> RunResult:
+    result = run_spec(task.spec, out_dir=task.out_dir, bag_path=task.bag_path, on_trial=on_trial,
+                      should_stop=should_stop)
+    if task.record_path is not None and result.complete:
+        save_record(task.record_path, result)
+    return result
+
+
+def _worker_run(task: Task):
+    if _STOP.is_set():
+        return task.index, None
+    def on_trial(trial: TrialRecord) -> None:
+        _PROGRESS.put((task.index, trial.duration))
+
+    return task.index, _execute(task, _STOP.is_set, on_trial)
+
+
+def run_many(tasks: Sequence[Task], jobs: int = 1, progress: Progress | None = None,
+             on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
+    """Runs the tasks (in ``jobs`` processes); results in task order. Ctrl-C: :class:`Interrupted`."""
+    jobs = max(1, min(int(jobs), len(tasks))) if tasks else 1
+    done: dict[int, RunResult] = {}
+
+    def finish(index: int, result: RunResult | None) -> None:
+        if result is None:
+            return
+        done[index] = result
+        if progress is not None:
+            progress.run_done(_run_line(result))
+        if on_result is not None:
+            on_result(result)
+
+    if jobs == 1:
+        for task in tasks:
+            result = _execute(task, on_trial=(lambda t: progress.trial(t.duration)) if progress else None)
+            finish(task.index, result)
+            if result.interrupted:
+                raise Interrupted([done[i] for i in sorted(done)])
+        return [done[t.index] for t in tasks]
+
+    context = multiprocessing.get_context('fork')
+    stop = context.Event()
+    queue = context.SimpleQueue()
+    interrupted = False
+    pool = context.Pool(jobs, initializer=_worker_init, initargs=(stop, queue))
+    try:
+        pending = pool.imap_unordered(_worker_run, tasks)
+        remaining = len(tasks)
+        while remaining:
+            try:
+                while not queue.empty():
+                    _, duration = queue.get()
+                    if progress is not None:
+                        progress.trial(duration)
+                try:
+                    index, result = pending.next(timeout=0.1)
+                except multiprocessing.TimeoutError:
+                    continue
+                remaining -= 1
+                finish(index, result)
+            except KeyboardInterrupt:
+                interrupted = True
+                stop.set()
+        pool.close()
+    finally:
+        if interrupted:
+            pool.close()
+        pool.join()
+    results_so_far = [done[i] for i in sorted(done)]
+    if interrupted or any(r.interrupted for r in results_so_far):
+        raise Interrupted(results_so_far)
+    return [done[t.index] for t in tasks]
+
+
+def _run_line(result: RunResult) -> str:
+    timeouts = sum(t.timed_out for t in result.trials)
+    return (f'{result.info.run_id} ({result.info.params_tag}): {len(result.trials)} trials, {timeouts} timed out, '
+            f'{result.sim_time:.0f} s simulated in {result.wall_time:.1f} s' + (' (interrupted)' if result.interrupted else ''))
+
+
+# --------------------------------------------------------------------------- records
+
+
+def spec_dict(spec: RunSpec) -> dict:
+    return asdict(spec)
+
+
+def spec_from_dict(data: dict) -> RunSpec:
+    return RunSpec(**{k: data[k] for k in SPEC_FIELDS if k in data})
+
+
+def run_key(spec: RunSpec) -> str:
+    """A file-name-safe key unique to the spec: ``<run_id>-<params>-n<trials>-<hash>``."""
+    digest = hashlib.sha1(json.dumps(spec_dict(spec), sort_keys=True).encode()).hexdigest()[:10]
+    return f'{spec.run_id}-{results.params_tag(spec.alpha, spec.beta, spec.gamma)}-n{spec.trials}-{digest}'
+
+
+def save_record(path, result: RunResult) -> None:
+    spec = result_spec(result)
+    record = {
+        'version': RECORD_VERSION,
+        'spec': spec_dict(spec),
+        'run_id': result.info.run_id,
+        'trials': [[t.trial, t.duration, t.bumps, bool(t.timed_out), t.stalls] for t in result.trials],
+        'q_values': result.q_values,
+        'sim_time': result.sim_time,
+        'wall_time': result.wall_time,
+        'ticks': result.ticks,
+        'scans': result.scans,
+    }
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
+    tmp.write_text(json.dumps(record))
+    os.replace(tmp, path)
+
+
+def load_record(path) -> RunResult | None:
+    """The run stored at ``path``, or None if it is missing, unreadable or incomplete."""
+    try:
+        record = json.loads(Path(path).read_text())
+        spec = spec_from_dict(record['spec'])
+        trials = [TrialRecord(int(n), float(d), int(b), bool(to), int(st)) for n, d, b, to, st in record['trials']]
+        q_values = record.get('q_values')
+        if q_values is not None:
+            q_values = {state: (float(v[0]), float(v[1])) for state, v in q_values.items()}
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if record.get('version') != RECORD_VERSION or len(trials) != spec.trials:
+        return None
+    return RunResult(spec.run_info(), spec.timing, trials, q_values, float(record['sim_time']),
+                     float(record['wall_time']), int(record.get('ticks', 0)), int(record.get('scans', 0)))
+
+
+def result_spec(result: RunResult) -> RunSpec:
+    info = result.info
+    return RunSpec(gating=info.gating_type, alpha=info.alpha, beta=info.beta, gamma=info.gamma, timing=result.timing,
+                   bump_reward=info.bump_reward, wall_follower=info.wall_follower, start_heading=info.start_heading,
+                   terminal=info.terminal, reward=info.reward, goal_radius=info.goal_radius,
+                   max_trial_duration=info.max_trial_duration, trials=info.nb_trials, world=info.world, seed=info.seed)
+
+
+# --------------------------------------------------------------------------- sweeps
+
+
+@dataclass
+class SweepPlan:
+    """The runs of a sweep, in a fixed order (duplicates removed)."""
+
+    specs: list[RunSpec]
+
+    def __post_init__(self) -> None:
+        self.specs = list(dict.fromkeys(self.specs))
+
+    @classmethod
+    def grid(cls, axes: dict[str, Sequence], seeds: Sequence[int]) -> SweepPlan:
+        """The product of the value lists of ``axes`` (RunSpec field -> values) and the seeds."""
+        for name, values in axes.items():
+            if name not in SPEC_FIELDS or name == 'seed':
+                msg = f'cannot sweep over {name!r}'
+                raise SweepError(msg)
+            if len(values) == 0:
+                msg = f'the grid yields no runs: no value for {name.replace("_", "-")}'
+                raise SweepError(msg)
+        if len(seeds) == 0:
+            msg = 'the grid yields no runs: no seed'
+            raise SweepError(msg)
+        names = list(axes)
+        specs = [RunSpec(**dict(zip(names, values)), seed=seed)
+                 for values in itertools.product(*(axes[n] for n in names)) for seed in seeds]
+        return cls(specs)
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+
+def run_sweep(plan: SweepPlan, out_dir, *, jobs: int = 1, progress: bool = True, run_csvs: bool = False,
+              stream=None) -> list[RunResult]:
+    """Runs the plan's missing runs (resuming), then returns every run's result, in plan order."""
+    if not plan.specs:
+        msg = 'the grid yields no runs'
+        raise SweepError(msg)
+    out_dir = Path(out_dir)
+    runs_dir = out_dir / 'runs'
+    keys = [run_key(spec) for spec in plan.specs]
+    found: dict[str, RunResult] = {}
+    tasks = []
+    for index, (spec, key) in enumerate(zip(plan.specs, keys)):
+        record = load_record(runs_dir / f'{key}.json')
+        if record is not None:
+            found[key] = record
+        else:
+            tasks.append(Task(index, spec, out_dir=runs_dir if run_csvs else None,
+                              record_path=runs_dir / f'{key}.json'))
+    bar = Progress(sum(t.spec.trials for t in tasks), len(tasks), enabled=progress and bool(tasks), stream=stream,
+                   label='sweep: ')
+    if progress and found and (stream or sys.stderr):
+        (stream or sys.stderr).write(f'sweep: {len(found)} of {len(plan.specs)} runs already done in {runs_dir}; '
+                                     f'{len(tasks)} to run\n')
+    try:
+        new = run_many(tasks, jobs, bar)
+    finally:
+        bar.close()
+    for task, result in zip(tasks, new):
+        found[keys[task.index]] = result
+    return [found[key] for key in keys]
+
+
+def tidy_rows(plan_results: Sequence[RunResult]) -> list[list]:
+    rows = []
+    for result in plan_results:
+        spec = result_spec(result)
+        values = spec_dict(spec)
+        key = run_key(spec)
+        for t in result.trials:
+            rows.append([key, spec.run_id, *(values[f] for f in SPEC_FIELDS), t.trial, results.truncate(t.duration),
+                         t.bumps, int(t.timed_out), t.stalls])
+    return rows
+
+
+def write_tidy_csv(path, plan_results: Sequence[RunResult]) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open('w', newline='') as f:
+        writer = csv.writer(f)
+        writer.writerow(TIDY_HEADER)
+        writer.writerows(tidy_rows(plan_results))
+    return path
+
+
+# --------------------------------------------------------------------------- per-combination tables
+
+
+def combination_of(spec: RunSpec) -> tuple:
+    return tuple(getattr(spec, f) for f in COMBINATION_FIELDS)
+
+
+def varying_fields(specs: Iterable[RunSpec]) -> list[str]:
+    specs = list(specs)
+    return [f for f in COMBINATION_FIELDS if len({getattr(s, f) for s in specs}) > 1]
+
+
+def combination_label(spec: RunSpec, varying: Sequence[str]) -> str:
+    if not varying:
+        return spec.gating
+    parts = []
+    for name in varying:
+        value = getattr(spec, name)
+        short = {'alpha': 'a', 'beta': 'b', 'gamma': 'g', 'max_trial_duration': 'T', 'goal_radius': 'r'}.get(name)
+        parts.append(f'{short}={value:g}' if short else str(value))
+    return ' '.join(parts)
+
+
+def mean_spread(values: Sequence[float]) -> tuple[float, float, float]:
+    """Mean, sample standard deviation (0 for one value) and the 95 % t half-width of the mean."""
+    values = np.asarray(values, dtype=float)
+    n = len(values)
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(values.mean())
+    if n == 1:
+        return mean, 0.0, math.nan
+    sd = float(values.std(ddof=1))
+    return mean, sd, t_quantile_975(n - 1) * sd / math.sqrt(n)
+
+
+def t_quantile_975(df: int) -> float:
+    """Student's t 97.5 % quantile (a table, then the normal approximation with a correction)."""
+    table = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+             11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093,
+             20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
+    if df in table:
+        return table[df]
+    z = 1.959964
+    return z + (z**3 + z) / (4 * df)
+
+
+@dataclass
+class CombinationSummary:
+    label: str
+    spec: RunSpec  # the first seed's
+    seeds: int
+    avg_duration: tuple[float, float, float]  # per-run averages: mean, sd, CI half-width
+    avg_bumps: tuple[float, float, float]
+    first10_median: float  # pooled over seeds
+    last10_median: float
+    timeouts: int
+    stalls: int
+    trials: list[TrialRecord]  # pooled
+
+
+def summarise(plan_results: Sequence[RunResult]) -> list[CombinationSummary]:
+    groups: dict[tuple, list[RunResult]] = {}
+    specs = {}
+    for result in plan_results:
+        spec = result_spec(result)
+        key = combination_of(spec)
+        groups.setdefault(key, []).append(result)
+        specs.setdefault(key, spec)
+    varying = varying_fields(specs.values())
+    summaries = []
+    for key, runs in groups.items():
+        spec = specs[key]
+        per_run_duration = [np.mean(results.truncated_durations(t.duration for t in r.trials)) for r in runs]
+        per_run_bumps = [np.mean([t.bumps for t in r.trials]) for r in runs]
+        first = [d for r in runs for d in results.truncated_durations(t.duration for t in r.trials[:10])]
+        last = [d for r in runs for d in results.truncated_durations(t.duration for t in r.trials[-10:])]
+        summaries.append(CombinationSummary(
+            label=combination_label(spec, varying),
+            spec=spec,
+            seeds=len(runs),
+            avg_duration=mean_spread(per_run_duration),
+            avg_bumps=mean_spread(per_run_bumps),
+            first10_median=float(np.median(first)) if first else math.nan,
+            last10_median=float(np.median(last)) if last else math.nan,
+            timeouts=sum(t.timed_out for r in runs for t in r.trials),
+            stalls=sum(t.stalls for r in runs for t in r.trials),
+            trials=[t for r in runs for t in r.trials],
+        ))
+    return summaries
+
+
+SUMMARY_HEADER = ('Combination', 'Seeds', 'Trials per run', 'Ave. trial duration (mean over seeds)', 'SD', '95% CI +/-',
+                  'Ave. number of bumps (mean over seeds)', 'SD', '95% CI +/-', 'Median 1 to 10 (pooled)',
+                  'Median last 10 (pooled)', 'Timeouts', 'Stalls')
+
+
+def _fmt(value: float) -> str:
+    return '' if not math.isfinite(value) else results.truncate(value)
+
+
+def summary_rows(summaries: Sequence[CombinationSummary]) -> list[list[str]]:
+    return [[s.label, str(s.seeds), str(s.spec.trials), *(_fmt(v) for v in s.avg_duration),
+             *(_fmt(v) for v in s.avg_bumps), _fmt(s.first10_median), _fmt(s.last10_median), str(s.timeouts),
+             str(s.stalls)] for s in summaries]
+
+
+def write_summary(out_dir, summaries: Sequence[CombinationSummary]) -> list[Path]:
+    out_dir = Path(out_dir)
+    csv_path = out_dir / 'summary.csv'
+    with csv_path.open('w', newline='') as f:
+        writer = csv.writer(f)
+        writer.writerow(SUMMARY_HEADER)
+        writer.writerows(summary_rows(summaries))
+    md_path = out_dir / 'summary.md'
+    md_path.write_text(markdown_summary(summaries))
+    return [csv_path, md_path]
+
+
+def markdown_summary(summaries: Sequence[CombinationSummary]) -> str:
+    lines = ['| Combination | Seeds | Ave. trial duration (s) | Ave. bumps | Median 1-10 | Median last 10 | Timeouts | Stalls |',
+             '|---|---|---|---|---|---|---|---|']
+    for s in summaries:
+        d, b = s.avg_duration, s.avg_bumps
+        lines.append(f'| {s.label} | {s.seeds} | {_fmt(d[0])} ± {_fmt(d[1])} | {_fmt(b[0])} ± {_fmt(b[1])} | '
+                     f'{_fmt(s.first10_median)} | {_fmt(s.last10_median)} | {s.timeouts} | {s.stalls} |')
+    lines.append('')
+    lines.append('Averages: mean over seeds of each run\'s average, ± the standard deviation across seeds. '
+                 'Medians: of the pooled first / last 10 trials of every seed.')
+    return '\n'.join(lines) + '\n'
+
+
+def write_sweep_boxplots(path, summaries: Sequence[CombinationSummary], title: str = '') -> Path:
+    from navigation_strategies import plots  # noqa: PLC0415
+
+    figure = plots.plot_comparison([(s.label, s.trials) for s in summaries], title)
+    return plots.save_figure(figure, path, dpi=80)
+
+
+def write_sweep_outputs(out_dir, plan_results: Sequence[RunResult], *, plots_too: bool = True) -> list[Path]:
+    out_dir = Path(out_dir)
+    written = [write_tidy_csv(out_dir / 'sweep.csv', plan_results)]
+    summaries = summarise(plan_results)
+    written += write_summary(out_dir, summaries)
+    if plots_too:
+        written.append(write_sweep_boxplots(out_dir / 'boxplots.png', summaries))
+    return written

@@ -1,0 +1,155 @@
+"""The experiment / sweep CLIs as a user runs them: outputs, bad input, Ctrl-C; sweeps: parallel = serial, resume."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from navigation_strategies import results
+from navigation_strategies.headless import RunSpec
+from navigation_strategies.sweep import SweepError, SweepPlan, load_record, run_key, run_sweep, write_sweep_outputs
+
+REPO = Path(__file__).resolve().parents[2]
+PYTHON = str(REPO / '.venv' / 'bin' / 'python') if (REPO / '.venv' / 'bin' / 'python').exists() else sys.executable
+TINY = ['--trials', '2', '--max-trial-duration', '8']
+
+
+def cli(*args, cwd, timeout=120):
+    return subprocess.run([PYTHON, '-m', 'navigation_strategies.experiment_cli', *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_experiment_writes_the_csvs_of_every_seed(tmp_path):
+    done = cli(*TINY, '--seed', '4', '--seeds', '2', '--gating', 'randomPersist', '--out', 'out', cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    names = sorted(p.name for p in (tmp_path / 'out').iterdir())
+    tag = 'randomPersist_a_0.4_b_8.0_g_0.9'
+    for seed in (4, 5):
+        for kind in ('Trials', 'Stats', 'Bumps', 'TrialDetails'):
+            assert f'randomPersist-s{seed}_{kind}_{tag}.csv' in names
+    assert 'randomPersist-s4' in done.stdout and 'timed out' in done.stdout and 'stalls' in done.stdout
+    details = list(csv.reader((tmp_path / 'out' / f'randomPersist-s4_TrialDetails_{tag}.csv').open()))
+    assert details[0] == ['Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls']
+    assert len(details) == 3
+
+
+@pytest.mark.parametrize(('args', 'words'), [
+    (['--gating', 'qlearnin'], 'unknown gating type'),
+    (['--alpha', '0'], 'alpha must be in (0, 1]'),
+    (['--alpha', '1.2'], 'alpha must be in (0, 1]'),
+    (['--gamma', '1'], 'gamma must be in [0, 1)'),
+    (['--trials', '0'], '--trials must be >= 1'),
+    (['--world', 'no_such_world'], 'cannot read world file'),
+    (['--timing', 'fast'], 'unknown timing model'),
+    (['--bump-reward', 'always'], 'unknown bump_reward'),
+    (['--wall-follower', 'better'], 'unknown wall_follower'),
+    (['--alpha', 'abc'], '--alpha: not a number'),
+    (['--frobnicate'], 'unrecognized arguments'),
+    (['sweep', '--alpha', ','], 'the grid yields no runs'),
+    (['sweep', '--seeds', '0'], 'the grid yields no runs'),
+    (['sweep', '--beta', '1,-2'], 'beta must be >= 0'),
+])
+def test_bad_input_is_one_clear_line_and_a_non_zero_exit(tmp_path, args, words):
+    argv = ['sweep', *TINY, *args[1:]] if args[0] == 'sweep' else [*TINY, *args]
+    done = cli(*argv, '--out', 'out', cwd=tmp_path)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert words in lines[0] and 'Traceback' not in done.stderr
+    assert not (tmp_path / 'out').exists()
+
+
+def test_bad_world_file_is_named(tmp_path):
+    (tmp_path / 'bad.yaml').write_text('name: x\nfield: {width: 100}\n')
+    done = cli('--world', 'bad.yaml', *TINY, cwd=tmp_path)
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and 'bad.yaml' in done.stderr
+
+
+def test_ctrl_c_writes_the_completed_trials(tmp_path):
+    proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.experiment_cli', '--trials', '500',
+                             '--max-trial-duration', '5', '--out', 'out'], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    trials = tmp_path / 'out'
+    deadline = time.monotonic() + 60
+    time.sleep(2.5)
+    while time.monotonic() < deadline and not trials.exists():
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert 'interrupted' in err and 'Traceback' not in err
+    written = list(trials.glob('qlearning-s0_Trials_*.csv'))
+    assert len(written) == 1
+    assert 0 <= len(results.read_trials_csv(written[0])) < 500
+
+
+# --------------------------------------------------------------------------- sweeps
+
+
+def tiny_plan():
+    return SweepPlan.grid({'gating': ['qlearning', 'randomPersist'], 'alpha': [0.4, 0.8], 'trials': [2],
+                           'max_trial_duration': [6.0]}, seeds=[0, 1])
+
+
+def test_sweep_parallel_results_equal_serial_ones(tmp_path):
+    plan = tiny_plan()
+    assert len(plan) == 8
+    serial = run_sweep(plan, tmp_path / 'serial', jobs=1, progress=False)
+    parallel = run_sweep(plan, tmp_path / 'parallel', jobs=2, progress=False)
+    assert [r.trials for r in serial] == [r.trials for r in parallel]
+    assert [r.q_values for r in serial] == [r.q_values for r in parallel]
+    write_sweep_outputs(tmp_path / 'serial', serial, plots_too=False)
+    write_sweep_outputs(tmp_path / 'parallel', parallel, plots_too=True)
+    for name in ('sweep.csv', 'summary.csv', 'summary.md'):
+        assert (tmp_path / 'serial' / name).read_bytes() == (tmp_path / 'parallel' / name).read_bytes()
+    rows = list(csv.DictReader((tmp_path / 'serial' / 'sweep.csv').open()))
+    assert len(rows) == 8 * 2 and {r['gating'] for r in rows} == {'qlearning', 'randomPersist'}
+    assert (tmp_path / 'parallel' / 'boxplots.png').stat().st_size > 1000
+
+
+def test_sweep_resumes_and_skips_finished_runs(tmp_path):
+    plan = tiny_plan()
+    first = run_sweep(SweepPlan(plan.specs[:3]), tmp_path, jobs=1, progress=False)
+    stamps = {p.name: p.stat().st_mtime_ns for p in (tmp_path / 'runs').glob('*.json')}
+    assert len(stamps) == 3
+    again = run_sweep(plan, tmp_path, jobs=2, progress=False)
+    assert [r.trials for r in again[:3]] == [r.trials for r in first]
+    assert all((tmp_path / 'runs' / name).stat().st_mtime_ns == stamp for name, stamp in stamps.items())
+    assert len(list((tmp_path / 'runs').glob('*.json'))) == 8
+    assert load_record(tmp_path / 'runs' / f'{run_key(plan.specs[5])}.json').trials == again[5].trials
+
+
+def test_empty_grid_is_refused():
+    with pytest.raises(SweepError, match='no runs'):
+        SweepPlan.grid({'alpha': []}, seeds=[0])
+    with pytest.raises(SweepError, match='no runs'):
+        run_sweep(SweepPlan([]), '/nonexistent', progress=False)
+
+
+def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
+    args = [PYTHON, '-m', 'navigation_strategies.experiment_cli', 'sweep', '--gating', 'randomPersist',
+            '--trials', '2', '--max-trial-duration', '6', '--seeds', '20', '--jobs', '2', '--out', 'sw', '--no-plots']
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    runs = tmp_path / 'sw' / 'runs'
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(list(runs.glob('*.json'))) < 1:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    kept = len(list(runs.glob('*.json')))
+    if proc.returncode == 0:  # it finished before the signal arrived
+        assert kept == 20
+        return
+    assert proc.returncode == 130 and 'resume' in err and 'Traceback' not in err
+    assert 1 <= kept < 20
+    done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert f'{kept} of 20 runs already done' in done.stderr
+    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 40
