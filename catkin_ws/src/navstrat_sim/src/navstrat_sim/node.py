@@ -18,7 +18,7 @@ import math
 import threading
 import time
 
-from navstrat_sim.rosutil import exit_with, init_node_or_exit, param
+from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, sync_publisher
 from navstrat_sim.simulator import (
     LASER_BEAMS,
     LASER_FIRST_BEAM_DEG,
@@ -94,13 +94,13 @@ class SimNode:
         self.last_step = StepResult(True, False, False)
         self.last_speeds = (0.0, 0.0)
 
-        self.pub_laser = rospy.Publisher('~laser_scan', LaserScan, queue_size=10)
-        self.pub_radars = rospy.Publisher('~radars', Int16MultiArray, queue_size=10)
-        self.pub_left_bumper = rospy.Publisher('~left_bumper', Bool, queue_size=10)
-        self.pub_right_bumper = rospy.Publisher('~right_bumper', Bool, queue_size=10)
-        self.pub_odom = rospy.Publisher('~odom', Odometry, queue_size=10)
-        self.pub_tf = rospy.Publisher('/tf', TFMessage, queue_size=10)
-        self.pub_clock = rospy.Publisher('/clock', Clock, queue_size=10) if self.use_sim_time else None
+        self.pub_laser = sync_publisher('~laser_scan', LaserScan)
+        self.pub_radars = sync_publisher('~radars', Int16MultiArray)
+        self.pub_left_bumper = sync_publisher('~left_bumper', Bool)
+        self.pub_right_bumper = sync_publisher('~right_bumper', Bool)
+        self.pub_odom = sync_publisher('~odom', Odometry)
+        self.pub_tf = sync_publisher('/tf', TFMessage)
+        self.pub_clock = sync_publisher('/clock', Clock) if self.use_sim_time else None
         for wheel in self.wheels:
             rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed, callback_args=wheel, queue_size=10)
         rospy.Service('~teleport', Teleport, self._on_teleport)

@@ -49,3 +49,20 @@ def param(name: str, default, kind=None):
         return kind(value)
     except (TypeError, ValueError):
         exit_with(f'{rospy.get_name()}: parameter {rospy.resolve_name(name)} = {value!r} is not a valid {kind.__name__}')
+
+
+def sync_publisher(name: str, data_class, **kwargs):
+    """A rospy Publisher that writes in the caller's thread (no per-connection queue thread).
+
+    The simulator publishes ~7 messages per step, thousands per second at high
+    real-time factors, to local subscribers; rospy's queued connections cost a
+    thread hand-off per message and subscriber, which more than halved the
+    achievable factor here (measured 16x queued vs 27-40x synchronous).
+    """
+    import warnings  # noqa: PLC0415
+
+    import rospy  # noqa: PLC0415
+
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', SyntaxWarning)  # rospy's nudge toward queue_size
+        return rospy.Publisher(name, data_class, queue_size=None, **kwargs)
