@@ -168,20 +168,26 @@ class Simulator:
             msg = f'start pose ({start.x:g}, {start.y:g}) is outside the field or overlaps a wall in {world.source or world.name}'
             raise SimulatorError(msg)
 
-    @staticmethod
-    def _connect(gui: bool) -> int:
-        mode = pybullet.DIRECT
-        if gui:
-            if os.environ.get('DISPLAY'):
-                mode = pybullet.GUI
-            else:
-                print('navstrat_sim: no display, running without the pybullet GUI', file=sys.stderr)
+    def _connect(self, gui: bool) -> int:
+        self.gui = gui and bool(os.environ.get('DISPLAY'))
+        if gui and not self.gui:
+            print('navstrat_sim: no display, running without the pybullet GUI', file=sys.stderr)
         with _quiet_stdout():
-            client = pybullet.connect(mode)
+            client = pybullet.connect(pybullet.GUI if self.gui else pybullet.DIRECT)
         if client < 0:
             msg = 'cannot start a pybullet client'
             raise SimulatorError(msg)
+        if self.gui:  # look down on the field
+            w, h = self.world.width, self.world.height
+            pybullet.resetDebugVisualizerCamera(max(w, h), 0, -89.9, [w / 2, h / 2, 0], physicsClientId=client)
         return client
+
+    def _show(self) -> None:
+        """In the GUI, draws the robot where it is (queries move the shape around)."""
+        if self.gui:
+            x, y, theta = self.pose
+            orientation = pybullet.getQuaternionFromEuler([0, 0, theta])
+            pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], orientation, physicsClientId=self._client)
 
     def _build_walls(self) -> None:
         cid = self._client
@@ -289,6 +295,7 @@ class Simulator:
                 if not self.in_field(pose.x, pose.y):
                     return StepResult(False, False, False)
         self.pose = end
+        self._show()
         return StepResult(True, False, False)
 
     def teleport(self, x: float, y: float, theta: float) -> bool:
@@ -296,6 +303,7 @@ class Simulator:
         if not (math.isfinite(theta) and self.pose_is_free(x, y)):
             return False
         self.pose = Pose(float(x), float(y), wrap_angle(float(theta)))
+        self._show()
         return True
 
     # -- sensors -----------------------------------------------------------------
