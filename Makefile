@@ -44,5 +44,10 @@ test: setup
 bench: setup
 	@$(ROS) && cd $(ROOT) && for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
+# The tutorial's whole analysis, headless, into study/REPORT.md and its PNGs (runs cached in
+# results/study-cache: a second `make study` only rewrites the report; ARGS e.g. --jobs 4).
+study: setup
+	@cd $(ROOT) && $(PY) -m navigation_strategies.study --out study --cache results/study-cache $(ARGS)
+
 clean:
 	rm -rf $(WS)/build $(WS)/devel $(STAMPS)

@@ -12,6 +12,8 @@ import pytest
 from navigation_strategies import results
 from navigation_strategies.gating_node import GatingNode
 from navigation_strategies.headless import (
+    P_LATE,
+    P_OLD,
     STEPS_PER_TICK,
     HeadlessError,
     HeadlessRun,
@@ -172,10 +174,11 @@ def test_ros_model_tick_lengths_and_data_ages():
     ages = Counter(s.age for s in slots[1:])
     assert set(lengths) == {2, 3, 4}
     total = sum(lengths.values())
-    assert abs(lengths[3] / total - 0.5) < 0.02 and abs(lengths[2] / total - 0.25) < 0.02
+    late = P_LATE * (1 - P_LATE)  # late then on time: 2 steps; on time then late: 4
+    assert abs(lengths[2] / total - late) < 0.01 and abs(lengths[4] / total - late) < 0.01
     mean = sum(k * v for k, v in lengths.items()) / total
     assert abs(mean - 3.0) < 0.001  # no drift: a fixed grid with jitter
-    assert set(ages) == {1, 2} and abs(ages[1] / total - 0.5) < 0.02
+    assert set(ages) == {1, 2} and abs(ages[2] / total - P_OLD) < 0.015
     assert all(b.read_step >= a.read_step for a, b in zip(slots, slots[1:]))
 
 

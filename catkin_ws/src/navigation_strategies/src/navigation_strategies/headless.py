@@ -42,11 +42,10 @@ Timing models (``timing``), DESIGN.md section 7
     sensor messages of the latest step may not have reached it yet. So, for
     grid tick n >= 1 (draws in this order, one pair per grid tick):
 
-    * ``late`` ~ Bernoulli(``P_LATE`` = 0.5): the tick is at boundary
+    * ``late`` ~ Bernoulli(``P_LATE`` = 0.15): the tick is at boundary
       ``3n + late``, so consecutive ticks are 2, 3 or 4 steps apart
-      (probabilities 1/4, 1/2, 1/4 with ``P_LATE`` = 0.5; 3 on average, no
-      drift);
-    * ``age`` = 1 + Bernoulli(``P_OLD`` = 0.5): every node reads step
+      (probabilities 0.1275, 0.745, 0.1275; 3 on average, no drift);
+    * ``age`` = 1 + Bernoulli(``P_OLD`` = 0.4): every node reads step
       ``boundary + 1 - age``, i.e. data 1 or 2 steps old relative to the first
       step its command drives (never older than the previous tick's read);
     * the strategies compute from that data, but the gating applies the
@@ -54,7 +53,8 @@ Timing models (``timing``), DESIGN.md section 7
       new message has not reached it yet), i.e. from data of the previous
       read step.
 
-    All three nodes share the tick's draws (the sim publishes every sensor at
+    Both probabilities were calibrated on bags recorded from the ROS graph
+    (see ``P_LATE``). All three nodes share the tick's draws (the sim publishes every sensor at
     once, and the nodes' grids coincide), so one laser scan serves a tick.
 
 Trial ends and resets (both models mirror ``gating_node``): at the tick where
@@ -104,8 +104,12 @@ from navigation_strategies.trials import RunConfigError, TickOutcome, TrialRunne
 TIMING_MODELS = ('ros', 'lockstep')
 STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
 STEP_DT = 1.0 / 30.0
-P_LATE = 0.5  # ros model: a node wakes one step after its grid target
-P_OLD = 0.5  # ros model: the newest sensor messages have not arrived yet (data 2 steps old)
+# ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
+# this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks
+# (1 and 5+ steps: 4 %), and the simulator first drove a command 1 step after the recorder saw it in 60 % of the
+# cases, 2 steps in 40 %.
+P_LATE = 0.15  # a node wakes one step after its grid target: tick lengths 2 / 3 / 4 with p(1-p) / 1-2p(1-p) / p(1-p)
+P_OLD = 0.4  # the nodes' newest data is one step older (data 2 steps old instead of 1)
 DRAW_BLOCK = 1024  # uniform draws of the timing generator fetched at once
 STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker processes)
 

@@ -1,0 +1,187 @@
+"""The ROS graph against the headless ``ros`` timing model: the same trials and seeds, their statistics side by side.
+
+A script, not a test (the graph runs at real_time_factor 20: N trials of ~60 s
+take ~3 N s of wall time per run). For each gating and seed it runs
+
+    roslaunch -p PORT navigation_strategies <gating>.launch nb_trials:=N seed:=S real_time_factor:=20
+              record:=false|true output_dir:=DIR max_trial_duration:=T
+
+on a free port (ROS_MASTER_URI set to it), then the headless runner on the
+same settings, and prints the median trial duration, mean duration and
+timeouts of both (pooled over the seeds). With ``--record`` the graph's bag
+is recorded and the graph's timing is measured from it (record times are
+sim time, one simulation step = 1/30 s): the spacing of the gating's ticks
+(its speed commands) in steps, and the delay from a speed command to the
+first step the simulator drives with it (the odometry's twist).
+
+Usage: ``bench/bench_graph_vs_headless.py [--trials 5] [--seeds 0,1] [--gatings qlearning,randomPersist]
+[--max-trial-duration 300] [--rtf 20] [--record] [--markdown FILE]``
+(run from a shell where ``source catkin_ws/devel/setup.bash`` was done; ``make bench`` does it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from navigation_strategies import results
+from navigation_strategies.headless import RunSpec, run_spec
+
+STEP = 1 / 30
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def run_graph(gating: str, seed: int, trials: int, max_duration: float, rtf: float, out: Path, record: bool):
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f'http://127.0.0.1:{port}', ROS_HOSTNAME='127.0.0.1',
+               ROS_HOME=str(out / 'ros_home'))
+    out.mkdir(parents=True, exist_ok=True)
+    log = (out / 'roslaunch.log').open('wb')
+    cmd = ['roslaunch', '-p', str(port), 'navigation_strategies', f'{gating}.launch', f'nb_trials:={trials}',
+           f'seed:={seed}', f'real_time_factor:={rtf:g}', f'record:={"true" if record else "false"}',
+           f'output_dir:={out}', f'max_trial_duration:={max_duration:g}']
+    start = time.monotonic()
+    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    timeout = trials * max_duration / rtf * 1.5 + 120
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    finally:
+        log.close()
+    wall = time.monotonic() - start
+    files = sorted(out.glob(f'*_Trials_{gating}_*.csv'))
+    if not files:
+        print(f'graph run {gating} seed {seed}: no Trials CSV (see {out / "roslaunch.log"})', file=sys.stderr)
+        return [], wall, None
+    trials_read = results.read_trials_csv(files[-1])
+    bags = sorted(out.glob('*.bag'))
+    return trials_read, wall, (bags[-1] if bags else None)
+
+
+def graph_timing(bag: Path) -> dict:
+    """Tick spacing (steps) of the gating's speed commands and the command-to-application delay (steps)."""
+    from rosbags.rosbag1 import Reader  # noqa: PLC0415
+    from rosbags.typesys import Stores, get_typestore  # noqa: PLC0415
+
+    store = get_typestore(Stores.ROS1_NOETIC)
+    speeds, odom = [], []
+    with Reader(bag) as reader:
+        wanted = [c for c in reader.connections if c.topic in ('/simu_fastsim/speed_left', '/simu_fastsim/odom')]
+        for connection, time_ns, raw in reader.messages(connections=wanted):
+            message = store.deserialize_ros1(raw, connection.msgtype)
+            if connection.topic.endswith('speed_left'):
+                speeds.append((time_ns * 1e-9, float(message.data)))
+            else:
+                stamp = message.header.stamp
+                twist = message.twist.twist
+                odom.append((stamp.sec + stamp.nanosec * 1e-9, twist.linear.x, twist.angular.z))
+    odom.sort()
+    ticks = [round(t / STEP) for t, _ in speeds]
+    spacing = Counter(b - a for a, b in zip(ticks, ticks[1:]) if 0 < b - a < 10)
+    # Delay: for each speed change, the first odometry step after it whose left-wheel speed equals the new value.
+    odom_steps = np.array([round(t / STEP) for t, _, _ in odom])
+    left_speed = np.array([(v - w * 10) * STEP for _, v, w in odom])  # d_left per step from the twist
+    delays = Counter()
+    for (t, value), (_, previous) in zip(speeds[1:], speeds):
+        if abs(value - previous) < 1e-3:
+            continue
+        step = round(t / STEP)
+        index = np.searchsorted(odom_steps, step - 2)
+        for i in range(index, min(index + 12, len(odom_steps))):
+            if abs(left_speed[i] - value) < 1e-3:
+                delays[int(odom_steps[i] - step)] += 1
+                break
+    return {'spacing': dict(sorted(spacing.items())), 'delay': dict(sorted(delays.items()))}
+
+
+def summary(trials, max_duration: float) -> dict:
+    d = np.array([t.duration for t in trials])
+    return {'n': len(d), 'median': float(np.median(d)) if len(d) else float('nan'),
+            'mean': float(d.mean()) if len(d) else float('nan'),
+            'timeouts': int((d >= max_duration - 0.05).sum()), 'bumps': float(np.mean([t.bumps for t in trials])) if trials else float('nan')}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--trials', type=int, default=5)
+    parser.add_argument('--seeds', default='0,1')
+    parser.add_argument('--gatings', default='qlearning,randomPersist')
+    parser.add_argument('--max-trial-duration', type=float, default=300.0)
+    parser.add_argument('--rtf', type=float, default=20.0)
+    parser.add_argument('--record', action='store_true', help='record the graph runs and measure their timing')
+    parser.add_argument('--markdown', default=None, help='also write the table as Markdown to this file')
+    args = parser.parse_args()
+    seeds = [int(s) for s in args.seeds.split(',')]
+    rows = []
+    timing_lines = []
+    with tempfile.TemporaryDirectory(prefix='graph_vs_headless_') as tmp:
+        for gating in args.gatings.split(','):
+            graph_trials, head_trials, walls = [], [], 0.0
+            spacing, delay = Counter(), Counter()
+            for seed in seeds:
+                out = Path(tmp) / f'{gating}-{seed}'
+                trials, wall, bag = run_graph(gating, seed, args.trials, args.max_trial_duration, args.rtf, out,
+                                              args.record)
+                graph_trials += trials
+                walls += wall
+                if bag is not None:
+                    measured = graph_timing(bag)
+                    spacing.update(measured['spacing'])
+                    delay.update(measured['delay'])
+                result = run_spec(RunSpec(gating=gating, trials=args.trials, seed=seed,
+                                          max_trial_duration=args.max_trial_duration))
+                head_trials += result.trials
+                print(f'{gating} seed {seed}: graph {len(trials)} trials in {wall:.0f} s wall; '
+                      f'headless {len(result.trials)} trials in {result.wall_time:.1f} s', flush=True)
+            g, h = summary(graph_trials, args.max_trial_duration), summary(head_trials, args.max_trial_duration)
+            rows.append((gating, g, h))
+            if spacing:
+                total = sum(spacing.values())
+                timing_lines.append(
+                    f'{gating}: graph tick spacing (steps): '
+                    + ', '.join(f'{k}: {100 * v / total:.0f} %' for k, v in sorted(spacing.items()))
+                    + f' (mean {sum(k * v for k, v in spacing.items()) / total:.2f}); '
+                    + 'command -> first driven step (steps): '
+                    + ', '.join(f'{k}: {v}' for k, v in sorted(delay.items())))
+    header = (f'| gating | runs | trials | graph (rtf {args.rtf:g}) median / mean duration (s) | headless ros median / mean (s) | '
+              'graph / headless timeouts | graph / headless bumps per trial |')
+    lines = [header, '|---|---|---|---|---|---|---|']
+    for gating, g, h in rows:
+        lines.append(f'| {gating} | {len(seeds)} | {g["n"]} / {h["n"]} | {g["median"]:.1f} / {g["mean"]:.1f} | '
+                     f'{h["median"]:.1f} / {h["mean"]:.1f} | {g["timeouts"]} / {h["timeouts"]} | '
+                     f'{g["bumps"]:.2f} / {h["bumps"]:.2f} |')
+    text = '\n'.join(lines)
+    note = (f'\nSeeds {args.seeds}, {args.trials} trials each, max_trial_duration {args.max_trial_duration:g} s. '
+            'The graph is not deterministic (its timing depends on the machine\'s load), so a seed does not give the '
+            'same trials in both; only the statistics can agree, and with this few trials only roughly.\n')
+    if timing_lines:
+        note += '\n' + '\n'.join(f'- {line}' for line in timing_lines) + '\n'
+    print(text + note)
+    if args.markdown:
+        Path(args.markdown).write_text(text + '\n' + note)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
