@@ -11,11 +11,13 @@ same settings, and prints the median trial duration, mean duration and
 timeouts of both (pooled over the seeds). With ``--record`` the graph's bag
 is recorded and the graph's timing is measured from it (record times are
 sim time, one simulation step = 1/30 s): the spacing of the gating's ticks
-(its speed commands) in steps, and the delay from a speed command to the
-first step the simulator drives with it (the odometry's twist).
+(its speed commands) in steps, the delay from a speed command to the first
+step the simulator drives with it (the odometry's twist), the age of the
+channel message the gating applied, and the age of the scan behind a change
+of the guidance's channel (see :func:`graph_timing`).
 
 Usage: ``bench/bench_graph_vs_headless.py [--trials 5] [--seeds 0,1] [--gatings qlearning,randomPersist]
-[--max-trial-duration 300] [--rtf 20] [--record] [--markdown FILE]``
+[--max-trial-duration 300] [--rtf 20] [--record] [--markdown FILE] [--keep DIR]``
 (run from a shell where ``source catkin_ws/devel/setup.bash`` was done; ``make bench`` does it).
 """
 
@@ -80,39 +82,101 @@ def run_graph(gating: str, seed: int, trials: int, max_duration: float, rtf: flo
 
 
 def graph_timing(bag: Path) -> dict:
-    """Tick spacing (steps) of the gating's speed commands and the command-to-application delay (steps)."""
+    """Timing measured in a graph bag (record times are sim time; 1 step = 1/30 s).
+
+    * ``spacing``: steps between consecutive speed commands of the gating;
+    * ``delay``: steps from a speed command (its record time) to the first step the simulator drove with it (the
+      odometry twist);
+    * ``channel_age``: steps from the channel message whose value the gating applied to the speed command;
+    * ``data_age``: steps from the laser scan that made the guidance channel change to that channel message (the
+      guidance is memoryless: its command is recomputed from the recorded scans and the radar of the recorded pose).
+    """
     from rosbags.rosbag1 import Reader  # noqa: PLC0415
-    from rosbags.typesys import Stores, get_typestore  # noqa: PLC0415
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: PLC0415
+
+    from navstrat_sim.simulator import radar_slice  # noqa: PLC0415
+    from navstrat_sim.world import load_world  # noqa: PLC0415
+    from navigation_strategies.bag_analysis import PACKAGE_MSG_DIR  # noqa: PLC0415
+    from navigation_strategies.strategies import Perception, RadarGuidance  # noqa: PLC0415
 
     store = get_typestore(Stores.ROS1_NOETIC)
-    speeds, odom = [], []
+    store.register(get_types_from_msg((PACKAGE_MSG_DIR / 'Channel.msg').read_text(), 'navigation_strategies/msg/Channel'))
+    topics = ('/simu_fastsim/speed_left', '/simu_fastsim/odom', '/simu_fastsim/laser_scan',
+              '/navigation_strategies/channel0', '/navigation_strategies/channel1')
+    speeds, odom, scans, channels = [], [], {}, {0: [], 1: []}
     with Reader(bag) as reader:
-        wanted = [c for c in reader.connections if c.topic in ('/simu_fastsim/speed_left', '/simu_fastsim/odom')]
+        wanted = [c for c in reader.connections if c.topic in topics]
         for connection, time_ns, raw in reader.messages(connections=wanted):
             message = store.deserialize_ros1(raw, connection.msgtype)
+            step = round(time_ns * 1e-9 / STEP)
             if connection.topic.endswith('speed_left'):
-                speeds.append((time_ns * 1e-9, float(message.data)))
-            else:
+                speeds.append((step, float(message.data)))
+            elif connection.topic.endswith('odom'):
                 stamp = message.header.stamp
-                twist = message.twist.twist
-                odom.append((stamp.sec + stamp.nanosec * 1e-9, twist.linear.x, twist.angular.z))
+                p, q, twist = message.pose.pose.position, message.pose.pose.orientation, message.twist.twist
+                odom.append((round((stamp.sec + stamp.nanosec * 1e-9) / STEP), twist.linear.x, twist.angular.z,
+                             p.x, p.y, 2 * np.arctan2(q.z, q.w)))
+            elif connection.topic.endswith('laser_scan'):
+                stamp = message.header.stamp
+                scans[round((stamp.sec + stamp.nanosec * 1e-9) / STEP)] = np.asarray(message.ranges, dtype=float)
+            else:
+                channels[int(connection.topic[-1])].append((step, float(message.speed_left), float(message.speed_right)))
     odom.sort()
-    ticks = [round(t / STEP) for t, _ in speeds]
+    ticks = [t for t, _ in speeds]
     spacing = Counter(b - a for a, b in zip(ticks, ticks[1:]) if 0 < b - a < 10)
-    # Delay: for each speed change, the first odometry step after it whose left-wheel speed equals the new value.
-    odom_steps = np.array([round(t / STEP) for t, _, _ in odom])
-    left_speed = np.array([(v - w * 10) * STEP for _, v, w in odom])  # d_left per step from the twist
+    odom_steps = np.array([o[0] for o in odom])
+    left_speed = np.array([(v - w * 10) * STEP for _, v, w, *_ in odom])  # d_left per step from the twist
     delays = Counter()
-    for (t, value), (_, previous) in zip(speeds[1:], speeds):
+    for (step, value), (_, previous) in zip(speeds[1:], speeds):
         if abs(value - previous) < 1e-3:
             continue
-        step = round(t / STEP)
         index = np.searchsorted(odom_steps, step - 2)
         for i in range(index, min(index + 12, len(odom_steps))):
             if abs(left_speed[i] - value) < 1e-3:
                 delays[int(odom_steps[i] - step)] += 1
                 break
-    return {'spacing': dict(sorted(spacing.items())), 'delay': dict(sorted(delays.items()))}
+    # The channel the gating applied: the latest channel message (of either strategy) with that speed_left.
+    channel_age = Counter()
+    all_channels = sorted((t, left) for index in (0, 1) for t, left, _ in channels[index])
+    channel_times = np.array([t for t, _ in all_channels])
+    for (step, value), (_, previous) in zip(speeds[1:], speeds):
+        if abs(value - previous) < 1e-3 or abs(value) < 1e-6:
+            continue
+        hi = np.searchsorted(channel_times, step, side='right')
+        for i in range(hi - 1, max(-1, hi - 12), -1):
+            if abs(all_channels[i][1] - value) < 1e-4:
+                channel_age[int(step - all_channels[i][0])] += 1
+                break
+    # The guidance's data age, at changes of its command.
+    goal = load_world().goal
+    poses = {o[0]: o[3:] for o in odom}
+    guidance = RadarGuidance()
+    commands = {}
+    for step, ranges in scans.items():
+        if step in poses and len(ranges) == 200:
+            x, y, theta = poses[step]
+            commands[step] = tuple(np.float32(v) for v in guidance.command(Perception(ranges, radar_slice(x, y, theta, goal))))
+    data_age = Counter()
+    g1 = channels[1]
+    for (step, left, right), (_, pl, pr) in zip(g1[1:], g1):
+        if abs(left - pl) < 1e-4 and abs(right - pr) < 1e-4:
+            continue
+        value = (np.float32(left), np.float32(right))
+        # the most recent step whose command is the new value while the step before gave another one
+        for j in range(step, step - 12, -1):
+            if commands.get(j) == value and commands.get(j - 1) not in (None, value):
+                data_age[int(step - j)] += 1
+                break
+    return {'spacing': dict(sorted(spacing.items())), 'delay': dict(sorted(delays.items())),
+            'channel_age': dict(sorted(channel_age.items())), 'data_age': dict(sorted(data_age.items()))}
+
+
+def _counts(counter: Counter) -> str:
+    total = sum(counter.values())
+    if not total:
+        return 'none measured'
+    return ', '.join(f'{k}: {100 * v / total:.0f} %' for k, v in sorted(counter.items()) if v / total >= 0.01) \
+        + f' (n = {total})'
 
 
 def summary(trials, max_duration: float) -> dict:
@@ -131,14 +195,17 @@ def main() -> int:
     parser.add_argument('--rtf', type=float, default=20.0)
     parser.add_argument('--record', action='store_true', help='record the graph runs and measure their timing')
     parser.add_argument('--markdown', default=None, help='also write the table as Markdown to this file')
+    parser.add_argument('--keep', default=None, help='keep the graph runs (CSVs, bags, logs) in this directory')
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(',')]
     rows = []
     timing_lines = []
     with tempfile.TemporaryDirectory(prefix='graph_vs_headless_') as tmp:
+        if args.keep:
+            tmp = args.keep
         for gating in args.gatings.split(','):
             graph_trials, head_trials, walls = [], [], 0.0
-            spacing, delay = Counter(), Counter()
+            spacing, delay, channel_age, data_age = Counter(), Counter(), Counter(), Counter()
             for seed in seeds:
                 out = Path(tmp) / f'{gating}-{seed}'
                 trials, wall, bag = run_graph(gating, seed, args.trials, args.max_trial_duration, args.rtf, out,
@@ -149,6 +216,8 @@ def main() -> int:
                     measured = graph_timing(bag)
                     spacing.update(measured['spacing'])
                     delay.update(measured['delay'])
+                    channel_age.update(measured['channel_age'])
+                    data_age.update(measured['data_age'])
                 result = run_spec(RunSpec(gating=gating, trials=args.trials, seed=seed,
                                           max_trial_duration=args.max_trial_duration))
                 head_trials += result.trials
@@ -162,8 +231,9 @@ def main() -> int:
                     f'{gating}: graph tick spacing (steps): '
                     + ', '.join(f'{k}: {100 * v / total:.0f} %' for k, v in sorted(spacing.items()))
                     + f' (mean {sum(k * v for k, v in spacing.items()) / total:.2f}); '
-                    + 'command -> first driven step (steps): '
-                    + ', '.join(f'{k}: {v}' for k, v in sorted(delay.items())))
+                    + 'command -> first driven step (steps): ' + _counts(delay)
+                    + '; applied channel message -> command (steps): ' + _counts(channel_age)
+                    + '; scan -> guidance channel (steps, at changes of its command): ' + _counts(data_age))
     header = (f'| gating | runs | trials | graph (rtf {args.rtf:g}) median / mean duration (s) | headless ros median / mean (s) | '
               'graph / headless timeouts | graph / headless bumps per trial |')
     lines = [header, '|---|---|---|---|---|---|---|']

@@ -19,7 +19,10 @@ the non-default settings among timing, bump reward, wall follower, start
 heading, terminal, reward, goal radius, e.g. ``qlearning-lockstep-fixed-s3``),
 plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial),
 and with ``--bag`` the bag ``<id>_<gating>.bag`` of the live topics, which
-``analyze_bag`` reads. Defaults: qlearning, 50 trials, seed 0, alpha 0.4,
+``analyze_bag`` reads (same topics and types as a recording of the graph,
+stamped with sim time: odometry and bumpers at every step, laser scan and
+radar at the steps the nodes read (10 Hz), the channels, speeds, choices,
+Q updates, trials and run_info; no /tf, no /clock). Defaults: qlearning, 50 trials, seed 0, alpha 0.4,
 beta 8, gamma 0.9, the entonnoir world, ``ros`` timing, the tutorial's
 variants, goal radius 30, max trial duration 600 s.
 

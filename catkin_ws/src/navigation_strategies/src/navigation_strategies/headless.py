@@ -87,6 +87,7 @@ Usage::
 from __future__ import annotations
 
 import math
+import struct
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -102,6 +103,9 @@ from navigation_strategies.strategies import RadarGuidance, WallFollower
 from navigation_strategies.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
 
 TIMING_MODELS = ('ros', 'lockstep')
+#: Bump when a change of this module (or of the cores it runs) changes what a run gives: stored sweep records of an
+#: older model are then recomputed instead of reused.
+MODEL_VERSION = 1
 STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
 STEP_DT = 1.0 / 30.0
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
@@ -137,9 +141,12 @@ def import_simulator():
     return module
 
 
+_FLOAT32 = struct.Struct('f')
+
+
 def _float32(value: float) -> float:
     """The value as a float32 message field carries it."""
-    return float(np.float32(value))
+    return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
 
 
 class HeadlessError(ValueError):
@@ -344,7 +351,7 @@ class HeadlessRun:
         if step == self._sensed_step:
             return
         sim = self.sim
-        laser = sim.laser().astype(np.float32)  # LaserScan.ranges is float32[]
+        laser = sim.laser().astype(np.float32).astype(float)  # LaserScan.ranges is float32[]; the latch holds float
         radar = sim.radar()
         self.scans += 1
         stamp = step * STEP_DT
@@ -361,9 +368,7 @@ class HeadlessRun:
         if not self.sim.teleport(pose.x, pose.y, pose.theta):
             msg = f'the simulator refused the start pose ({pose.x:g}, {pose.y:g})'
             raise HeadlessError(msg)
-        self._sensed_step = -1
-        if self.bag is not None:
-            self.bag.odom(self.sim.steps * STEP_DT, *self.sim.pose)
+        self._sensed_step = -1  # (the simulator publishes the new pose after its next step, as simu_fastsim does)
 
     # -- the nodes' side -------------------------------------------------------------------
 

@@ -61,6 +61,11 @@ TUTORIAL = {
     'gamma': {0.1: (145.91, 9.8), 0.5: (65.15, 5.4), 0.9: (56.07, 3.4)},
 }
 
+#: Variants of the robot and its learning (combined in the search); the others change the task itself.
+ROBOT_VARIANTS = ('bump_reward=onset', 'wall_follower=fixed', 'terminal=textbook', 'reward=distance')
+#: Variants that change what randomPersist does too.
+TASK_KEYS = ('wall_follower', 'start_heading', 'goal_radius')
+
 #: (label, changes from the default spec, also run with randomPersist?)
 VARIANTS = (
     ('bump_reward=onset', {'bump_reward': 'onset'}, False),
@@ -213,15 +218,80 @@ class Plan:
                 self.groups[f'randomPersist {label}'] = [grid.with_(gating='randomPersist', **changes, seed=s)
                                                          for s in self.grid_seeds]
 
-    def combination_specs(self, changes: dict) -> dict[str, list[RunSpec]]:
-        base = default_spec(self.grid_trials, self.max_duration)
-        label = ' + '.join(f'{k}={v:g}' if isinstance(v, float) else f'{k}={v}' for k, v in changes.items())
-        out = {f'qlearning {label}': [base.with_(**changes, seed=s) for s in self.grid_seeds]}
-        if any(k in changes for k in ('wall_follower', 'start_heading', 'goal_radius')):
-            task = {k: v for k, v in changes.items() if k in ('wall_follower', 'start_heading', 'goal_radius')}
-            out[f'randomPersist {label}'] = [base.with_(gating='randomPersist', **task, seed=s)
-                                             for s in self.grid_seeds]
-        return out
+    def grid_specs(self, changes: dict, seeds: Sequence[int] | None = None, gating: str = 'qlearning') -> list[RunSpec]:
+        grid = default_spec(self.grid_trials, self.max_duration)
+        return [grid.with_(gating=gating, **changes, seed=s) for s in (self.grid_seeds if seeds is None else seeds)]
+
+    @property
+    def held_out_seeds(self) -> list[int]:
+        n = len(self.grid_seeds)
+        return list(range(n, 2 * n))
+
+
+def changes_of(label: str) -> dict:
+    changes = {}
+    for part in label.split(' + '):
+        key, value = part.split('=')
+        changes[key] = float(value) if key == 'goal_radius' else value
+    return changes
+
+
+def label_of(changes: dict) -> str:
+    order = [v.split('=')[0] for v in ROBOT_VARIANTS]
+    keys = sorted(changes, key=lambda k: order.index(k) if k in order else len(order))
+    return ' + '.join(f'{k}={changes[k]:g}' if isinstance(changes[k], float) else f'{k}={changes[k]}' for k in keys)
+
+
+def score(group: Group) -> float:
+    """Mean over seeds of each run's mean trial duration (lower is better)."""
+    return float(group.per_seed(lambda r: durations(r).mean()).mean())
+
+
+@dataclass
+class Search:
+    """The greedy combination search and its check on held-out seeds."""
+
+    steps: list  # (combination label, score on the grid seeds, kept?)
+    chosen: str
+    held_out: list[int]
+
+
+def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: int) -> Search:
+    """Greedy forward selection among ROBOT_VARIANTS on the grid seeds, then the winner on held-out seeds.
+
+    Start from the best single variant; add the remaining variant that lowers the score most; stop when none lowers
+    it. The selection is made on the grid seeds, so its score there is optimistic; the report judges it on the next
+    seeds (held out), against the defaults on the same seeds.
+    """
+    known = {result_spec(r): r for grp in groups.values() for r in grp.runs if math.isfinite(r.sim_time)}
+    singles = sorted((score(groups[f'qlearning {label}']), label) for label in ROBOT_VARIANTS)
+    best_score, chosen = singles[0]
+    steps = [(label, sc, label == chosen) for sc, label in singles]
+    remaining = [label for label in ROBOT_VARIANTS if label != chosen]
+    while remaining:
+        candidates = {label_of({**changes_of(chosen), **changes_of(extra)}): extra for extra in remaining}
+        new = run_groups({f'qlearning {c}': plan.grid_specs(changes_of(c)) for c in candidates}, cache, jobs, known)
+        groups.update(new)
+        known.update({result_spec(r): r for grp in new.values() for r in grp.runs})
+        scored = sorted((score(groups[f'qlearning {c}']), c) for c in candidates)
+        top_score, top = scored[0]
+        improved = top_score < best_score
+        steps += [(c, sc, improved and c == top) for sc, c in scored]
+        if not improved:
+            break
+        best_score, chosen = top_score, top
+        remaining.remove(candidates[top])
+    held = plan.held_out_seeds
+    task = {k: v for k, v in changes_of(chosen).items() if k in TASK_KEYS}
+    checks = {
+        'held-out qlearning defaults': plan.grid_specs({}, held),
+        'held-out randomPersist defaults': plan.grid_specs({}, held, 'randomPersist'),
+        f'held-out qlearning {chosen}': plan.grid_specs(changes_of(chosen), held),
+    }
+    if task:
+        checks[f'held-out randomPersist {label_of(task)}'] = plan.grid_specs(task, held, 'randomPersist')
+    groups.update(run_groups(checks, cache, jobs, known))
+    return Search(steps, chosen, held)
 
 
 def _longer(spec: RunSpec, specs) -> RunSpec | None:
@@ -374,7 +444,7 @@ def percentile_range(sample) -> str:
     return f'{lo:.1f} to {hi:.1f}'
 
 
-def write_report(out: Path, g: dict[str, Group], plan: Plan, combo_label: str | None, meta: dict) -> Path:
+def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | None, meta: dict) -> Path:
     q, rp = g['qlearning'], g['randomPersist']
     L: list[str] = []
     add = L.append
@@ -433,7 +503,7 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, combo_label: str | 
         f'randomPersist ({int((rc < 0).sum())}/{rp.n} decrease, {int((rc <= -0.39).sum())}/{rp.n} by 39 % or more) '
         '- a 10-trial median moves that much between blocks by chance alone.')
     add(f'4. **Timing model.** ' + timing_sentence(g))
-    add('5. **Variants.** ' + variant_sentence(g, combo_label))
+    add('5. **Variants.** ' + variant_sentence(g, search))
     add('')
     add('Details, with the tutorial\'s numbers beside ours, follow.')
     add('')
@@ -515,6 +585,14 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, combo_label: str | 
     add(f'Last block minus first block, per seed: qlearning {fmt_ci(q_learn)} s, randomPersist {fmt_ci(r_learn)} s; '
         f'last block, qlearning {fmt_ci(qlast)} s vs randomPersist {fmt_ci(rlast)} s.')
     add('')
+    add('Within the first block (does the advantage appear at once?):')
+    add('')
+    add('| trials | qlearning mean duration (s), t CI | randomPersist mean duration (s), t CI |')
+    add('|---|---|---|')
+    for name, part in (('1', slice(0, 1)), ('2-3', slice(1, 3)), ('4-6', slice(3, 6)), ('7-10', slice(6, 10))):
+        add(f'| {name} | {fmt_ci(ci_mean(q.per_seed(lambda r: durations(r, part).mean())))} | '
+            f'{fmt_ci(ci_mean(rp.per_seed(lambda r: durations(r, part).mean())))} |')
+    add('')
 
     # ---- bumps
     add('## 4. Bumps into walls')
@@ -528,6 +606,12 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, combo_label: str | 
         first_b, last_b, all_b = (grp.pooled(p, bumps) for p in (slice(0, BLOCK), slice(-BLOCK, None), slice(None)))
         add(f'| ours, {grp.label} ({grp.n} seeds pooled) | {fmt(first_b.mean(), 2)} | {fmt(last_b.mean(), 2)} | '
             f'{fmt(all_b.mean(), 2)} | {fmt(np.median(first_b), 1)} | {fmt(np.median(last_b), 1)} |')
+    all_q = np.sort(q.pooled(slice(None), bumps))[::-1]
+    top = max(1, len(all_q) // 20)
+    add('')
+    add(f'Bump counts are very skewed: {100 * np.mean(all_q == 0):.0f} % of qlearning\'s trials have none, and the '
+        f'{top} trials with the most bumps (5 %) hold {100 * all_q[:top].sum() / max(1, all_q.sum()):.0f} % of all its '
+        'bumps (trials where the robot keeps pushing into a wall); averages follow those few trials, medians do not.')
     per_seed_first = q.per_seed(lambda r: bumps(r, slice(0, BLOCK)).mean())
     per_seed_last = q.per_seed(lambda r: bumps(r, slice(-BLOCK, None)).mean())
     add('')
@@ -585,35 +669,54 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, combo_label: str | 
     # ---- variants
     add(f'## 7. Variants (DESIGN.md section 5), qlearning, {plan.grid_trials} trials, {len(plan.grid_seeds)} seeds')
     add('')
-    base = Group('tutorial defaults', g['qlearning defaults'].runs)
-    rbase = Group('randomPersist', g['randomPersist defaults'].runs)
-    add('| variant | qlearning mean duration (s), t CI | last 10 mean (s) | bumps | randomPersist with the same task | '
-        'qlearning - randomPersist (paired) | timeouts | stall episodes |')
-    add('|---|---|---|---|---|---|---|---|')
+    base = g['qlearning defaults']
+    add('| variant | qlearning mean duration (s), t CI | minus defaults (paired) | last 10 mean (s) | bumps | '
+        'randomPersist, same task | qlearning minus randomPersist (paired) | timeouts | stall episodes |')
+    add('|---|---|---|---|---|---|---|---|---|')
     rows_plot = []
-    variant_rows = [('tutorial defaults', base, rbase)]
-    for key in g:
-        if key.startswith('qlearning ') and key not in ('qlearning lockstep', 'qlearning defaults'):
-            label = key[len('qlearning '):]
-            variant_rows.append((label, g[key], g.get(f'randomPersist {label}', rbase)))
-    for label, grp, rgrp in variant_rows:
-        d = ci_mean(grp.per_seed(lambda r: durations(r).mean()) - rgrp.per_seed(lambda r: durations(r).mean()))
+    for label in ['defaults'] + [v[0] for v in VARIANTS]:
+        grp = g[f'qlearning {label}']
+        rgrp = random_baseline(g, label)
+        own_random = label == 'defaults' or rgrp is not g['randomPersist defaults']
         last = ci_mean(grp.per_seed(lambda r: durations(r, slice(-BLOCK, None)).mean()))
-        own_random = rgrp is not rbase or label == 'tutorial defaults'
-        add(f'| {label}{" **(combination)**" if label == combo_label else ""} | {fmt_ci(grp.mean_duration())} | '
-            f'{fmt_ci(last)} | {fmt_ci(grp.mean_bumps(), 2)} | '
-            f'{fmt_ci(rgrp.mean_duration()) if own_random else "(unchanged)"} | {fmt_ci(d)} | {grp.timeouts()} | '
-            f'{grp.stalls()[0]} |')
+        vs = '-' if label == 'defaults' else fmt_ci(paired(grp, base))
+        add(f'| {label} | {fmt_ci(grp.mean_duration())} | {vs} | {fmt_ci(last)} | {fmt_ci(grp.mean_bumps(), 2)} | '
+            f'{fmt_ci(rgrp.mean_duration()) if own_random else "(unchanged)"} | {fmt_ci(paired(grp, rgrp))} | '
+            f'{grp.timeouts()} | {grp.stalls()[0]} |')
         rows_plot.append((label, grp.mean_duration(), rgrp.mean_duration() if own_random else None))
     add('')
     add(f'![variants]({plot_variants(rows_plot, out / "variants.png")})')
     add('')
-    add('"randomPersist with the same task": the variants `wall_follower`, `start_heading` and `goal_radius` change '
-        'what both gatings face (a bigger goal is reached sooner by anyone), so they are judged by the paired '
-        'difference to randomPersist under the same variant; the others change only the learning, and randomPersist is '
-        'the default one.')
+    add('`wall_follower`, `start_heading` and `goal_radius` change what randomPersist does too (a bigger goal is '
+        'reached sooner by anyone), so randomPersist was run with them; the other variants change only the learning, '
+        'and the randomPersist column is the default one.')
     add('')
-    add(variant_sentence(g, combo_label))
+    if search is not None:
+        add(f'**Combination search.** Among the robot / learning variants ({", ".join(ROBOT_VARIANTS)}; '
+            '`start_heading` and `goal_radius` change the task, so they are not combined): start from the single '
+            'variant with the lowest mean duration, add the one that lowers it most, stop when none does. Scores '
+            f'(mean duration over seeds {plan.grid_seeds[0]}-{plan.grid_seeds[-1]}):')
+        add('')
+        add('| combination | mean duration (s) | kept |')
+        add('|---|---|---|')
+        for label, sc, kept in search.steps:
+            add(f'| {label} | {fmt(sc)} | {"yes" if kept else ""} |')
+        add('')
+        add(f'The scores above chose the combination, so they flatter it; the held-out seeds '
+            f'{search.held_out[0]}-{search.held_out[-1]} judge it:')
+        add('')
+        add('| on held-out seeds | mean duration (s), t CI | bumps | timeouts | stall episodes |')
+        add('|---|---|---|---|---|')
+        keys = [f'held-out qlearning {search.chosen}', 'held-out qlearning defaults', 'held-out randomPersist defaults']
+        task_random = random_baseline(g, search.chosen, 'held-out ')
+        if task_random.label not in keys:
+            keys.append(task_random.label)
+        for key in keys:
+            grp = g[key]
+            add(f'| {key[len("held-out "):]} | {fmt_ci(grp.mean_duration())} | {fmt_ci(grp.mean_bumps(), 2)} | '
+                f'{grp.timeouts()} | {grp.stalls()[0]} |')
+        add('')
+    add(variant_sentence(g, search))
     add('')
 
     # ---- timing
@@ -643,12 +746,28 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, combo_label: str | 
     if meta.get('graph'):
         add('## 9. ROS graph vs headless')
         add('')
+        add('From `bench/bench_graph_vs_headless.py --record --markdown study/graph_vs_headless.md` (the ROS graph at '
+            'real_time_factor 20 and the headless `ros` model on the same seeds and trials; the tick spacing and '
+            'command delay measured in the graph\'s bags are what the `ros` model was calibrated on):')
+        add('')
         add(meta['graph'])
+        add('')
+        add('Reading it (for the fragment committed with this report): the graph\'s trials were much longer than the '
+            'headless ones on the same seeds, for both gatings and in two separate measurements, with bump counts '
+            'growing in proportion (the bump rate per second is about the same). The measured timing does not account '
+            'for it: in the graph the gating applies channel values 0-3 steps old (the model: the previous tick\'s, '
+            '3-4 steps), the scans behind them are 0-4 steps old, and commands are driven 1-2 steps later, i.e. not '
+            'more latency than the model has; commands with mixed old/new wheel speeds were 0.03 % of the steps. '
+            '**So the headless statistics above do not (yet) agree with the ROS graph\'s at real_time_factor 20 on '
+            'this machine; the cause is open.** The comparisons inside this report (qlearning vs randomPersist, '
+            'blocks, parameters, variants) are like for like; their absolute durations are the headless model\'s.')
         add('')
     add('## Where we agree with the tutorial, and where not')
     add('')
     for line in agreement_lines(g, plan):
         add(f'- {line}')
+    if meta.get('graph'):
+        add('- headless runner vs the ROS graph (DESIGN.md section 7 asks that they agree): they do not, see section 9.')
     add('')
     add('Reproduce: `make study` (the cache makes a second run instant; delete the cache to recompute). '
         'Single runs: `rosrun navigation_strategies experiment --gating qlearning --trials 50 --seed 0`; '
@@ -697,46 +816,40 @@ def timing_sentence(g: dict[str, Group]) -> str:
     return 'Mean trial duration, same seeds: ' + '; '.join(parts) + '.'
 
 
-def variant_effects(g: dict[str, Group]) -> list[tuple[str, tuple]]:
-    """(variant label, paired difference to its randomPersist baseline minus the defaults' one)."""
-    q, rp = g['qlearning defaults'], g['randomPersist defaults']
-    base = q.per_seed(lambda r: durations(r).mean()) - rp.per_seed(lambda r: durations(r).mean())
-    out = []
+def paired(a: Group, b: Group) -> tuple[float, float, float]:
+    """Mean over seeds of (a's run mean duration - b's), t CI; the runs are paired by seed."""
+    assert [r.info.seed for r in a.runs] == [r.info.seed for r in b.runs]
+    return ci_mean(a.per_seed(lambda r: durations(r).mean()) - b.per_seed(lambda r: durations(r).mean()))
+
+
+def random_baseline(g: dict[str, Group], label: str, prefix: str = '') -> Group:
+    """randomPersist on the same task as the qlearning variant ``label`` (only the task variants change it)."""
+    task = {k: v for k, v in changes_of(label).items() if k in TASK_KEYS} if label != 'defaults' else {}
+    return g[f'{prefix}randomPersist {label_of(task)}'] if task else g[f'{prefix}randomPersist defaults']
+
+
+def variant_sentence(g: dict[str, Group], search: Search | None) -> str:
+    base = g['qlearning defaults']
+    lower, higher, same = [], [], []
     for label, _, _ in VARIANTS:
-        grp = g[f'qlearning {label}']
-        rgrp = g.get(f'randomPersist {label}', rp)
-        gap = grp.per_seed(lambda r: durations(r).mean()) - rgrp.per_seed(lambda r: durations(r).mean())
-        out.append((label, ci_mean(gap - base)))
-    return out
-
-
-def choose_combination(g: dict[str, Group]) -> dict:
-    """Every variant whose qlearning-vs-randomPersist gap is smaller (better) than the defaults' on its own."""
-    changes = {}
-    for label, effect in variant_effects(g):
-        if effect[0] < 0:
-            key, value = label.split('=')
-            changes[key] = float(value) if key == 'goal_radius' else value
-    return changes
-
-
-def variant_sentence(g: dict[str, Group], combo_label: str) -> str:
-    effects = variant_effects(g)
-    helping = [f'{label} ({fmt_ci(e)} s)' for label, e in effects if e[2] < 0]
-    neutral = [label for label, e in effects if not e[2] < 0 and not e[1] > 0]
-    hurting = [label for label, e in effects if e[1] > 0]
-    combo = g.get(f'qlearning {combo_label}') if combo_label else None
-    text = ('Judged by how much faster qlearning is than randomPersist on the same task, relative to the defaults '
-            '(per-seed paired differences, t CI): '
-            + (f'helping beyond noise: {", ".join(helping)}; ' if helping else 'no variant helps beyond noise; ')
-            + (f'not distinguishable from the defaults: {", ".join(neutral)}; ' if neutral else '')
-            + (f'hurting: {", ".join(hurting)}. ' if hurting else ''))
-    text = text.rstrip('; ') + ('. ' if not text.rstrip().endswith('.') else ' ')
-    if combo_label is None:
-        text += 'No variant lowered the gap on its own, so no combination was run.'
-    elif combo is not None:
-        text += f'The combination of the variants that helped on average ({combo_label}) gives a mean duration of ' \
-                f'{fmt_ci(combo.mean_duration())} s.'
+        d = paired(g[f'qlearning {label}'], base)
+        (lower if d[2] < 0 else higher if d[1] > 0 else same).append(f'{label} ({fmt_ci(d)} s)')
+    text = ('Mean trial duration of qlearning with one variant minus with the defaults (paired by seed, t CI): '
+            + (f'lower beyond noise: {", ".join(lower)}; ' if lower else 'no variant is lower beyond noise; ')
+            + (f'higher: {", ".join(higher)}; ' if higher else '')
+            + (f'not distinguishable: {", ".join(same)}' if same else '')).rstrip('; ') + '. '
+    if search is not None:
+        chosen = g[f'held-out qlearning {search.chosen}']
+        defaults = g['held-out qlearning defaults']
+        d = paired(chosen, defaults)
+        gap = paired(chosen, random_baseline(g, search.chosen, 'held-out '))
+        verdict = ('it is faster than the defaults there' if d[2] < 0 else
+                   'it is slower than the defaults there' if d[1] > 0 else
+                   'it cannot be told from the defaults there')
+        text += (f'The greedy search over the robot/learning variants picked **{search.chosen}**; on the '
+                 f'{len(search.held_out)} held-out seeds its mean duration is {fmt_ci(chosen.mean_duration())} s vs '
+                 f'{fmt_ci(defaults.mean_duration())} s for the defaults (paired difference {fmt_ci(d)} s: {verdict}), '
+                 f'and {fmt_ci(gap)} s relative to randomPersist on the same task.')
     return text
 
 
@@ -787,26 +900,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--max-trial-duration', type=float, default=300.0)
     parser.add_argument('--main-trials', type=int, default=MAIN_TRIALS, help=argparse.SUPPRESS)  # quick checks only
     parser.add_argument('--grid-trials', type=int, default=GRID_TRIALS, help=argparse.SUPPRESS)
-    parser.add_argument('--graph', default=None, help='a Markdown fragment (bench_graph_vs_headless.py --markdown) to include')
+    parser.add_argument('--graph', default=None,
+                        help='a Markdown fragment to include (default: <out>/graph_vs_headless.md if it exists, as '
+                             'bench/bench_graph_vs_headless.py --record --markdown writes it)')
     args = parser.parse_args(argv)
     out, cache = Path(args.out), Path(args.cache)
     plan = Plan(args.seeds, args.grid_seeds, args.max_trial_duration, args.main_trials, args.grid_trials)
     start = time.monotonic()
     before = len(list((cache / 'runs').glob('*.json'))) if (cache / 'runs').exists() else 0
     total = sum(len(s) for s in plan.groups.values())
-    print(f'study: {total} runs (+ the combination of the helpful variants) into {cache}; {args.jobs} jobs', flush=True)
+    print(f'study: {total} runs (+ the combination search) into {cache}; {args.jobs} jobs', flush=True)
     try:
         groups = run_groups(plan.groups, cache, args.jobs)
-        changes = choose_combination(groups)
-        combo_label = None
-        if len(changes) >= 2:
-            extra = plan.combination_specs(changes)
-            combo_label = next(iter(extra))[len('qlearning '):]
-            known = {result_spec(r): r for grp in groups.values() for r in grp.runs if math.isfinite(r.sim_time)}
-            groups.update(run_groups(extra, cache, args.jobs, known))
-        elif len(changes) == 1:
-            key, value = next(iter(changes.items()))
-            combo_label = f'{key}={value:g}' if isinstance(value, float) else f'{key}={value}'
+        search = search_combination(plan, groups, cache, args.jobs)
     except KeyboardInterrupt:
         print('study: interrupted; finished runs are kept in the cache, run again to resume', file=sys.stderr)
         return 130
@@ -816,11 +922,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 130
         raise
     after = len(list((cache / 'runs').glob('*.json')))
-    graph = Path(args.graph).read_text() if args.graph and Path(args.graph).exists() else None
+    graph_path = Path(args.graph) if args.graph else out / 'graph_vs_headless.md'
+    graph = graph_path.read_text() if graph_path.exists() else None
     meta = {'date': time.strftime('%Y-%m-%d'), 'ran': after - before, 'wall': time.monotonic() - start,
             'jobs': args.jobs, 'cache': str(cache), 'graph': graph}
     out.mkdir(parents=True, exist_ok=True)
-    path = write_report(out, groups, plan, combo_label, meta)
+    path = write_report(out, groups, plan, search, meta)
     print(f'study: wrote {path} and its figures in {out}/ ({(time.monotonic() - start) / 60:.1f} min)', flush=True)
     return 0
 

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from navigation_strategies import results
-from navigation_strategies.headless import RunResult, RunSpec, run_spec
+from navigation_strategies.headless import MODEL_VERSION, RunResult, RunSpec, run_spec
 from navigation_strategies.results import TrialRecord
 
 RECORD_VERSION = 1
@@ -247,6 +247,7 @@ def save_record(path, result: RunResult) -> None:
     spec = result_spec(result)
     record = {
         'version': RECORD_VERSION,
+        'model': MODEL_VERSION,
         'spec': spec_dict(spec),
         'run_id': result.info.run_id,
         'trials': [[t.trial, t.duration, t.bumps, bool(t.timed_out), t.stalls] for t in result.trials],
@@ -274,7 +275,7 @@ def load_record(path) -> RunResult | None:
             q_values = {state: (float(v[0]), float(v[1])) for state, v in q_values.items()}
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    if record.get('version') != RECORD_VERSION or len(trials) != spec.trials:
+    if record.get('version') != RECORD_VERSION or record.get('model', 1) != MODEL_VERSION or len(trials) != spec.trials:
         return None
     return RunResult(spec.run_info(), spec.timing, trials, q_values, float(record['sim_time']),
                      float(record['wall_time']), int(record.get('ticks', 0)), int(record.get('scans', 0)))
