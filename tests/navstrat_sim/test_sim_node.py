@@ -66,3 +66,31 @@ def test_bad_world_file_exits_with_one_clear_line(roslaunch, tmp_path):
     log = launch.log()
     assert f'simu_fastsim: {bad}: missing walls, goal, start' in log, log
     assert 'Traceback' not in log
+
+
+SYNC_PROBE = '''
+import sys, time
+import rospy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float32
+rospy.init_node('sync_probe')
+clock = []
+rospy.Subscriber('/clock', Clock, lambda m: clock.append(m.clock.to_sec()))
+pub = rospy.Publisher('/test_sync', Float32, queue_size=1)
+time.sleep(2.0)
+pub.publish(Float32(1.0))  # one message, then silence: the consumer "lags"
+time.sleep(1.0)
+before = clock[-1]
+time.sleep(2.0)
+print(before, clock[-1])
+'''
+
+
+def test_sim_time_waits_for_a_lagging_sync_topic(roslaunch, python):
+    launch = roslaunch('navstrat_sim', 'sim.launch', 'real_time_factor:=50', 'sync_topics:=/test_sync')
+    result = launch.run(python, '-c', SYNC_PROBE, timeout=60)
+    assert result.returncode == 0, result.stderr + launch.log()
+    before, after = map(float, result.stdout.split()[-2:])
+    # Unsynchronised, 2 s of wall time at factor 50 would be 100 s of sim time; waiting for the
+    # silent topic (until the 1 s watchdog) lets through only a few steps of 0.5 s wall each.
+    assert after - before < 0.5, (before, after)

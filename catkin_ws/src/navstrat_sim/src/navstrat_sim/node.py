@@ -9,7 +9,17 @@ entonnoir), ``~real_time_factor`` (1.0; 0 or less = as fast as possible),
 ``~gui`` (false), ``~watchdog`` (1.0 s of sim time without a speed command
 stops the wheel), ``~laser_threads`` (0 = pybullet picks), ``~report_period``
 (10 s of wall time between achieved-factor reports, also written to the
-parameter ``~achieved_real_time_factor``).
+parameter ``~achieved_real_time_factor``), ``~sync_topics`` (list of topics,
+default none) and ``~sync_max_lag`` (0.15 s of sim time).
+
+Sim time waits for slow consumers: when one of ``~sync_topics`` (e.g. the
+controller's speed topic, which it publishes at 10 Hz) has had no message for
+more than ``~sync_max_lag`` of sim time, the next step waits (on wall time)
+until one arrives. On an idle machine at real time this never happens; at a
+high real-time factor on a busy machine it keeps the nodes' reaction delays,
+in sim time, what they are at real time, instead of growing with the factor.
+The achieved factor then drops below the requested one, and is reported.
+Topics silent for longer than the watchdog (a stopped node) are not waited for.
 """
 
 from __future__ import annotations
@@ -32,6 +42,7 @@ from navstrat_sim.simulator import (
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
 
 NODE_NAME = 'simu_fastsim'
+SYNC_WAIT_LIMIT = 0.5  # s of wall time a step waits for a lagging sync topic at most
 
 
 class WheelCommand:
@@ -80,6 +91,9 @@ class SimNode:
         watchdog = param('~watchdog', 1.0, float)
         laser_threads = param('~laser_threads', 0, int)
         self.report_period = param('~report_period', 10.0, float)
+        sync_topics = rospy.get_param('~sync_topics', [])
+        self.sync_max_lag = param('~sync_max_lag', 0.15, float)
+        self.watchdog = watchdog
         self.use_sim_time = param('/use_sim_time', False, bool)
         try:
             world = load_world(world_path)
@@ -104,11 +118,33 @@ class SimNode:
         for wheel in self.wheels:
             rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed, callback_args=wheel, queue_size=10)
         rospy.Service('~teleport', Teleport, self._on_teleport)
+        if isinstance(sync_topics, str):
+            sync_topics = sync_topics.split()
+        self.sync_heard = {}  # topic -> sim time of its last message
+        for topic in sync_topics:
+            rospy.Subscriber(topic, rospy.AnyMsg, self._on_sync, callback_args=rospy.resolve_name(topic))
+        self.waited_steps = 0
 
     # -- callbacks -------------------------------------------------------------
 
     def _on_speed(self, msg, wheel: WheelCommand) -> None:
         wheel.on_message(msg, self.sim.time, lambda text: self.rospy.logwarn_throttle(5.0, text))
+
+    def _on_sync(self, _msg, topic: str) -> None:
+        self.sync_heard[topic] = self.sim.time
+
+    def _lagging(self) -> bool:
+        """True while a sync topic is late by more than sync_max_lag (but not silent past the watchdog)."""
+        now = self.sim.time
+        return any(self.sync_max_lag < now - heard <= self.watchdog for heard in self.sync_heard.values())
+
+    def wait_for_consumers(self) -> None:
+        if not self._lagging():
+            return
+        self.waited_steps += 1
+        deadline = time.monotonic() + SYNC_WAIT_LIMIT
+        while self._lagging() and time.monotonic() < deadline and not self.rospy.is_shutdown():
+            time.sleep(0.0002)
 
     def _on_teleport(self, req):
         with self.lock:
@@ -192,6 +228,7 @@ class SimNode:
         report_wall, report_sim = wall_start, self.sim.time
         steps_done = 0
         while not rospy.is_shutdown():
+            self.wait_for_consumers()
             self.step()
             steps_done += 1
             now = time.monotonic()
@@ -206,8 +243,10 @@ class SimNode:
                 achieved = (self.sim.time - report_sim) / (now - report_wall)
                 rospy.set_param('~achieved_real_time_factor', round(achieved, 3))
                 level = rospy.logwarn if self.real_time_factor > 0 and achieved < 0.9 * self.real_time_factor else rospy.loginfo
+                waited = f', waited for slow nodes at {self.waited_steps} steps' if self.waited_steps else ''
                 level(f'{NODE_NAME}: achieved real-time factor {achieved:.2f} (requested {self.real_time_factor:g}), '
-                      f'sim time {self.sim.time:.1f} s')
+                      f'sim time {self.sim.time:.1f} s{waited}')
+                self.waited_steps = 0
                 report_wall, report_sim = now, self.sim.time
 
     def close(self) -> None:
