@@ -31,7 +31,8 @@ TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
 
 
-def read_run_info(seed_default: int = 0) -> results.RunInfo:
+def read_run_info() -> results.RunInfo:
+    """The run's settings from the node's private parameters (DESIGN.md section 5)."""
     return results.RunInfo(
         run_id=time.strftime('%Y%m%d-%H%M%S'),
         gating_type=param('~gating_type', 'qlearning', str),
@@ -39,7 +40,7 @@ def read_run_info(seed_default: int = 0) -> results.RunInfo:
         beta=param('~beta', 8.0, float),
         gamma=param('~gamma', 0.9, float),
         nb_trials=param('~nb_trials', 50, int),
-        seed=param('~seed', seed_default, int),
+        seed=param('~seed', 0, int),
         bump_reward=param('~bump_reward', 'tick', str),
         wall_follower=param('~wall_follower', 'original', str),
         start_heading=param('~start_heading', 'uniform', str),
