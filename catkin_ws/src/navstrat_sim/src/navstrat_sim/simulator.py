@@ -59,6 +59,7 @@ LASER_INCREMENT_DEG = 1
 LASER_MAX_RANGE = 3000.0
 RADAR_SLICES = 8
 MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
+CLEARANCE_QUERY = 20.0  # how far the clearance query looks for walls (world units)
 STRAIGHT_EPS = 1e-10  # |alpha| below which a step is a straight line
 OVERLAP_EPS = 1e-7  # penetration below which a touch is not an overlap
 WALL_HALF_HEIGHT = 20.0  # walls are prisms around the z = 0 plane of motion
@@ -162,6 +163,7 @@ class Simulator:
         self._ray_from = np.zeros((LASER_BEAMS, 3))
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self.steps = 0
+        self._known_clearance: float | None = None
         start = pose if pose is not None else Pose(*world.start, 0.0)
         self.pose = Pose(float('nan'), float('nan'), 0.0)
         if not self.teleport(*start):
@@ -281,28 +283,43 @@ class Simulator:
         start = self.pose
         path_length = abs(speed_left + speed_right) / 2  # distance the centre travels
         end = arc_pose(start, speed_left, speed_right)
-        # A path that stays farther from every wall than its own length cannot
-        # touch one: one query instead of one per sub-step.
-        near = path_length > 0 and self._contacts(start.x, start.y, path_length + OVERLAP_EPS)
-        if near or not self.in_field(end.x, end.y):
-            substeps = max(1, math.ceil(path_length / MAX_SUBSTEP))
-            for k in range(1, substeps + 1):
-                pose = arc_pose(start, speed_left, speed_right, k / substeps)
-                overlaps = self._overlaps(pose.x, pose.y)
-                if overlaps:
-                    left, right = _bumpers_from_patches(self._patches(pose, overlaps))
-                    return StepResult(False, left, right)
-                if not self.in_field(pose.x, pose.y):
-                    return StepResult(False, False, False)
+        # No point of the path is farther from the start than its length: a
+        # path shorter than the clearance cannot touch a wall (no sub-steps),
+        # and what is left of the clearance still holds at the end.
+        clearance = self._clearance()
+        if path_length < clearance - OVERLAP_EPS and self.in_field(end.x, end.y):
+            self.pose = end
+            self._known_clearance = clearance - path_length
+            self._show()
+            return StepResult(True, False, False)
+        substeps = max(1, math.ceil(path_length / MAX_SUBSTEP))
+        for k in range(1, substeps + 1):
+            pose = arc_pose(start, speed_left, speed_right, k / substeps)
+            overlaps = self._overlaps(pose.x, pose.y)
+            if overlaps:
+                left, right = _bumpers_from_patches(self._patches(pose, overlaps))
+                return StepResult(False, left, right)
+            if not self.in_field(pose.x, pose.y):
+                return StepResult(False, False, False)
         self.pose = end
+        self._known_clearance = None
         self._show()
         return StepResult(True, False, False)
+
+    def _clearance(self) -> float:
+        """A lower bound of the distance from the robot disc to the nearest wall (capped at CLEARANCE_QUERY)."""
+        if self._known_clearance is None:
+            x, y, _ = self.pose
+            points = self._contacts(x, y, CLEARANCE_QUERY)
+            self._known_clearance = min((p[8] for p in points), default=CLEARANCE_QUERY)
+        return self._known_clearance
 
     def teleport(self, x: float, y: float, theta: float) -> bool:
         """Moves the robot if (x, y) is free; returns False (pose unchanged) otherwise."""
         if not (math.isfinite(theta) and self.pose_is_free(x, y)):
             return False
         self.pose = Pose(float(x), float(y), wrap_angle(float(theta)))
+        self._known_clearance = None
         self._show()
         return True
 
