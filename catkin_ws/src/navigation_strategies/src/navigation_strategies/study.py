@@ -755,22 +755,25 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | No
         add('')
         add(meta['graph'])
         add('')
-        add('Reading it (for the fragment committed with this report): the graph\'s trials were much longer than the '
-            'headless ones on the same seeds, for both gatings and in two separate measurements, with bump counts '
-            'growing in proportion (the bump rate per second is about the same). The measured timing does not account '
-            'for it: in the graph the gating applies channel values 0-3 steps old (the model: the previous tick\'s, '
-            '3-4 steps), the scans behind them are 0-4 steps old, and commands are driven 1-2 steps later, i.e. not '
-            'more latency than the model has; commands with mixed old/new wheel speeds were 0.03 % of the steps. '
-            '**So the headless statistics above do not (yet) agree with the ROS graph\'s at real_time_factor 20 on '
-            'this machine; the cause is open.** The comparisons inside this report (qlearning vs randomPersist, '
-            'blocks, parameters, variants) are like for like; their absolute durations are the headless model\'s.')
+        add('Reading it (for the fragment committed with this report): at real_time_factor 20 the graph\'s trials '
+            'were much longer than the headless ones on the same seeds, in three separate measurements, with bump '
+            'counts growing in proportion (per step the behaviour matches: bump rate while each strategy drives and '
+            'share of time per strategy; the graph robot escapes the U less often). At real_time_factor 5 the graph '
+            'agrees with the headless runner (randomPersist, seeds 0-1, 20 trials: median / mean 55.4 / 80.8 s vs '
+            '57.2 / 81.9 s). The latencies measured in the bags do not explain the difference at 20 (the gating '
+            'applies channel values about one step older than at 5, commands are driven 1-2 steps later; the '
+            '`ros` model has at least as much latency), and sim time waiting for lagging nodes (`~sync_topics`) '
+            'did not remove it. **So the headless statistics agree with the ROS graph at real_time_factor 5, and '
+            'not at 20 on this 2-core machine; the cause at 20 is open.** The comparisons inside this report are '
+            'like for like; their absolute durations are the headless model\'s.')
         add('')
     add('## Where we agree with the tutorial, and where not')
     add('')
     for line in agreement_lines(g, plan):
         add(f'- {line}')
     if meta.get('graph'):
-        add('- headless runner vs the ROS graph (DESIGN.md section 7 asks that they agree): they do not, see section 9.')
+        add('- headless runner vs the ROS graph (DESIGN.md section 7 asks that they agree): they agree at '
+            'real_time_factor 5 and not at 20, see section 9.')
     add('')
     add('Reproduce: `make study` (the cache makes a second run instant; delete the cache to recompute). '
         'Single runs: `rosrun navigation_strategies experiment --gating qlearning --trials 50 --seed 0`; '
