@@ -90,7 +90,7 @@ import math
 import struct
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -544,23 +544,10 @@ class RunSpec:
         return f'{self.gating}-{tag}-s{self.seed}' if tag else f'{self.gating}-s{self.seed}'
 
     def run_info(self) -> RunInfo:
-        return RunInfo(
-            run_id=self.run_id,
-            gating_type=self.gating,
-            alpha=self.alpha,
-            beta=self.beta,
-            gamma=self.gamma,
-            nb_trials=int(self.trials),
-            seed=int(self.seed),
-            bump_reward=self.bump_reward,
-            wall_follower=self.wall_follower,
-            start_heading=self.start_heading,
-            terminal=self.terminal,
-            reward=self.reward,
-            goal_radius=self.goal_radius,
-            max_trial_duration=self.max_trial_duration,
-            world=self.world,
-        )
+        """The RunInfo of this run: the shared fields by name, plus the few RunInfo names differently."""
+        shared = {f.name: getattr(self, f.name) for f in fields(RunInfo) if f.name in _SPEC_FIELDS}
+        return RunInfo(**shared, run_id=self.run_id, gating_type=self.gating,
+                       nb_trials=int(self.trials), seed=int(self.seed))
 
     def validate(self) -> None:
         """Raises RunConfigError / HeadlessError for a bad setting (not the world: see :func:`check_world`)."""
@@ -574,6 +561,9 @@ class RunSpec:
 
     def with_(self, **changes) -> RunSpec:
         return replace(self, **changes)
+
+
+_SPEC_FIELDS = {f.name for f in fields(RunSpec)} - {'seed'}
 
 
 def check_world(world: str) -> None:

@@ -188,24 +188,30 @@ def box_groups(trials: Sequence[TrialRecord]) -> list[tuple[str, list[TrialRecor
     return [(label, blocks[label]) for label in ordered if label in blocks]
 
 
+def _duration_and_bump_boxes(groups: Sequence[tuple[str, Sequence[TrialRecord]]], title: str, xlabel: str):
+    """Two panels, durations (truncated as the CSVs) and bumps, one box per labelled group of trials."""
+    figure, axes = _figure(3 + 1.6 * len(groups), 4.5, 1, 2)
+    labels = [label for label, _ in groups]
+    durations = [results.truncated_durations(t.duration for t in trials) for _, trials in groups]
+    bumps = [[t.bumps for t in trials] for _, trials in groups]
+    for ax, data, ylabel in ((axes[0, 0], durations, 'trial duration (s)'), (axes[0, 1], bumps, 'bumps into walls')):
+        ax.boxplot(data, tick_labels=labels)
+        ax.set_ylabel(ylabel)
+        if xlabel:
+            ax.set_xlabel(xlabel)
+        ax.grid(True, axis='y', alpha=0.3)
+        ax.tick_params(axis='x', labelrotation=20 if len(groups) > 3 else 0)
+    if title:
+        figure.suptitle(title)
+    return figure
+
+
 def plot_boxplots(trials: Sequence[TrialRecord], title: str = ''):
     """Boxplots of trial durations and bump counts: first 10 vs last 10 vs all trials."""
     if not trials:
         msg = 'no trial to plot'
         raise PlotError(msg)
-    groups = box_groups(trials)
-    figure, axes = _figure(3 + 1.6 * len(groups), 4.5, 1, 2)
-    labels = [label for label, _ in groups]
-    durations = [results.truncated_durations(t.duration for t in group) for _, group in groups]
-    bumps = [[t.bumps for t in group] for _, group in groups]
-    for ax, data, ylabel in ((axes[0, 0], durations, 'trial duration (s)'), (axes[0, 1], bumps, 'bumps into walls')):
-        ax.boxplot(data, tick_labels=labels)
-        ax.set_ylabel(ylabel)
-        ax.set_xlabel('trials')
-        ax.grid(True, axis='y', alpha=0.3)
-    if title:
-        figure.suptitle(title)
-    return figure
+    return _duration_and_bump_boxes(box_groups(trials), title, 'trials')
 
 
 def plot_comparison(runs: Sequence[tuple[str, Sequence[TrialRecord]]], title: str = ''):
@@ -214,18 +220,7 @@ def plot_comparison(runs: Sequence[tuple[str, Sequence[TrialRecord]]], title: st
     if not runs:
         msg = 'no run with trials to compare'
         raise PlotError(msg)
-    figure, axes = _figure(3 + 1.6 * len(runs), 4.5, 1, 2)
-    labels = [label for label, _ in runs]
-    durations = [results.truncated_durations(t.duration for t in trials) for _, trials in runs]
-    bumps = [[t.bumps for t in trials] for _, trials in runs]
-    for ax, data, ylabel in ((axes[0, 0], durations, 'trial duration (s)'), (axes[0, 1], bumps, 'bumps into walls')):
-        ax.boxplot(data, tick_labels=labels)
-        ax.set_ylabel(ylabel)
-        ax.grid(True, axis='y', alpha=0.3)
-        ax.tick_params(axis='x', labelrotation=20 if len(runs) > 3 else 0)
-    if title:
-        figure.suptitle(title)
-    return figure
+    return _duration_and_bump_boxes(runs, title, '')
 
 
 def _draw_field(ax, field: FieldPicture) -> None:
