@@ -68,29 +68,73 @@ def test_bad_world_file_exits_with_one_clear_line(roslaunch, tmp_path):
     assert 'Traceback' not in log
 
 
-SYNC_PROBE = '''
-import sys, time
+TICK_PROBE = '''
+import json, time
 import rospy
+from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float32
-rospy.init_node('sync_probe')
-clock = []
-rospy.Subscriber('/clock', Clock, lambda m: clock.append(m.clock.to_sec()))
-pub = rospy.Publisher('/test_sync', Float32, queue_size=1)
+from navstrat_sim.rosutil import TickRate
+from navstrat_sim.srv import Teleport
+
+import rosgraph
+
+def sim_time_set():  # rospy reads /use_sim_time once, at init: wait for the launch to set it
+    try:
+        return rosgraph.Master('/tick_probe').hasParam('/use_sim_time')
+    except OSError:  # no master yet
+        return False
+
+while not sim_time_set():
+    time.sleep(0.1)
+rospy.init_node('tick_probe')
+clock = [0]
+rospy.Subscriber('/clock', Clock, lambda m: clock.__setitem__(0, m.clock.to_nsec()))
+odom = {}
+rospy.Subscriber('/simu_fastsim/odom', Odometry,
+                 lambda m: odom.__setitem__(m.header.stamp.to_nsec(), m.twist.twist.linear.x))
+topics = ['/simu_fastsim/speed_left', '/simu_fastsim/speed_right']
+pubs = [rospy.Publisher(t, Float32, queue_size=1) for t in topics]  # queued: may leave after the report
+rospy.wait_for_service('/simu_fastsim/teleport')
+rospy.ServiceProxy('/simu_fastsim/teleport', Teleport)(300, 100, 0)  # 294 units free ahead
+rate = TickRate(10, published=topics)
+time.sleep(1.0)  # lets the simulator connect to the reports (and every subscriber here to its topics)
+ticks = []
+for i in range(25):
+    woke = rospy.get_rostime().to_nsec()
+    time.sleep(0.02)  # a slow node: 20 ms of wall time are 30 steps at factor 50
+    speed = 1.0 + i % 2
+    for pub in pubs:
+        pub.publish(Float32(speed))
+    ticks.append((woke, clock[0], speed))
+    rate.sleep()
+# Now hang past the tick that is due: the simulator gives up on this node and runs on.
+hang_start = clock[0]
 time.sleep(2.0)
-pub.publish(Float32(1.0))  # one message, then silence: the consumer "lags"
-time.sleep(1.0)
-before = clock[-1]
-time.sleep(2.0)
-print(before, clock[-1])
+print(json.dumps({'ticks': ticks, 'odom': sorted(odom.items()), 'hang': [hang_start, clock[0]]}))
 '''
 
 
-def test_sim_time_waits_for_a_lagging_sync_topic(roslaunch, python):
-    launch = roslaunch('navstrat_sim', 'sim.launch', 'real_time_factor:=50', 'sync_topics:=/test_sync')
-    result = launch.run(python, '-c', SYNC_PROBE, timeout=60)
+def test_sim_time_waits_for_the_ticks_of_slow_nodes(roslaunch, python):
+    launch = roslaunch('navstrat_sim', 'sim.launch', 'real_time_factor:=50')
+    result = launch.run(python, '-c', TICK_PROBE, timeout=90)
     assert result.returncode == 0, result.stderr + launch.log()
-    before, after = map(float, result.stdout.split()[-2:])
-    # Unsynchronised, 2 s of wall time at factor 50 would be 100 s of sim time; waiting for the
-    # silent topic (until the 1 s watchdog) lets through only a few steps of 0.5 s wall each.
-    assert after - before < 0.5, (before, after)
+    out = json.loads(result.stdout.strip().splitlines()[-1])
+    ticks = out['ticks'][2:]  # the first two: late after the set-up above, unknown to the simulator
+    step_ns = 1e9 / 30
+    # While the node works on a tick, no step is taken (unsynchronised: ~30 steps per tick).
+    assert [seen for _, seen, _ in ticks] == [woke for woke, _, _ in ticks]
+    # Ticks stay on the 0.1 s grid of sim time: 2, 3 or 4 steps apart.
+    gaps = [round((b[0] - a[0]) / step_ns) for a, b in zip(ticks, ticks[1:])]
+    assert set(gaps) <= {2, 3, 4} and sum(gaps) / len(gaps) == pytest.approx(3, abs=0.2), gaps
+    # The speed a tick commands drives the very next step (odom twist = speed per step / dt).
+    odom = dict(out['odom'])
+    stamps = sorted(odom)
+    for woke, _, speed in ticks:
+        following = min(s for s in stamps if s > woke)
+        assert following - woke == pytest.approx(step_ns, abs=1e3)
+        assert odom[following] == pytest.approx(speed * 30, rel=1e-3), (woke, speed)
+    # A node that hangs is waited for tick_wait_limit (0.5 s), then forgotten: 2 s at factor 50.
+    hang_start, hang_end = out['hang']
+    assert (hang_end - hang_start) / 1e9 > 30
+    assert 'did not finish its tick' in launch.log()

@@ -25,8 +25,6 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="gui" value="$(arg gui)"/>
-    <!-- sim time waits for the gating and the strategies when they lag (their 10 Hz outputs) -->
-    <arg name="sync_topics" value="/simu_fastsim/speed_right /navigation_strategies/channel0 /navigation_strategies/channel1"/>
   </include>
 
   <group ns="navigation_strategies">

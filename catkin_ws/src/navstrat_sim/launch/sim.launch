@@ -4,13 +4,10 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="gui" default="false"/>
   <arg name="use_sim_time" default="true"/>
-  <!-- topics whose consumers sim time waits for when they lag (space-separated) -->
-  <arg name="sync_topics" default=""/>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <node pkg="navstrat_sim" type="simu_fastsim" name="simu_fastsim" output="screen" required="true">
     <param name="world" value="$(arg world)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="gui" value="$(arg gui)"/>
-    <param name="sync_topics" value="$(arg sync_topics)"/>
   </node>
 </launch>

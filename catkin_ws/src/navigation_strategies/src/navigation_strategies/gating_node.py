@@ -16,7 +16,7 @@ import math
 import time
 from pathlib import Path
 
-from navstrat_sim.rosutil import exit_with, init_node_or_exit, param
+from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
 from navigation_strategies import results
 from navigation_strategies.gating import STRATEGY_NAMES, TICK_HZ
@@ -82,8 +82,9 @@ class GatingNode:
         self.channels = [None, None]  # (Channel, receive time) per strategy
         for index in range(2):
             rospy.Subscriber(f'channel{index}', Channel, self._on_channel, callback_args=index, queue_size=1)
-        self.pub_left = rospy.Publisher(f'{SIM}/speed_left', Float32, queue_size=1)
-        self.pub_right = rospy.Publisher(f'{SIM}/speed_right', Float32, queue_size=1)
+        # Written at once (no queue thread), so they leave before the tick report (TickRate).
+        self.speed_topics = (f'{SIM}/speed_left', f'{SIM}/speed_right')
+        self.pub_left, self.pub_right = (sync_publisher(topic, Float32) for topic in self.speed_topics)
         self.pub_trial = rospy.Publisher('trial', Trial, queue_size=10)
         self.pub_q_update = rospy.Publisher('q_update', QUpdate, queue_size=100)
         self.pub_choice = rospy.Publisher('choice', Choice, queue_size=100)
@@ -176,7 +177,7 @@ class GatingNode:
         rospy.loginfo(f'{NODE_NAME}: run {info.run_id}: {info.gating_type}, {info.nb_trials} trials, '
                       f'alpha {info.alpha:g} beta {info.beta:g} gamma {info.gamma:g}, seed {info.seed}')
         self.do_teleport(self.runner.begin(rospy.get_time()))
-        rate = rospy.Rate(TICK_HZ)
+        rate = TickRate(TICK_HZ, published=self.speed_topics)  # the simulator waits for its ticks
         while not rospy.is_shutdown():
             now = rospy.get_time()
             if self.latch.stale(now):
@@ -195,9 +196,11 @@ class GatingNode:
                 rospy.loginfo(f'{NODE_NAME}: trial {t.trial}/{info.nb_trials} {"timed out" if t.timed_out else "reached the goal"} '
                               f'in {t.duration:.2f} s, {t.bumps} bumps')
             if outcome.done:
+                rate.detach()
                 break
             if outcome.reset_pose is not None:
                 self.publish_speeds(0.0, 0.0)
+                rate.detach()  # the teleport shows only once the simulator steps on
                 self.do_teleport(outcome.reset_pose)
                 continue
             self.publish_speeds(*self.channel_speeds(outcome.action, now))

@@ -8,7 +8,7 @@ old, the channel says ``activated: false`` with zero speeds.
 
 from __future__ import annotations
 
-from navstrat_sim.rosutil import exit_with, init_node_or_exit, param
+from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param
 from navigation_strategies.gating import TICK_HZ
 from navigation_strategies.sensing import SensorLatch
 from navigation_strategies.strategies import RadarGuidance, StrategyError, WallFollower
@@ -38,7 +38,7 @@ def run_strategy(channel: str, strategy) -> None:
     latch = SensorLatch()
     subscribe_sensors(latch)
     pub = rospy.Publisher(channel, Channel, queue_size=1)
-    rate = rospy.Rate(TICK_HZ)
+    rate = TickRate(TICK_HZ)  # the simulator waits for its ticks (navstrat_sim.tick_barrier)
     try:
         while not rospy.is_shutdown():
             now = rospy.get_time()

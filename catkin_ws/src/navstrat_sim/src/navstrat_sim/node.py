@@ -9,17 +9,18 @@ entonnoir), ``~real_time_factor`` (1.0; 0 or less = as fast as possible),
 ``~gui`` (false), ``~watchdog`` (1.0 s of sim time without a speed command
 stops the wheel), ``~laser_threads`` (0 = pybullet picks), ``~report_period``
 (10 s of wall time between achieved-factor reports, also written to the
-parameter ``~achieved_real_time_factor``), ``~sync_topics`` (list of topics,
-default none) and ``~sync_max_lag`` (0.15 s of sim time).
+parameter ``~achieved_real_time_factor``) and ``~tick_wait_limit`` (0.5 s
+of wall time a step waits for a node's tick at most).
 
-Sim time waits for slow consumers: when one of ``~sync_topics`` (e.g. the
-controller's speed topic, which it publishes at 10 Hz) has had no message for
-more than ``~sync_max_lag`` of sim time, the next step waits (on wall time)
-until one arrives. On an idle machine at real time this never happens; at a
-high real-time factor on a busy machine it keeps the nodes' reaction delays,
-in sim time, what they are at real time, instead of growing with the factor.
-The achieved factor then drops below the requested one, and is reported.
-Topics silent for longer than the watchdog (a stopped node) are not waited for.
+Sim time waits for the nodes that tick on it: the tick barrier
+(:mod:`navstrat_sim.tick_barrier`). Nodes that loop with
+:class:`navstrat_sim.rosutil.TickRate` report each tick on ``~tick_done``;
+the next step waits until every node whose tick is due has done it and its
+commands have arrived, so a command computed at a /clock drives the next
+step at any real-time factor, as it does at real time. On an idle machine at
+real time this never waits; at high factors the achieved factor is what the
+nodes allow, and is reported. A node that does not answer within
+``~tick_wait_limit`` is not waited for again until it reports.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import threading
 import time
 
 from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, sync_publisher
+from navstrat_sim.tick_barrier import TickBarrier
 from navstrat_sim.simulator import (
     LASER_BEAMS,
     LASER_FIRST_BEAM_DEG,
@@ -42,7 +44,6 @@ from navstrat_sim.simulator import (
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
 
 NODE_NAME = 'simu_fastsim'
-SYNC_WAIT_LIMIT = 0.5  # s of wall time a step waits for a lagging sync topic at most
 
 
 class WheelCommand:
@@ -78,6 +79,7 @@ class SimNode:
         from std_msgs.msg import Bool, Float32, Int16MultiArray  # noqa: PLC0415
         from tf2_msgs.msg import TFMessage  # noqa: PLC0415
 
+        from navstrat_sim.msg import TickDone  # noqa: PLC0415
         from navstrat_sim.srv import Teleport, TeleportResponse  # noqa: PLC0415
 
         self.rospy = rospy
@@ -91,8 +93,7 @@ class SimNode:
         watchdog = param('~watchdog', 1.0, float)
         laser_threads = param('~laser_threads', 0, int)
         self.report_period = param('~report_period', 10.0, float)
-        sync_topics = rospy.get_param('~sync_topics', [])
-        self.sync_max_lag = param('~sync_max_lag', 0.15, float)
+        self.tick_wait_limit = param('~tick_wait_limit', 0.5, float)
         self.watchdog = watchdog
         self.use_sim_time = param('/use_sim_time', False, bool)
         try:
@@ -115,36 +116,41 @@ class SimNode:
         self.pub_odom = sync_publisher('~odom', Odometry)
         self.pub_tf = sync_publisher('/tf', TFMessage)
         self.pub_clock = sync_publisher('/clock', Clock) if self.use_sim_time else None
-        for wheel in self.wheels:
-            rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed, callback_args=wheel, queue_size=10)
-        rospy.Service('~teleport', Teleport, self._on_teleport)
-        if isinstance(sync_topics, str):
-            sync_topics = sync_topics.split()
-        self.sync_heard = {}  # topic -> sim time of its last message
-        for topic in sync_topics:
-            rospy.Subscriber(topic, rospy.AnyMsg, self._on_sync, callback_args=rospy.resolve_name(topic))
+        self.barrier = TickBarrier()
+        self.clock_ns = 0  # the last /clock published, in ns as the nodes see it
         self.waited_steps = 0
+        for wheel in self.wheels:
+            rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed,
+                             callback_args=(wheel, rospy.resolve_name(f'~{wheel.name}')), queue_size=10)
+        rospy.Service('~teleport', Teleport, self._on_teleport)
+        if self.use_sim_time:
+            rospy.Subscriber('~tick_done', TickDone, self._on_tick_done, queue_size=100)
 
     # -- callbacks -------------------------------------------------------------
 
-    def _on_speed(self, msg, wheel: WheelCommand) -> None:
+    def _on_speed(self, msg, args) -> None:
+        wheel, topic = args
         wheel.on_message(msg, self.sim.time, lambda text: self.rospy.logwarn_throttle(5.0, text))
+        self.barrier.heard(topic, self.clock_ns)
 
-    def _on_sync(self, _msg, topic: str) -> None:
-        self.sync_heard[topic] = self.sim.time
+    def _on_tick_done(self, msg) -> None:
+        self.barrier.report(msg.node, msg.tick.to_nsec(), msg.next_tick.to_nsec(), msg.published)
 
-    def _lagging(self) -> bool:
-        """True while a sync topic is late by more than sync_max_lag (but not silent past the watchdog)."""
-        now = self.sim.time
-        return any(self.sync_max_lag < now - heard <= self.watchdog for heard in self.sync_heard.values())
-
-    def wait_for_consumers(self) -> None:
-        if not self._lagging():
+    def wait_for_ticks(self) -> None:
+        """Waits until no node's tick at the last /clock is pending (the tick barrier), or gives up on it."""
+        barrier, clock_ns = self.barrier, self.clock_ns
+        if not barrier.pending(clock_ns):
             return
         self.waited_steps += 1
-        deadline = time.monotonic() + SYNC_WAIT_LIMIT
-        while self._lagging() and time.monotonic() < deadline and not self.rospy.is_shutdown():
-            time.sleep(0.0002)
+        deadline = time.monotonic() + self.tick_wait_limit
+        while (late := barrier.pending(clock_ns)) and not self.rospy.is_shutdown():
+            if time.monotonic() > deadline:
+                barrier.forget(late)
+                self.rospy.logwarn(f'{NODE_NAME}: {", ".join(late)} did not finish its tick at sim time '
+                                   f'{clock_ns / 1e9:.3f} s within {self.tick_wait_limit:g} s; '
+                                   'not waiting for it until it reports again')
+                return
+            time.sleep(0.0001)
 
     def _on_teleport(self, req):
         with self.lock:
@@ -167,6 +173,7 @@ class SimNode:
             radars = self.sim.radar()
             x, y, theta = self.sim.pose
         stamp = self._stamp()
+        self.clock_ns = stamp.to_nsec()
         if self.pub_clock is not None:
             self.pub_clock.publish(m['Clock'](clock=stamp))
 
@@ -228,7 +235,7 @@ class SimNode:
         report_wall, report_sim = wall_start, self.sim.time
         steps_done = 0
         while not rospy.is_shutdown():
-            self.wait_for_consumers()
+            self.wait_for_ticks()
             self.step()
             steps_done += 1
             now = time.monotonic()
@@ -243,7 +250,7 @@ class SimNode:
                 achieved = (self.sim.time - report_sim) / (now - report_wall)
                 rospy.set_param('~achieved_real_time_factor', round(achieved, 3))
                 level = rospy.logwarn if self.real_time_factor > 0 and achieved < 0.9 * self.real_time_factor else rospy.loginfo
-                waited = f', waited for slow nodes at {self.waited_steps} steps' if self.waited_steps else ''
+                waited = f', waited for node ticks at {self.waited_steps} steps' if self.waited_steps else ''
                 level(f'{NODE_NAME}: achieved real-time factor {achieved:.2f} (requested {self.real_time_factor:g}), '
                       f'sim time {self.sim.time:.1f} s{waited}')
                 self.waited_steps = 0

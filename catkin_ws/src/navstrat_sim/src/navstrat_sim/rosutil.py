@@ -66,3 +66,75 @@ def sync_publisher(name: str, data_class, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter('ignore', SyntaxWarning)  # rospy's nudge toward queue_size
         return rospy.Publisher(name, data_class, queue_size=None, **kwargs)
+
+
+TICK_TOPIC = '/simu_fastsim/tick_done'
+
+
+class TickRate:
+    """``rospy.Rate`` that reports each tick to the simulator's tick barrier (:mod:`navstrat_sim.tick_barrier`).
+
+    It wakes exactly as ``rospy.Rate`` does (a fixed grid of targets; under
+    sim time, at the first /clock at or after each), and before sleeping it
+    tells ``simu_fastsim`` when it will wake and which of the simulator's
+    input topics (``published``) it wrote during the tick, so that the
+    simulator does not step past a tick the node has not finished. Without
+    sim time it is a plain ``rospy.Rate``. Call :meth:`detach` before
+    blocking on the simulator outside :meth:`sleep` (e.g. waiting for a
+    teleport to show), else the simulator would wait for this node.
+    """
+
+    def __init__(self, hz: float, published=()):
+        import rospy  # noqa: PLC0415
+
+        from navstrat_sim.msg import TickDone  # noqa: PLC0415
+
+        self._rospy = rospy
+        self._rate = rospy.Rate(hz)
+        self._msg = TickDone(node=rospy.get_name(), published=[rospy.resolve_name(t) for t in published])
+        self._publisher = None if rospy.rostime.is_wallclock() else sync_publisher(TICK_TOPIC, TickDone)
+        self._tick = rospy.rostime.get_rostime()
+
+    def sleep(self) -> None:
+        """Sleeps until the next tick (raises ``rospy.ROSInterruptException`` at shutdown, as ``rospy.Rate``)."""
+        if self._publisher is None:
+            self._rate.sleep()
+            return
+        rospy = self._rospy
+        now = rospy.rostime.get_rostime
+        rate = self._rate
+        # rospy.Rate.sleep + rospy.sleep on sim time, but with the target computed once, so the report is exact.
+        current = now()
+        remaining = rate._remaining(current)  # noqa: SLF001 - also clamps last_time when time went backwards
+        condition = rospy.rostime.get_rostime_cond()
+        while current.is_zero() and not rospy.is_shutdown():  # no /clock yet
+            with condition:
+                condition.wait(0.3)
+            current = now()
+        target = current + remaining
+        self._report(target)
+        while current <= now() < target and not rospy.is_shutdown():
+            with condition:
+                condition.wait(0.5)
+        if rospy.is_shutdown():
+            raise rospy.ROSInterruptException('ROS shutdown request')
+        if now() < current:  # time went backwards (a restarted simulator): start the grid again
+            rate.last_time = now()
+        else:
+            rate.last_time = rate.last_time + rate.sleep_dur
+            if current - rate.last_time > rate.sleep_dur * 2:  # too slow for the rate: don't sprint to catch up
+                rate.last_time = current
+        self._tick = now()
+
+    def detach(self) -> None:
+        """Tells the simulator not to wait for this node until its next :meth:`sleep`."""
+        if self._publisher is not None:
+            self._report(self._rospy.Time(0))
+
+    def _report(self, next_tick) -> None:
+        msg = self._msg
+        msg.tick, msg.next_tick = self._tick, next_tick
+        try:
+            self._publisher.publish(msg)
+        except self._rospy.ROSException:  # closing at shutdown
+            pass
