@@ -177,7 +177,9 @@ class GatingNode:
         rospy.loginfo(f'{NODE_NAME}: run {info.run_id}: {info.gating_type}, {info.nb_trials} trials, '
                       f'alpha {info.alpha:g} beta {info.beta:g} gamma {info.gamma:g}, seed {info.seed}')
         self.do_teleport(self.runner.begin(rospy.get_time()))
-        rate = TickRate(TICK_HZ, published=self.speed_topics)  # the simulator waits for its ticks
+        # The simulator waits for its ticks; each tick acts on a scan and an odometry of the previous step or newer.
+        rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: self.latch.laser_time,
+                                                                       lambda: self.odom_time])
         while not rospy.is_shutdown():
             now = rospy.get_time()
             if self.latch.stale(now):

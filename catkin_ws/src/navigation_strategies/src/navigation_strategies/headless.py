@@ -95,6 +95,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from navstrat_sim import STEP_DT
 from navigation_strategies import results
 from navigation_strategies.gating import GUIDANCE, WALL_FOLLOWER, Choice, QUpdateRecord
 from navigation_strategies.results import RunInfo, TrialRecord
@@ -107,7 +108,6 @@ TIMING_MODELS = ('ros', 'lockstep')
 #: older model are then recomputed instead of reused.
 MODEL_VERSION = 1
 STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
-STEP_DT = 1.0 / 30.0
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
 # this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks
 # (1 and 5+ steps: 4 %), and the simulator first drove a command 1 step after the recorder saw it in 60 % of the

@@ -38,7 +38,7 @@ def run_strategy(channel: str, strategy) -> None:
     latch = SensorLatch()
     subscribe_sensors(latch)
     pub = rospy.Publisher(channel, Channel, queue_size=1)
-    rate = TickRate(TICK_HZ)  # the simulator waits for its ticks (navstrat_sim.tick_barrier)
+    rate = TickRate(TICK_HZ, inputs=[lambda: latch.laser_time])  # the simulator waits for its ticks
     try:
         while not rospy.is_shutdown():
             now = rospy.get_time()

@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 import time
 
+from navstrat_sim import STEP_DT
+
 
 def exit_with(message: str, code: int = 1) -> None:
     """Ends the node with one clear line on stderr, no traceback."""
@@ -32,7 +34,32 @@ def init_node_or_exit(name: str, master_timeout: float = 10.0, **kwargs) -> None
             print(f'{name}: waiting for the ROS master at {rosgraph.get_master_uri()} ...', file=sys.stderr, flush=True)
             warned = True
         time.sleep(0.2)
+    _publish_without_nagle()
     rospy.init_node(name, **kwargs)
+
+
+def _publish_without_nagle() -> None:
+    """Sets TCP_NODELAY on every connection this node publishes on, whatever the subscriber asked.
+
+    rospy subscribers (also rospy's own /clock subscriber) ask for Nagle's
+    algorithm by default; with Linux's delayed ACKs it holds a small message
+    back for ~40 ms of wall time now and then. That is more than a step at
+    real time and 24 steps at real_time_factor 20: measured here, one in ten
+    ticks of a node found the scan three steps older than the /clock it woke
+    on, and waiting for the fresh one cost 40 ms. rospy only reads the option
+    from the subscriber's header, so the publisher side is set here.
+    """
+    from rospy.impl import tcpros_pubsub  # noqa: PLC0415
+
+    configure = tcpros_pubsub._configure_pub_socket  # noqa: SLF001
+    if getattr(configure, 'navstrat_nodelay', False):
+        return
+
+    def configure_without_nagle(sock, _is_tcp_nodelay):
+        configure(sock, True)
+
+    configure_without_nagle.navstrat_nodelay = True
+    tcpros_pubsub._configure_pub_socket = configure_without_nagle  # noqa: SLF001
 
 
 def param(name: str, default, kind=None):
@@ -69,6 +96,7 @@ def sync_publisher(name: str, data_class, **kwargs):
 
 
 TICK_TOPIC = '/simu_fastsim/tick_done'
+INPUT_WAIT_LIMIT = 0.2  # s of wall time a tick waits for its inputs of the previous step at most
 
 
 class TickRate:
@@ -82,9 +110,16 @@ class TickRate:
     sim time it is a plain ``rospy.Rate``. Call :meth:`detach` before
     blocking on the simulator outside :meth:`sleep` (e.g. waiting for a
     teleport to show), else the simulator would wait for this node.
+
+    ``inputs``: callables returning the stamp (s of sim time, or None) of
+    the node's newest data of each kind. Having woken at /clock t, the tick
+    waits until each is at least t - STEP_DT: data of the previous step or
+    newer, as at real time, where a step's messages have long arrived when
+    the next /clock comes; at high factors on a busy machine the subscriber
+    threads can be several steps behind.
     """
 
-    def __init__(self, hz: float, published=()):
+    def __init__(self, hz: float, published=(), inputs=()):
         import rospy  # noqa: PLC0415
 
         from navstrat_sim.msg import TickDone  # noqa: PLC0415
@@ -94,6 +129,7 @@ class TickRate:
         self._msg = TickDone(node=rospy.get_name(), published=[rospy.resolve_name(t) for t in published])
         self._publisher = None if rospy.rostime.is_wallclock() else sync_publisher(TICK_TOPIC, TickDone)
         self._tick = rospy.rostime.get_rostime()
+        self._inputs = tuple(inputs)
 
     def sleep(self) -> None:
         """Sleeps until the next tick (raises ``rospy.ROSInterruptException`` at shutdown, as ``rospy.Rate``)."""
@@ -125,6 +161,17 @@ class TickRate:
             if current - rate.last_time > rate.sleep_dur * 2:  # too slow for the rate: don't sprint to catch up
                 rate.last_time = current
         self._tick = now()
+        self._wait_for_inputs(self._tick.to_sec() - STEP_DT - 1e-6)
+
+    def _wait_for_inputs(self, oldest: float) -> None:
+        deadline = time.monotonic() + INPUT_WAIT_LIMIT
+        while any((stamp := newest()) is None or stamp < oldest for newest in self._inputs):
+            if time.monotonic() > deadline or self._rospy.is_shutdown():
+                stamps = ', '.join(f'{newest()}' for newest in self._inputs)
+                self._rospy.logwarn_throttle(5.0, f'{self._msg.node}: tick at {self._tick.to_sec():.3f} s: inputs '
+                                             f'{stamps} not of the previous step after {INPUT_WAIT_LIMIT:g} s; going on')
+                return
+            time.sleep(0.0001)
 
     def detach(self) -> None:
         """Tells the simulator not to wait for this node until its next :meth:`sleep`."""

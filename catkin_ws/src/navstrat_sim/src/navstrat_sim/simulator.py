@@ -48,9 +48,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from navstrat_sim import STEP_DT
 from navstrat_sim.world import World
 
-STEP_DT = 1.0 / 30.0  # s of simulated time per step (fastsim's 30 Hz)
 ROBOT_RADIUS = 10.0
 WHEEL_BASE = 20.0
 LASER_BEAMS = 200
