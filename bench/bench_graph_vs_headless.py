@@ -40,6 +40,7 @@ from navigation_strategies import results
 from navigation_strategies.headless import RunSpec, run_spec
 
 STEP = 1 / 30
+SIM_MSG_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navstrat_sim' / 'msg'
 
 
 def free_port() -> int:
@@ -62,13 +63,16 @@ def run_graph(gating: str, seed: int, trials: int, max_duration: float, rtf: flo
     timeout = trials * max_duration / rtf * 1.5 + 120
     try:
         proc.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
+    except (subprocess.TimeoutExpired, KeyboardInterrupt) as err:
+        # The launch runs in its own session (Ctrl-C does not reach it): end it here, also on Ctrl-C.
         os.killpg(proc.pid, signal.SIGINT)
         try:
             proc.wait(timeout=30)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+        if isinstance(err, KeyboardInterrupt):
+            raise
     finally:
         log.close()
     wall = time.monotonic() - start
@@ -88,8 +92,13 @@ def graph_timing(bag: Path) -> dict:
     * ``delay``: steps from a speed command (its record time) to the first step the simulator drove with it (the
       odometry twist);
     * ``channel_age``: steps from the channel message whose value the gating applied to the speed command;
-    * ``data_age``: steps from the laser scan that made the guidance channel change to that channel message (the
-      guidance is memoryless: its command is recomputed from the recorded scans and the radar of the recorded pose).
+    * ``data_age``: at the guidance's ticks (from its reports on /simu_fastsim/tick_done) where the scans of the
+      tick's step and of the step before give different commands (the guidance is memoryless: its command is
+      recomputed from the recorded scans and the radar of the recorded pose), which one its channel message carried:
+      0 (the tick's own step), 1 (the step before) or other.
+    * ``state_age``: steps from the newest scan whose state (with the radar of that step's pose) is the state of a
+      choice, to the gating tick that made the choice (the gating's ticks are in its reports on
+      /simu_fastsim/tick_done). 0: the scan of the tick's own /clock; 1: the previous step's.
     """
     from rosbags.rosbag1 import Reader  # noqa: PLC0415
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: PLC0415
@@ -97,13 +106,18 @@ def graph_timing(bag: Path) -> dict:
     from navstrat_sim.simulator import radar_slice  # noqa: PLC0415
     from navstrat_sim.world import load_world  # noqa: PLC0415
     from navigation_strategies.bag_analysis import PACKAGE_MSG_DIR  # noqa: PLC0415
+    from navigation_strategies.gating import state_string  # noqa: PLC0415
     from navigation_strategies.strategies import Perception, RadarGuidance  # noqa: PLC0415
 
     store = get_typestore(Stores.ROS1_NOETIC)
-    store.register(get_types_from_msg((PACKAGE_MSG_DIR / 'Channel.msg').read_text(), 'navigation_strategies/msg/Channel'))
+    for package, directory, name in (('navigation_strategies', PACKAGE_MSG_DIR, 'Channel'),
+                                     ('navigation_strategies', PACKAGE_MSG_DIR, 'Choice'),
+                                     ('navstrat_sim', SIM_MSG_DIR, 'TickDone')):
+        store.register(get_types_from_msg((directory / f'{name}.msg').read_text(), f'{package}/msg/{name}'))
     topics = ('/simu_fastsim/speed_left', '/simu_fastsim/odom', '/simu_fastsim/laser_scan',
-              '/navigation_strategies/channel0', '/navigation_strategies/channel1')
-    speeds, odom, scans, channels = [], [], {}, {0: [], 1: []}
+              '/navigation_strategies/channel0', '/navigation_strategies/channel1',
+              '/navigation_strategies/choice', '/simu_fastsim/tick_done')
+    speeds, odom, scans, channels, choices, ticks_of = [], [], {}, {0: [], 1: []}, [], {}
     with Reader(bag) as reader:
         wanted = [c for c in reader.connections if c.topic in topics]
         for connection, time_ns, raw in reader.messages(connections=wanted):
@@ -119,6 +133,11 @@ def graph_timing(bag: Path) -> dict:
             elif connection.topic.endswith('laser_scan'):
                 stamp = message.header.stamp
                 scans[round((stamp.sec + stamp.nanosec * 1e-9) / STEP)] = np.asarray(message.ranges, dtype=float)
+            elif connection.topic.endswith('choice'):
+                choices.append((step, message.state))
+            elif connection.topic.endswith('tick_done'):
+                node = message.node.rsplit('/', 1)[-1]
+                ticks_of.setdefault(node, set()).add(round((message.tick.sec + message.tick.nanosec * 1e-9) / STEP))
             else:
                 channels[int(connection.topic[-1])].append((step, float(message.speed_left), float(message.speed_right)))
     odom.sort()
@@ -156,26 +175,51 @@ def graph_timing(bag: Path) -> dict:
         if step in poses and len(ranges) == 200:
             x, y, theta = poses[step]
             commands[step] = tuple(np.float32(v) for v in guidance.command(Perception(ranges, radar_slice(x, y, theta, goal))))
+    def tick_before(node: str, step: int) -> int:
+        # The node's tick that published a message recorded at ``step`` (the recorder may get it steps later;
+        # without tick reports, the record step itself).
+        steps = np.array(sorted(ticks_of.get(node, ())))
+        index = np.searchsorted(steps, step, side='right') - 1
+        return int(steps[index]) if index >= 0 else step
+
+    # The guidance's data age: at each of its ticks where the scans of the tick's step and of the step before give
+    # different commands, which one did its channel message (the first recorded at or after the tick) carry?
     data_age = Counter()
     g1 = channels[1]
-    for (step, left, right), (_, pl, pr) in zip(g1[1:], g1):
-        if abs(left - pl) < 1e-4 and abs(right - pr) < 1e-4:
+    g1_steps = np.array([step for step, _, _ in g1])
+    for tick in sorted(ticks_of.get('radar_guidance', ())):
+        now, before = commands.get(tick), commands.get(tick - 1)
+        if now is None or before is None or now == before:
             continue
-        value = (np.float32(left), np.float32(right))
-        # the most recent step whose command is the new value while the step before gave another one
-        for j in range(step, step - 12, -1):
-            if commands.get(j) == value and commands.get(j - 1) not in (None, value):
-                data_age[int(step - j)] += 1
-                break
+        index = np.searchsorted(g1_steps, tick)
+        if index == len(g1):
+            continue
+        value = (np.float32(g1[index][1]), np.float32(g1[index][2]))
+        data_age[0 if value == now else 1 if value == before else 'other'] += 1
+    # The gating's data age: which scan its chosen states came from.
+    state_age = Counter()
+    for step, state in choices:
+        tick = tick_before('strategy_gating', step)
+        for age in range(12):
+            j = tick - age
+            if j in scans and j in poses and len(scans[j]) == 200:
+                x, y, theta = poses[j]
+                if state_string(scans[j], radar_slice(x, y, theta, goal)) == state:
+                    state_age[age] += 1
+                    break
+        else:
+            state_age['none'] += 1
     return {'spacing': dict(sorted(spacing.items())), 'delay': dict(sorted(delays.items())),
-            'channel_age': dict(sorted(channel_age.items())), 'data_age': dict(sorted(data_age.items()))}
+            'channel_age': dict(sorted(channel_age.items())), 'data_age': dict(data_age),
+            'state_age': dict(state_age)}
 
 
 def _counts(counter: Counter) -> str:
     total = sum(counter.values())
     if not total:
         return 'none measured'
-    return ', '.join(f'{k}: {100 * v / total:.0f} %' for k, v in sorted(counter.items()) if v / total >= 0.01) \
+    ordered = sorted(counter.items(), key=lambda kv: (isinstance(kv[0], str), str(kv[0]) if isinstance(kv[0], str) else kv[0]))
+    return ', '.join(f'{k}: {100 * v / total:.0f} %' for k, v in ordered if v / total >= 0.01) \
         + f' (n = {total})'
 
 
@@ -183,7 +227,21 @@ def summary(trials, max_duration: float) -> dict:
     d = np.array([t.duration for t in trials])
     return {'n': len(d), 'median': float(np.median(d)) if len(d) else float('nan'),
             'mean': float(d.mean()) if len(d) else float('nan'),
-            'timeouts': int((d >= max_duration - 0.05).sum()), 'bumps': float(np.mean([t.bumps for t in trials])) if trials else float('nan')}
+            'timeouts': int((d >= max_duration - 0.05).sum()), 'bumps': float(np.mean([t.bumps for t in trials])) if trials else float('nan'),
+            'durations': d}
+
+
+def mean_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """Difference of the means with Welch's 95 % interval (trials as independent samples)."""
+    from navigation_strategies.study import t_quantile_975  # noqa: PLC0415
+
+    if len(a) < 2 or len(b) < 2:
+        return float('nan'), float('nan'), float('nan')
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+    half = t_quantile_975(max(1, int(dof))) * np.sqrt(va + vb)
+    diff = float(a.mean() - b.mean())
+    return diff, diff - half, diff + half
 
 
 def main() -> int:
@@ -205,7 +263,7 @@ def main() -> int:
             tmp = args.keep
         for gating in args.gatings.split(','):
             graph_trials, head_trials, walls = [], [], 0.0
-            spacing, delay, channel_age, data_age = Counter(), Counter(), Counter(), Counter()
+            spacing, delay, channel_age, data_age, state_age = Counter(), Counter(), Counter(), Counter(), Counter()
             for seed in seeds:
                 out = Path(tmp) / f'{gating}-{seed}'
                 trials, wall, bag = run_graph(gating, seed, args.trials, args.max_trial_duration, args.rtf, out,
@@ -218,8 +276,11 @@ def main() -> int:
                     delay.update(measured['delay'])
                     channel_age.update(measured['channel_age'])
                     data_age.update(measured['data_age'])
+                    state_age.update(measured['state_age'])
                 result = run_spec(RunSpec(gating=gating, trials=args.trials, seed=seed,
                                           max_trial_duration=args.max_trial_duration))
+                if result.interrupted:  # the headless runner keeps Ctrl-C for itself
+                    raise KeyboardInterrupt
                 head_trials += result.trials
                 print(f'{gating} seed {seed}: graph {len(trials)} trials in {wall:.0f} s wall; '
                       f'headless {len(result.trials)} trials in {result.wall_time:.1f} s', flush=True)
@@ -233,14 +294,16 @@ def main() -> int:
                     + f' (mean {sum(k * v for k, v in spacing.items()) / total:.2f}); '
                     + 'command -> first driven step (steps): ' + _counts(delay)
                     + '; applied channel message -> command (steps): ' + _counts(channel_age)
-                    + '; scan -> guidance channel (steps, at changes of its command): ' + _counts(data_age))
+                    + '; scan -> guidance channel (steps, at changes of its command): ' + _counts(data_age)
+                    + '; scan -> gating tick, from the chosen states (steps): ' + _counts(state_age))
     header = (f'| gating | runs | trials | graph (rtf {args.rtf:g}) median / mean duration (s) | headless ros median / mean (s) | '
-              'graph / headless timeouts | graph / headless bumps per trial |')
-    lines = [header, '|---|---|---|---|---|---|---|']
+              'graph - headless mean (s), 95 % CI | graph / headless timeouts | graph / headless bumps per trial |')
+    lines = [header, '|---|---|---|---|---|---|---|---|']
     for gating, g, h in rows:
+        diff, low, high = mean_difference(g['durations'], h['durations'])
         lines.append(f'| {gating} | {len(seeds)} | {g["n"]} / {h["n"]} | {g["median"]:.1f} / {g["mean"]:.1f} | '
-                     f'{h["median"]:.1f} / {h["mean"]:.1f} | {g["timeouts"]} / {h["timeouts"]} | '
-                     f'{g["bumps"]:.2f} / {h["bumps"]:.2f} |')
+                     f'{h["median"]:.1f} / {h["mean"]:.1f} | {diff:+.1f} [{low:+.1f}, {high:+.1f}] | '
+                     f'{g["timeouts"]} / {h["timeouts"]} | {g["bumps"]:.2f} / {h["bumps"]:.2f} |')
     text = '\n'.join(lines)
     note = (f'\nSeeds {args.seeds}, {args.trials} trials each, max_trial_duration {args.max_trial_duration:g} s. '
             'The graph is not deterministic (its timing depends on the machine\'s load), so a seed does not give the '
@@ -254,4 +317,8 @@ def main() -> int:
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except KeyboardInterrupt:
+        print('bench_graph_vs_headless: interrupted', file=sys.stderr)
+        raise SystemExit(130) from None

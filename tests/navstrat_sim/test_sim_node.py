@@ -73,6 +73,7 @@ import json, time
 import rospy
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float32
 from navstrat_sim.rosutil import TickRate
 from navstrat_sim.srv import Teleport
@@ -93,20 +94,27 @@ rospy.Subscriber('/clock', Clock, lambda m: clock.__setitem__(0, m.clock.to_nsec
 odom = {}
 rospy.Subscriber('/simu_fastsim/odom', Odometry,
                  lambda m: odom.__setitem__(m.header.stamp.to_nsec(), m.twist.twist.linear.x))
+scan_stamp = [None]
+
+def on_scan(msg):  # a slow subscriber: 5 ms per scan are 7 steps at factor 50
+    time.sleep(0.005)
+    scan_stamp[0] = msg.header.stamp.to_sec()
+
+rospy.Subscriber('/simu_fastsim/laser_scan', LaserScan, on_scan, queue_size=1)
 topics = ['/simu_fastsim/speed_left', '/simu_fastsim/speed_right']
 pubs = [rospy.Publisher(t, Float32, queue_size=1) for t in topics]  # queued: may leave after the report
 rospy.wait_for_service('/simu_fastsim/teleport')
 rospy.ServiceProxy('/simu_fastsim/teleport', Teleport)(300, 100, 0)  # 294 units free ahead
-rate = TickRate(10, published=topics)
+rate = TickRate(10, published=topics, inputs=[lambda: scan_stamp[0]])
 time.sleep(1.0)  # lets the simulator connect to the reports (and every subscriber here to its topics)
 ticks = []
 for i in range(25):
-    woke = rospy.get_rostime().to_nsec()
+    woke, scan = rospy.get_rostime().to_nsec(), scan_stamp[0]
     time.sleep(0.02)  # a slow node: 20 ms of wall time are 30 steps at factor 50
     speed = 1.0 + i % 2
     for pub in pubs:
         pub.publish(Float32(speed))
-    ticks.append((woke, clock[0], speed))
+    ticks.append((woke, clock[0], speed, scan))
     rate.sleep()
 # Now hang past the tick that is due: the simulator gives up on this node and runs on.
 hang_start = clock[0]
@@ -123,14 +131,16 @@ def test_sim_time_waits_for_the_ticks_of_slow_nodes(roslaunch, python):
     ticks = out['ticks'][2:]  # the first two: late after the set-up above, unknown to the simulator
     step_ns = 1e9 / 30
     # While the node works on a tick, no step is taken (unsynchronised: ~30 steps per tick).
-    assert [seen for _, seen, _ in ticks] == [woke for woke, _, _ in ticks]
+    assert [seen for _, seen, _, _ in ticks] == [woke for woke, _, _, _ in ticks]
+    # Each tick had a scan of the previous step or newer, although the scan subscriber lags.
+    assert all(scan >= woke / 1e9 - 1 / 30 - 1e-6 for woke, _, _, scan in ticks), ticks
     # Ticks stay on the 0.1 s grid of sim time: 2, 3 or 4 steps apart.
     gaps = [round((b[0] - a[0]) / step_ns) for a, b in zip(ticks, ticks[1:])]
     assert set(gaps) <= {2, 3, 4} and sum(gaps) / len(gaps) == pytest.approx(3, abs=0.2), gaps
     # The speed a tick commands drives the very next step (odom twist = speed per step / dt).
     odom = dict(out['odom'])
     stamps = sorted(odom)
-    for woke, _, speed in ticks:
+    for woke, _, speed, _ in ticks:
         following = min(s for s in stamps if s > woke)
         assert following - woke == pytest.approx(step_ns, abs=1e3)
         assert odom[following] == pytest.approx(speed * 30, rel=1e-3), (woke, speed)

@@ -7,7 +7,7 @@
   <arg name="gamma" default="0.9"/>
   <arg name="seed" default="0"/>
   <arg name="output_dir" default="$(optenv PWD .)/results"/>
-  <arg name="real_time_factor" default="5"/>
+  <arg name="real_time_factor" default="20"/>
   <arg name="record" default="true"/>
   <arg name="world" default="$(find navstrat_sim)/worlds/entonnoir.yaml"/>
   <arg name="max_trial_duration" default="600"/>

@@ -22,6 +22,7 @@ headless runner convert messages to `Perception` and back.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -49,16 +50,16 @@ LASER_MAX_RANGE = 3000.0
 RADAR_SLICE_COUNT = 8
 
 
-class BeamSector(NamedTuple):
-    """A contiguous range of laser beams, both bounds inclusive."""
+@dataclass(frozen=True)
+class BeamSector:
+    """A contiguous range of laser beams, both bounds inclusive; ``beams`` is its slice of the 200 ranges."""
 
     first: int
     last: int
+    beams: slice = field(init=False, repr=False, compare=False)  # made once: the decisions index with it every tick
 
-    @property
-    def beams(self) -> slice:
-        """The sector as a slice of the 200-range array."""
-        return slice(self.first, self.last + 1)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'beams', slice(self.first, self.last + 1))
 
     def __contains__(self, beam: object) -> bool:
         return isinstance(beam, int) and self.first <= beam <= self.last

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import operator
 import os
 import sys
 from contextlib import contextmanager
@@ -71,6 +72,7 @@ _RAY_CALLBACK_GROUP = 1  # Bullet's RayResultCallback default filter group
 
 BEAM_ANGLES = np.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * np.arange(LASER_BEAMS))
 # Beam end points at heading 0, relative to the robot; rotated per scan.
+_HIT_FRACTION = operator.itemgetter(2)  # of a rayTestBatch result
 _BEAM_REACH = LASER_MAX_RANGE * np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
 
 
@@ -342,7 +344,9 @@ class Simulator:
             physicsClientId=self._client,
         )
         # A miss reports hit fraction 1.0, i.e. the max range.
-        return LASER_MAX_RANGE * np.array([h[2] for h in hits])
+        ranges = np.fromiter(map(_HIT_FRACTION, hits), np.float64, LASER_BEAMS)
+        ranges *= LASER_MAX_RANGE
+        return ranges
 
     def radar(self) -> list[int]:
         """One slice per goal (the worlds have one goal)."""
