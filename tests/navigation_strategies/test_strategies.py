@@ -286,3 +286,31 @@ def test_commands_are_plain_float_pairs():
     left, right = WallFollower().command(perceive())
     assert isinstance(left, float) and isinstance(right, float)
     assert RadarGuidance().command(perceive(radar=2)) == (T, V)
+
+
+# --- SectorMinima ------------------------------------------------------------
+
+@pytest.mark.parametrize('sectors', [
+    ((0, 54), (56, 142), (144, 198)),   # gaps between the sectors
+    ((0, 55), (56, 142), (143, 199)),   # touching, and running to the last beam
+    ((0, 54), (81, 117), (144, 198)),
+    ((10, 10), (199, 199)),              # single beams
+])
+def test_sector_minima_equal_the_minima_of_each_slice(sectors):
+    from navigation_strategies.strategies import BeamSector, SectorMinima
+
+    rng = np.random.default_rng(5)
+    beam_sectors = [BeamSector(*s) for s in sectors]
+    minima = SectorMinima(*beam_sectors)
+    for _ in range(50):
+        values = rng.uniform(0, 100, 200)
+        expected = [values[s.beams].min() for s in beam_sectors]
+        assert list(minima(values)) == expected
+
+
+@pytest.mark.parametrize('sectors', [((56, 142), (0, 54)), ((0, 60), (50, 100)), ((150, 200),)])
+def test_sector_minima_refuse_unordered_overlapping_or_outside_sectors(sectors):
+    from navigation_strategies.strategies import BeamSector, SectorMinima
+
+    with pytest.raises(ValueError, match='increasing and disjoint'):
+        SectorMinima(*(BeamSector(*s) for s in sectors))

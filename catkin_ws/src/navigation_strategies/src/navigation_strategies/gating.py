@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.strategies import LASER_BEAM_COUNT, RADAR_SLICE_COUNT, BeamSector
+from navigation_strategies.strategies import LASER_BEAM_COUNT, RADAR_SLICE_COUNT, BeamSector, SectorMinima
 
 __all__ = [
     "CHOICE_PERIOD_TICKS",
@@ -80,6 +80,7 @@ STATE_WALL_THRESHOLD = 35.0
 STATE_LEFT_SECTOR = BeamSector(144, 198)
 STATE_FRONT_SECTOR = BeamSector(56, 142)
 STATE_RIGHT_SECTOR = BeamSector(0, 54)
+_STATE_MINIMA = SectorMinima(STATE_RIGHT_SECTOR, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR)
 
 # The states the tutorial inspects, listed first in the Q-values CSV.
 PINNED_STATES = ("1110", "1117", "0000", "0007")
@@ -107,11 +108,8 @@ def state_string(laser: np.ndarray, radar_slice: int) -> str:
     if not 0 <= radar_slice < RADAR_SLICE_COUNT:
         msg = f"radar slice must be in 0..{RADAR_SLICE_COUNT - 1}, got {radar_slice}"
         raise GatingError(msg)
-    close = ranges < STATE_WALL_THRESHOLD
-    left = "1" if close[STATE_LEFT_SECTOR.beams].any() else "0"
-    front = "1" if close[STATE_FRONT_SECTOR.beams].any() else "0"
-    right = "1" if close[STATE_RIGHT_SECTOR.beams].any() else "0"
-    return f"{left}{front}{right}{int(radar_slice)}"
+    right, front, left = _STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD
+    return f"{int(left)}{int(front)}{int(right)}{int(radar_slice)}"
 
 
 # --- softmax --------------------------------------------------------------

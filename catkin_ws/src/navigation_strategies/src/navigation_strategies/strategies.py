@@ -65,6 +65,29 @@ class BeamSector:
         return isinstance(beam, int) and self.first <= beam <= self.last
 
 
+class SectorMinima:
+    """The minima of a 200-value array over a few sectors, in one numpy call (``np.minimum.reduceat``).
+
+    The decisions take such minima at every tick; one reduction instead of a
+    slice and a ``min`` per sector saves several microseconds of each 0.1 s of
+    simulated time in the headless runner. Sectors must come in increasing
+    order without overlapping; the minima come back in that order.
+    """
+
+    def __init__(self, *sectors: BeamSector) -> None:
+        cuts = [index for sector in sectors for index in (sector.first, sector.last + 1)]
+        if any(b < a for a, b in zip(cuts, cuts[1:])) or cuts[0] < 0 or cuts[-1] > LASER_BEAM_COUNT:
+            msg = f"sectors must be increasing and disjoint within the scan, got {sectors}"
+            raise ValueError(msg)
+        if cuts[-1] == LASER_BEAM_COUNT:  # the last sector runs to the end of the array
+            cuts.pop()
+        self._cuts = np.array(cuts)
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        # Every other segment is a gap between two sectors (or a single value where they touch).
+        return np.minimum.reduceat(values, self._cuts)[::2]
+
+
 # --- wall follower (DESIGN section 9) -------------------------------------
 
 WF_FRONT_SECTOR = BeamSector(81, 117)
@@ -162,8 +185,10 @@ def _normal_projection_weights(sector: BeamSector, normal_beam: int) -> np.ndarr
     return np.cos(np.radians(offsets_deg))
 
 
-_RIGHT_WEIGHTS = _normal_projection_weights(WF_RIGHT_SECTOR, WF_RIGHT_NORMAL_BEAM)
-_LEFT_WEIGHTS = _normal_projection_weights(WF_LEFT_SECTOR, WF_LEFT_NORMAL_BEAM)
+# The side projections over the whole scan (1 outside the side sectors, so the front ranges stay as they are).
+_PROJECTION_WEIGHTS = np.ones(LASER_BEAM_COUNT)
+_PROJECTION_WEIGHTS[WF_RIGHT_SECTOR.beams] = _normal_projection_weights(WF_RIGHT_SECTOR, WF_RIGHT_NORMAL_BEAM)
+_PROJECTION_WEIGHTS[WF_LEFT_SECTOR.beams] = _normal_projection_weights(WF_LEFT_SECTOR, WF_LEFT_NORMAL_BEAM)
 
 
 def side_wall_distances(laser: np.ndarray) -> tuple[float, float]:
@@ -175,10 +200,12 @@ def side_wall_distances(laser: np.ndarray) -> tuple[float, float]:
     return _side_distances(_checked_laser(laser))
 
 
+_SIDE_MINIMA = SectorMinima(WF_RIGHT_SECTOR, WF_LEFT_SECTOR)
+
+
 def _side_distances(ranges: np.ndarray) -> tuple[float, float]:
-    left = float((ranges[WF_LEFT_SECTOR.beams] * _LEFT_WEIGHTS).min())
-    right = float((ranges[WF_RIGHT_SECTOR.beams] * _RIGHT_WEIGHTS).min())
-    return left, right
+    right, left = _SIDE_MINIMA(ranges * _PROJECTION_WEIGHTS)
+    return float(left), float(right)
 
 
 def _spin_left(speed: float) -> WheelSpeeds:
@@ -241,6 +268,7 @@ class WallFollower:
             raise StrategyError(msg)
         self.variant = variant
         self.front_sector = WF_FIXED_FRONT_SECTOR if variant == "fixed" else WF_FRONT_SECTOR
+        self._minima = SectorMinima(WF_RIGHT_SECTOR, self.front_sector, WF_LEFT_SECTOR)
         self._initial_side = Side(initial_side)
         self.last_side = self._initial_side
         self.last_situation = ""
@@ -261,11 +289,12 @@ class WallFollower:
                 self.last_side = Side.LEFT if p.left_bumper else Side.RIGHT
             return _spin_away_from(self.last_side, WF_V_TURN)
 
-        if ranges[self.front_sector.beams].min() < WF_FRONT_OBSTACLE_DISTANCE:
+        # Projected side distances and the front's plain ranges (weight 1 there) in one reduction.
+        right, front, left = (float(m) for m in self._minima(ranges * _PROJECTION_WEIGHTS))
+        if front < WF_FRONT_OBSTACLE_DISTANCE:
             self.last_situation = "front_obstacle"
             return _spin_away_from(self.last_side, WF_V_TURN)
 
-        left, right = _side_distances(ranges)
         if min(left, right) >= WF_TOO_FAR_DISTANCE:
             self.last_situation = "wall_lost"
             return WheelSpeeds(WF_V_FWD, WF_V_FWD)
@@ -286,6 +315,9 @@ class WallFollower:
             return WheelSpeeds(WF_V_FWD, WF_V_FWD)
         self.last_situation = "too_far"
         return turn_left if toward_left else turn_right
+
+
+_GUIDANCE_MINIMA = SectorMinima(GUIDANCE_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR, GUIDANCE_LEFT_SECTOR)
 
 
 class RadarGuidance:
@@ -328,17 +360,15 @@ class RadarGuidance:
         ranges = _checked_laser(p.laser)
         radar = _checked_radar(p.radar)
         v_fwd, v_turn = GUIDANCE_V_FWD, GUIDANCE_V_TURN
+        right, front, left = _GUIDANCE_MINIMA(ranges)
 
-        if (
-            ranges[GUIDANCE_FRONT_SECTOR.beams].min() < GUIDANCE_OBSTACLE_DISTANCE
-            or (p.left_bumper and p.right_bumper)
-        ):
+        if front < GUIDANCE_OBSTACLE_DISTANCE or (p.left_bumper and p.right_bumper):
             self.last_situation = "back_up"
             return WheelSpeeds(-v_fwd, -v_fwd)
-        if p.left_bumper or ranges[GUIDANCE_LEFT_SECTOR.beams].min() < GUIDANCE_OBSTACLE_DISTANCE:
+        if p.left_bumper or left < GUIDANCE_OBSTACLE_DISTANCE:
             self.last_situation = "avoid_left"
             return _spin_away_from(Side.LEFT, v_turn)
-        if p.right_bumper or ranges[GUIDANCE_RIGHT_SECTOR.beams].min() < GUIDANCE_OBSTACLE_DISTANCE:
+        if p.right_bumper or right < GUIDANCE_OBSTACLE_DISTANCE:
             self.last_situation = "avoid_right"
             return _spin_away_from(Side.RIGHT, v_turn)
 
