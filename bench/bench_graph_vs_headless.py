@@ -17,13 +17,14 @@ channel message the gating applied, and the age of the scan behind a change
 of the guidance's channel (see :func:`graph_timing`).
 
 Usage: ``bench/bench_graph_vs_headless.py [--trials 5] [--seeds 0,1] [--gatings qlearning,randomPersist]
-[--max-trial-duration 300] [--rtf 20] [--record] [--markdown FILE] [--keep DIR]``
+[--max-trial-duration 300] [--rtf 20] [--record] [--markdown FILE] [--keep DIR [--reuse]]``
 (run from a shell where ``source catkin_ws/devel/setup.bash`` was done; ``make bench`` does it).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import signal
 import socket
@@ -47,6 +48,15 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
         return s.getsockname()[1]
+
+
+def kept_run(out: Path, gating: str):
+    """The Trials CSV and bag a previous run left in ``out`` (--keep), or None."""
+    files = sorted(out.glob(f'*_Trials_{gating}_*.csv'))
+    if not files:
+        return None
+    bags = sorted(out.glob('*.bag'))
+    return results.read_trials_csv(files[-1]), (bags[-1] if bags else None)
 
 
 def run_graph(gating: str, seed: int, trials: int, max_duration: float, rtf: float, out: Path, record: bool):
@@ -88,14 +98,17 @@ def run_graph(gating: str, seed: int, trials: int, max_duration: float, rtf: flo
 def graph_timing(bag: Path) -> dict:
     """Timing measured in a graph bag (record times are sim time; 1 step = 1/30 s).
 
-    * ``spacing``: steps between consecutive speed commands of the gating;
-    * ``delay``: steps from a speed command (its record time) to the first step the simulator drove with it (the
-      odometry twist);
-    * ``channel_age``: steps from the channel message whose value the gating applied to the speed command;
+    * ``spacing``: steps between consecutive ticks of the gating (its reports on /simu_fastsim/tick_done; in bags
+      without them, the record times of its speed commands);
+    * ``delay``: steps from the gating tick that sent a new speed command to the first step the simulator drove
+      with it (the odometry twist; 1: the next step);
+    * ``channel_age``: steps from the strategy tick whose channel value the gating applied to the gating's tick
+      (0: computed at the same /clock);
     * ``data_age``: at the guidance's ticks (from its reports on /simu_fastsim/tick_done) where the scans of the
       tick's step and of the step before give different commands (the guidance is memoryless: its command is
-      recomputed from the recorded scans and the radar of the recorded pose), which one its channel message carried:
-      0 (the tick's own step), 1 (the step before) or other.
+      recomputed from the recorded scans and the radar of the recorded pose), which one the channel message it
+      published carried: 0 (the tick's own step), 1 (the step before) or other. Messages are matched to the
+      nearest tick of their node, as the recorder's clock can be a step off.
     * ``state_age``: steps from the newest scan whose state (with the radar of that step's pose) is the state of a
       choice, to the gating tick that made the choice (the gating's ticks are in its reports on
       /simu_fastsim/tick_done). 0: the scan of the tick's own /clock; 1: the previous step's.
@@ -141,30 +154,47 @@ def graph_timing(bag: Path) -> dict:
             else:
                 channels[int(connection.topic[-1])].append((step, float(message.speed_left), float(message.speed_right)))
     odom.sort()
-    ticks = [t for t, _ in speeds]
-    spacing = Counter(b - a for a, b in zip(ticks, ticks[1:]) if 0 < b - a < 10)
+    def tick_of(node: str, step: int) -> int:
+        # The node's tick that published a message recorded at ``step``: the nearest one (ticks are 2-4 steps
+        # apart; the recorder's clock can be a step behind or ahead). Bags without tick reports: ``step`` itself.
+        steps = tick_steps.get(node)
+        if steps is None or not len(steps):
+            return step
+        index = int(np.searchsorted(steps, step))
+        near = [int(steps[i]) for i in (index - 1, index) if 0 <= i < len(steps)]
+        return min(near, key=lambda t: abs(t - step))
+
+    tick_steps = {node: np.array(sorted(steps)) for node, steps in ticks_of.items()}
+    gating_ticks = tick_steps.get('strategy_gating')
+    ticks = list(gating_ticks) if gating_ticks is not None else [t for t, _ in speeds]
+    spacing = Counter(int(b - a) for a, b in zip(ticks, ticks[1:]) if 0 < b - a < 10)
     odom_steps = np.array([o[0] for o in odom])
     left_speed = np.array([(v - w * 10) * STEP for _, v, w, *_ in odom])  # d_left per step from the twist
     delays = Counter()
     for (step, value), (_, previous) in zip(speeds[1:], speeds):
         if abs(value - previous) < 1e-3:
             continue
-        index = np.searchsorted(odom_steps, step - 2)
+        tick = tick_of('strategy_gating', step)
+        index = np.searchsorted(odom_steps, tick)
         for i in range(index, min(index + 12, len(odom_steps))):
             if abs(left_speed[i] - value) < 1e-3:
-                delays[int(odom_steps[i] - step)] += 1
+                delays[int(odom_steps[i] - tick)] += 1
                 break
     # The channel the gating applied: the latest channel message (of either strategy) with that speed_left.
+    # The channel the gating applied: the latest strategy tick (of either strategy) at or before the gating's tick
+    # whose message had that speed_left.
     channel_age = Counter()
-    all_channels = sorted((t, left) for index in (0, 1) for t, left, _ in channels[index])
+    nodes = ('wall_follower', 'radar_guidance')
+    all_channels = sorted((tick_of(nodes[index], t), left) for index in (0, 1) for t, left, _ in channels[index])
     channel_times = np.array([t for t, _ in all_channels])
     for (step, value), (_, previous) in zip(speeds[1:], speeds):
         if abs(value - previous) < 1e-3 or abs(value) < 1e-6:
             continue
-        hi = np.searchsorted(channel_times, step, side='right')
+        tick = tick_of('strategy_gating', step)
+        hi = np.searchsorted(channel_times, tick, side='right')
         for i in range(hi - 1, max(-1, hi - 12), -1):
             if abs(all_channels[i][1] - value) < 1e-4:
-                channel_age[int(step - all_channels[i][0])] += 1
+                channel_age[int(tick - all_channels[i][0])] += 1
                 break
     # The guidance's data age, at changes of its command.
     goal = load_world().goal
@@ -175,31 +205,19 @@ def graph_timing(bag: Path) -> dict:
         if step in poses and len(ranges) == 200:
             x, y, theta = poses[step]
             commands[step] = tuple(np.float32(v) for v in guidance.command(Perception(ranges, radar_slice(x, y, theta, goal))))
-    def tick_before(node: str, step: int) -> int:
-        # The node's tick that published a message recorded at ``step`` (the recorder may get it steps later;
-        # without tick reports, the record step itself).
-        steps = np.array(sorted(ticks_of.get(node, ())))
-        index = np.searchsorted(steps, step, side='right') - 1
-        return int(steps[index]) if index >= 0 else step
-
-    # The guidance's data age: at each of its ticks where the scans of the tick's step and of the step before give
-    # different commands, which one did its channel message (the first recorded at or after the tick) carry?
     data_age = Counter()
-    g1 = channels[1]
-    g1_steps = np.array([step for step, _, _ in g1])
-    for tick in sorted(ticks_of.get('radar_guidance', ())):
-        now, before = commands.get(tick), commands.get(tick - 1)
-        if now is None or before is None or now == before:
+    published = {}  # guidance tick -> the channel message it published
+    for step, left, right in channels[1]:
+        published.setdefault(tick_of('radar_guidance', step), (np.float32(left), np.float32(right)))
+    for tick in tick_steps.get('radar_guidance', ()):
+        now, before, value = commands.get(tick), commands.get(tick - 1), published.get(int(tick))
+        if now is None or before is None or value is None or now == before:
             continue
-        index = np.searchsorted(g1_steps, tick)
-        if index == len(g1):
-            continue
-        value = (np.float32(g1[index][1]), np.float32(g1[index][2]))
         data_age[0 if value == now else 1 if value == before else 'other'] += 1
     # The gating's data age: which scan its chosen states came from.
     state_age = Counter()
     for step, state in choices:
-        tick = tick_before('strategy_gating', step)
+        tick = tick_of('strategy_gating', step)
         for age in range(12):
             j = tick - age
             if j in scans and j in poses and len(scans[j]) == 200:
@@ -254,7 +272,11 @@ def main() -> int:
     parser.add_argument('--record', action='store_true', help='record the graph runs and measure their timing')
     parser.add_argument('--markdown', default=None, help='also write the table as Markdown to this file')
     parser.add_argument('--keep', default=None, help='keep the graph runs (CSVs, bags, logs) in this directory')
+    parser.add_argument('--reuse', action='store_true',
+                        help='with --keep: analyse the runs already kept there instead of running the graph again')
     args = parser.parse_args()
+    if args.reuse and not args.keep:
+        parser.error('--reuse needs --keep DIR')
     seeds = [int(s) for s in args.seeds.split(',')]
     rows = []
     timing_lines = []
@@ -266,8 +288,12 @@ def main() -> int:
             spacing, delay, channel_age, data_age, state_age = Counter(), Counter(), Counter(), Counter(), Counter()
             for seed in seeds:
                 out = Path(tmp) / f'{gating}-{seed}'
-                trials, wall, bag = run_graph(gating, seed, args.trials, args.max_trial_duration, args.rtf, out,
-                                              args.record)
+                kept = kept_run(out, gating) if args.reuse else None
+                if kept is not None:
+                    (trials, bag), wall = kept, 0.0
+                else:
+                    trials, wall, bag = run_graph(gating, seed, args.trials, args.max_trial_duration, args.rtf, out,
+                                                  args.record)
                 graph_trials += trials
                 walls += wall
                 if bag is not None:
@@ -292,15 +318,19 @@ def main() -> int:
                     f'{gating}: graph tick spacing (steps): '
                     + ', '.join(f'{k}: {100 * v / total:.0f} %' for k, v in sorted(spacing.items()))
                     + f' (mean {sum(k * v for k, v in spacing.items()) / total:.2f}); '
-                    + 'command -> first driven step (steps): ' + _counts(delay)
-                    + '; applied channel message -> command (steps): ' + _counts(channel_age)
-                    + '; scan -> guidance channel (steps, at changes of its command): ' + _counts(data_age)
-                    + '; scan -> gating tick, from the chosen states (steps): ' + _counts(state_age))
+                    + 'gating tick -> first step driven with its command (steps): ' + _counts(delay)
+                    + '; strategy tick whose channel the gating applied, steps before its tick: ' + _counts(channel_age)
+                    + '; scan the guidance acted on, steps before its tick: ' + _counts(data_age)
+                    + '; scan the gating\'s chosen states came from, steps before its tick: ' + _counts(state_age))
     header = (f'| gating | runs | trials | graph (rtf {args.rtf:g}) median / mean duration (s) | headless ros median / mean (s) | '
               'graph - headless mean (s), 95 % CI | graph / headless timeouts | graph / headless bumps per trial |')
     lines = [header, '|---|---|---|---|---|---|---|---|']
+    numbers = []
     for gating, g, h in rows:
         diff, low, high = mean_difference(g['durations'], h['durations'])
+        numbers.append({'gating': gating, 'trials': [g['n'], h['n']], 'median': [g['median'], h['median']],
+                        'mean': [g['mean'], h['mean']], 'mean_difference': [diff, low, high],
+                        'bumps': [g['bumps'], h['bumps']], 'timeouts': [g['timeouts'], h['timeouts']]})
         lines.append(f'| {gating} | {len(seeds)} | {g["n"]} / {h["n"]} | {g["median"]:.1f} / {g["mean"]:.1f} | '
                      f'{h["median"]:.1f} / {h["mean"]:.1f} | {diff:+.1f} [{low:+.1f}, {high:+.1f}] | '
                      f'{g["timeouts"]} / {h["timeouts"]} | {g["bumps"]:.2f} / {h["bumps"]:.2f} |')
@@ -313,6 +343,9 @@ def main() -> int:
     print(text + note)
     if args.markdown:
         Path(args.markdown).write_text(text + '\n' + note)
+        # The numbers for the study's reading of the table (navigation_strategies.study).
+        Path(args.markdown).with_suffix('.json').write_text(json.dumps(
+            {'rtf': args.rtf, 'seeds': seeds, 'trials': args.trials, 'rows': numbers}, indent=1) + '\n')
     return 0
 
 

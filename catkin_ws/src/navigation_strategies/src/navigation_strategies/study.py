@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import os
 import sys
@@ -749,31 +750,42 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | No
     if meta.get('graph'):
         add('## 9. ROS graph vs headless')
         add('')
-        add('From `bench/bench_graph_vs_headless.py --record --markdown study/graph_vs_headless.md` (the ROS graph at '
-            'real_time_factor 20 and the headless `ros` model on the same seeds and trials; the tick spacing and '
-            'command delay measured in the graph\'s bags are what the `ros` model was calibrated on):')
+        add('From `bench/bench_graph_vs_headless.py --record --markdown study/graph_vs_headless.md` (the ROS graph and '
+            'the headless `ros` model on the same seeds and trials; the timing lines are measured in the graph\'s '
+            'bags, from the nodes\' tick reports on `/simu_fastsim/tick_done`):')
         add('')
         add(meta['graph'])
         add('')
-        add('Reading it (for the fragment committed with this report): at real_time_factor 20 the graph\'s trials '
-            'were much longer than the headless ones on the same seeds, in three separate measurements, with bump '
-            'counts growing in proportion (per step the behaviour matches: bump rate while each strategy drives and '
-            'share of time per strategy; the graph robot escapes the U less often). At real_time_factor 5 the graph '
-            'agrees with the headless runner (randomPersist, seeds 0-1, 20 trials: median / mean 55.4 / 80.8 s vs '
-            '57.2 / 81.9 s). The latencies measured in the bags do not explain the difference at 20 (the gating '
-            'applies channel values about one step older than at 5, commands are driven 1-2 steps later; the '
-            '`ros` model has at least as much latency), and sim time waiting for lagging nodes (`~sync_topics`) '
-            'did not remove it. **So the headless statistics agree with the ROS graph at real_time_factor 5, and '
-            'not at 20 on this 2-core machine; the cause at 20 is open.** The comparisons inside this report are '
-            'like for like; their absolute durations are the headless model\'s.')
+        if meta.get('graph_rtf1'):
+            add('The same timing measured in a graph run at real time (`--rtf 1 --trials 3 --seeds 0 --markdown '
+                'study/graph_timing_rtf1.md`; too few trials for its durations to mean much):')
+            add('')
+            add('\n'.join(line for line in meta['graph_rtf1'].splitlines() if line.startswith('- ')))
+            add('')
+        for line in graph_lines(meta.get('graph_numbers')):
+            add(f'- {line}')
+        add('')
+        add('How the graph keeps the timing of real time at any factor: the simulator does not step past a /clock at '
+            'which a node\'s tick is due until the node has reported it done and its speed commands have arrived '
+            '(the tick barrier, `navstrat_sim/tick_barrier.py`); each tick acts on a scan of the previous step or '
+            'newer; and every node publishes without Nagle\'s algorithm, which had held messages back ~40 ms of wall '
+            'time (24 steps at factor 20; before these changes the graph\'s trials at factor 20 were about twice '
+            'as long as at real time). What the `ros` model simplifies, as the timing lines show: it draws one data '
+            'age for all three nodes (the previous step with p 0.4), where the graph\'s gating mostly reads the scan '
+            'of its own /clock and the strategies the previous one; and it always applies the strategies\' previous '
+            'tick, where in the graph it depends on the nodes\' start-up phases and on which node the scheduler runs '
+            'first at a shared /clock.')
         add('')
     add('## Where we agree with the tutorial, and where not')
     add('')
     for line in agreement_lines(g, plan):
         add(f'- {line}')
-    if meta.get('graph'):
-        add('- headless runner vs the ROS graph (DESIGN.md section 7 asks that they agree): they agree at '
-            'real_time_factor 5 and not at 20, see section 9.')
+    if meta.get('graph_numbers'):
+        rows = meta['graph_numbers']['rows']
+        agree = all(r['mean_difference'][1] <= 0 <= r['mean_difference'][2] for r in rows)
+        add(f'- headless runner vs the ROS graph at real_time_factor {meta["graph_numbers"]["rtf"]:g} (DESIGN.md '
+            f'section 7 asks that they agree): mean trial durations {"agree within the noise" if agree else "differ"} '
+            f'for {", ".join(r["gating"] for r in rows)}, see section 9.')
     add('')
     add('Reproduce: `make study` (the cache makes a second run instant; delete the cache to recompute). '
         'Single runs: `rosrun navigation_strategies experiment --gating qlearning --trials 50 --seed 0`; '
@@ -781,6 +793,21 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | No
     path = out / 'REPORT.md'
     path.write_text('\n'.join(L) + '\n')
     return path
+
+
+def graph_lines(numbers: dict | None) -> list[str]:
+    """The reading of the graph-vs-headless table, from the numbers the benchmark stored beside it."""
+    if not numbers:
+        return []
+    lines = []
+    for r in numbers['rows']:
+        diff, low, high = r['mean_difference']
+        verdict = ('agree within the noise (the interval includes 0)' if low <= 0 <= high
+                   else 'differ (the interval excludes 0)')
+        lines.append(f'{r["gating"]}: graph - headless mean duration {diff:+.1f} [{low:+.1f}, {high:+.1f}] s over '
+                     f'{r["trials"][0]} / {r["trials"][1]} trials: {verdict}; bumps per trial {r["bumps"][0]:.1f} vs '
+                     f'{r["bumps"][1]:.1f}.')
+    return lines
 
 
 def q_sentence(q: Group) -> str:
@@ -930,8 +957,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     after = len(list((cache / 'runs').glob('*.json')))
     graph_path = Path(args.graph) if args.graph else out / 'graph_vs_headless.md'
     graph = graph_path.read_text() if graph_path.exists() else None
+    numbers_path = graph_path.with_suffix('.json')
+    rtf1_path = graph_path.with_name('graph_timing_rtf1.md')
     meta = {'date': time.strftime('%Y-%m-%d'), 'ran': after - before, 'wall': time.monotonic() - start,
-            'jobs': args.jobs, 'cache': str(cache), 'graph': graph}
+            'jobs': args.jobs, 'cache': str(cache), 'graph': graph,
+            'graph_numbers': json.loads(numbers_path.read_text()) if graph and numbers_path.exists() else None,
+            'graph_rtf1': rtf1_path.read_text() if graph and rtf1_path.exists() else None}
     out.mkdir(parents=True, exist_ok=True)
     path = write_report(out, groups, plan, search, meta)
     print(f'study: wrote {path} and its figures in {out}/ ({(time.monotonic() - start) / 60:.1f} min)', flush=True)

@@ -1,0 +1,19 @@
+"""The study report's reading of the graph-vs-headless benchmark numbers."""
+
+from navigation_strategies.study import graph_lines
+
+
+def row(gating, low, high):
+    return {'gating': gating, 'trials': [60, 60], 'median': [47.0, 49.0], 'mean': [54.0, 61.0],
+            'mean_difference': [(low + high) / 2, low, high], 'bumps': [3.5, 5.1], 'timeouts': [0, 0]}
+
+
+def test_an_interval_including_zero_reads_as_agreement_and_one_excluding_it_as_a_difference():
+    lines = graph_lines({'rtf': 20, 'rows': [row('qlearning', -17.7, 4.4), row('randomPersist', 12.0, 30.0)]})
+    assert lines[0].startswith('qlearning: graph - headless mean duration -6.6 [-17.7, +4.4] s over 60 / 60 trials')
+    assert 'agree within the noise' in lines[0]
+    assert 'differ (the interval excludes 0)' in lines[1]
+
+
+def test_no_benchmark_numbers_no_reading():
+    assert graph_lines(None) == []
