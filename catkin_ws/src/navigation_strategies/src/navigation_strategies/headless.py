@@ -90,7 +90,7 @@ import math
 import struct
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -477,47 +477,33 @@ class HeadlessRun:
 # --------------------------------------------------------------------------- run specs
 
 
-#: The settings of a run that the CLI and the sweeps vary, with their defaults.
-SPEC_DEFAULTS = {
-    'gating': 'qlearning',
-    'alpha': 0.4,
-    'beta': 8.0,
-    'gamma': 0.9,
-    'timing': 'ros',
-    'bump_reward': 'tick',
-    'wall_follower': 'original',
-    'start_heading': 'uniform',
-    'terminal': 'tutorial',
-    'reward': 'tutorial',
-    'goal_radius': 30.0,
-    'max_trial_duration': 600.0,
-    'trials': 50,
-    'world': '',
-    'seed': 0,
-}
+_INFO_DEFAULTS = {f.name: f.default for f in fields(RunInfo) if f.default is not MISSING}
 #: Settings whose non-default values name a run (run ids, sweep combinations).
 VARIANT_KEYS = ('timing', 'bump_reward', 'wall_follower', 'start_heading', 'terminal', 'reward', 'goal_radius')
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """Everything that determines a headless run (results depend on nothing else)."""
+    """Everything that determines a headless run (results depend on nothing else).
+
+    The settings it shares with :class:`RunInfo` take their defaults from it (the tutorial's choices, in one place).
+    """
 
     gating: str = 'qlearning'
-    alpha: float = 0.4
-    beta: float = 8.0
-    gamma: float = 0.9
+    alpha: float = _INFO_DEFAULTS['alpha']
+    beta: float = _INFO_DEFAULTS['beta']
+    gamma: float = _INFO_DEFAULTS['gamma']
     timing: str = 'ros'
-    bump_reward: str = 'tick'
-    wall_follower: str = 'original'
-    start_heading: str = 'uniform'
-    terminal: str = 'tutorial'
-    reward: str = 'tutorial'
-    goal_radius: float = 30.0
-    max_trial_duration: float = 600.0
+    bump_reward: str = _INFO_DEFAULTS['bump_reward']
+    wall_follower: str = _INFO_DEFAULTS['wall_follower']
+    start_heading: str = _INFO_DEFAULTS['start_heading']
+    terminal: str = _INFO_DEFAULTS['terminal']
+    reward: str = _INFO_DEFAULTS['reward']
+    goal_radius: float = _INFO_DEFAULTS['goal_radius']
+    max_trial_duration: float = _INFO_DEFAULTS['max_trial_duration']
     trials: int = 50
-    world: str = ''
-    seed: int = 0
+    world: str = _INFO_DEFAULTS['world']
+    seed: int = _INFO_DEFAULTS['seed']
 
     def __post_init__(self) -> None:
         for name in ('alpha', 'beta', 'gamma', 'goal_radius', 'max_trial_duration'):
@@ -564,6 +550,8 @@ class RunSpec:
 
 
 _SPEC_FIELDS = {f.name for f in fields(RunSpec)} - {'seed'}
+#: The settings of a run that the CLI and the sweeps vary, with their defaults.
+SPEC_DEFAULTS = {f.name: f.default for f in fields(RunSpec)}
 
 
 def check_world(world: str) -> None:
