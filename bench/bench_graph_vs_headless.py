@@ -246,7 +246,7 @@ def summary(trials, max_duration: float) -> dict:
     return {'n': len(d), 'median': float(np.median(d)) if len(d) else float('nan'),
             'mean': float(d.mean()) if len(d) else float('nan'),
             'timeouts': int((d >= max_duration - 0.05).sum()), 'bumps': float(np.mean([t.bumps for t in trials])) if trials else float('nan'),
-            'durations': d}
+            'durations': d, 'bump_counts': np.array([t.bumps for t in trials], dtype=float)}
 
 
 def mean_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
@@ -323,17 +323,21 @@ def main() -> int:
                     + '; scan the guidance acted on, steps before its tick: ' + _counts(data_age)
                     + '; scan the gating\'s chosen states came from, steps before its tick: ' + _counts(state_age))
     header = (f'| gating | runs | trials | graph (rtf {args.rtf:g}) median / mean duration (s) | headless ros median / mean (s) | '
-              'graph - headless mean (s), 95 % CI | graph / headless timeouts | graph / headless bumps per trial |')
-    lines = [header, '|---|---|---|---|---|---|---|---|']
+              'graph - headless mean (s), 95 % CI | graph / headless timeouts | graph / headless bumps per trial | '
+              'graph - headless bumps, 95 % CI |')
+    lines = [header, '|---|---|---|---|---|---|---|---|---|']
     numbers = []
     for gating, g, h in rows:
         diff, low, high = mean_difference(g['durations'], h['durations'])
+        bumps_diff = mean_difference(g['bump_counts'], h['bump_counts'])
         numbers.append({'gating': gating, 'trials': [g['n'], h['n']], 'median': [g['median'], h['median']],
                         'mean': [g['mean'], h['mean']], 'mean_difference': [diff, low, high],
-                        'bumps': [g['bumps'], h['bumps']], 'timeouts': [g['timeouts'], h['timeouts']]})
+                        'bumps': [g['bumps'], h['bumps']], 'bumps_difference': list(bumps_diff),
+                        'timeouts': [g['timeouts'], h['timeouts']]})
         lines.append(f'| {gating} | {len(seeds)} | {g["n"]} / {h["n"]} | {g["median"]:.1f} / {g["mean"]:.1f} | '
                      f'{h["median"]:.1f} / {h["mean"]:.1f} | {diff:+.1f} [{low:+.1f}, {high:+.1f}] | '
-                     f'{g["timeouts"]} / {h["timeouts"]} | {g["bumps"]:.2f} / {h["bumps"]:.2f} |')
+                     f'{g["timeouts"]} / {h["timeouts"]} | {g["bumps"]:.2f} / {h["bumps"]:.2f} | '
+                     f'{bumps_diff[0]:+.1f} [{bumps_diff[1]:+.1f}, {bumps_diff[2]:+.1f}] |')
     text = '\n'.join(lines)
     note = (f'\nSeeds {args.seeds}, {args.trials} trials each, max_trial_duration {args.max_trial_duration:g} s. '
             'The graph is not deterministic (its timing depends on the machine\'s load), so a seed does not give the '

@@ -15,5 +15,11 @@ def test_an_interval_including_zero_reads_as_agreement_and_one_excluding_it_as_a
     assert 'differ (the interval excludes 0)' in lines[1]
 
 
+def test_the_bump_difference_is_read_too_when_the_benchmark_stored_it():
+    stored = row('randomPersist', -14.1, 25.4) | {'bumps_difference': [14.9, -7.1, 36.8]}
+    (line,) = graph_lines({'rtf': 20, 'rows': [stored]})
+    assert line.endswith('bumps per trial 3.5 vs 5.1 (+14.9 [-7.1, +36.8], within the noise).')
+
+
 def test_no_benchmark_numbers_no_reading():
     assert graph_lines(None) == []

@@ -804,9 +804,13 @@ def graph_lines(numbers: dict | None) -> list[str]:
         diff, low, high = r['mean_difference']
         verdict = ('agree within the noise (the interval includes 0)' if low <= 0 <= high
                    else 'differ (the interval excludes 0)')
-        lines.append(f'{r["gating"]}: graph - headless mean duration {diff:+.1f} [{low:+.1f}, {high:+.1f}] s over '
-                     f'{r["trials"][0]} / {r["trials"][1]} trials: {verdict}; bumps per trial {r["bumps"][0]:.1f} vs '
-                     f'{r["bumps"][1]:.1f}.')
+        line = (f'{r["gating"]}: graph - headless mean duration {diff:+.1f} [{low:+.1f}, {high:+.1f}] s over '
+                f'{r["trials"][0]} / {r["trials"][1]} trials: {verdict}; bumps per trial {r["bumps"][0]:.1f} vs '
+                f'{r["bumps"][1]:.1f}')
+        if 'bumps_difference' in r:
+            b, b_low, b_high = r['bumps_difference']
+            line += f' ({b:+.1f} [{b_low:+.1f}, {b_high:+.1f}], {"within" if b_low <= 0 <= b_high else "beyond"} the noise)'
+        lines.append(line + '.')
     return lines
 
 
