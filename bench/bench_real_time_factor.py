@@ -11,39 +11,23 @@ A run at factor 1 takes real time: keep ``--trials`` small.
 from __future__ import annotations
 
 import argparse
-import csv
-import os
 import re
-import socket
 import statistics
-import subprocess
 import tempfile
-import time
 from pathlib import Path
 
+from bench_graph_vs_headless import run_graph  # this directory: the same roslaunch-on-a-free-port runner
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
+MAX_TRIAL_DURATION = 600.0  # the launch files' default
 
 
 def run(gating: str, factor: float, trials: int, seed: int, workdir: Path) -> tuple[list[float], list[float], float]:
-    port = free_port()
+    """Durations, the achieved factors the simulator reported, and the wall time of one graph run."""
     out = workdir / f'{gating}_{factor:g}'
-    env = dict(os.environ, ROS_MASTER_URI=f'http://127.0.0.1:{port}', ROS_HOME=str(workdir / 'ros'), PWD=str(workdir))
-    start = time.monotonic()
-    proc = subprocess.run(
-        ['roslaunch', '-p', str(port), 'navigation_strategies', f'{gating}.launch', f'nb_trials:={trials}',
-         f'seed:={seed}', f'real_time_factor:={factor:g}', 'record:=false', f'output_dir:={out}'],
-        env=env, cwd=workdir, capture_output=True, text=True, timeout=3600,
-    )
-    wall = time.monotonic() - start
-    factors = [float(x) for x in re.findall(r'achieved real-time factor ([0-9.]+)', proc.stdout + proc.stderr)]
-    trials_csv = next(out.glob('*_Trials_*.csv'))
-    with trials_csv.open() as f:
-        durations = [float(row['Duration']) for row in csv.DictReader(f)]
-    return durations, factors, wall
+    trials_read, wall, _ = run_graph(gating, seed, trials, MAX_TRIAL_DURATION, factor, out, record=False)
+    log = (out / 'roslaunch.log').read_text(errors='replace')
+    factors = [float(x) for x in re.findall(r'achieved real-time factor ([0-9.]+)', log)]
+    return [t.duration for t in trials_read], factors, wall
 
 
 def main() -> int:
@@ -58,6 +42,8 @@ def main() -> int:
         for gating in args.gatings.split(','):
             for factor in (float(f) for f in args.factors.split(',')):
                 durations, factors, wall = run(gating, factor, args.trials, args.seed, Path(tmp))
+                if not durations:  # run_graph said why
+                    continue
                 # the first report includes start-up; the steady state is the rest
                 steady = factors[1:] or factors
                 achieved = statistics.mean(steady) if steady else float('nan')

@@ -209,6 +209,17 @@ def _list(items, limit: int = 12) -> str:
     return ' '.join(items[:limit]) + (' ...' if len(items) > limit else '')
 
 
+def _output_dir(prog: str, path: str) -> Path | None:
+    """The output directory, created; None (after one line on stderr) if it cannot be."""
+    out = Path(path).expanduser()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        print(f'{prog}: cannot create {out}: {err.strerror or err}', file=sys.stderr)
+        return None
+    return out
+
+
 def experiment_main(argv: Sequence[str]) -> int:
     from navigation_strategies.sweep import Interrupted, Progress, Task, run_many  # noqa: PLC0415
 
@@ -218,11 +229,8 @@ def experiment_main(argv: Sequence[str]) -> int:
     specs = [base.with_(seed=seed) for seed in seeds]
     _validate(specs)
     jobs = _jobs(args, 1)
-    out = Path(args.out or 'results').expanduser()
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        print(f'{PROG}: cannot create {out}: {err.strerror or err}', file=sys.stderr)
+    out = _output_dir(PROG, args.out or 'results')
+    if out is None:
         return 1
     tasks = [Task(i, spec, out_dir=out,
                   bag_path=out / f'{spec.run_id}_{spec.gating}.bag' if args.bag else None)
@@ -252,18 +260,15 @@ def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
     args = _parser(prog, sweep=True).parse_args(argv)
     axes, seeds = _specs(args, sweep=True)
     try:
-        plan = SweepPlan.grid({k: v for k, v in axes.items()}, seeds)
+        plan = SweepPlan.grid(dict(axes), seeds)
     except SweepError as err:
         raise UsageError(str(err)) from None
     if not plan.specs:
         raise UsageError('the grid yields no runs')
     _validate(plan.specs)
     jobs = _jobs(args, os.cpu_count() or 1)
-    out = Path(args.out or 'sweep').expanduser()
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        print(f'{prog}: cannot create {out}: {err.strerror or err}', file=sys.stderr)
+    out = _output_dir(prog, args.out or 'sweep')
+    if out is None:
         return 1
     if not args.quiet:
         print(f'{prog}: {len(plan)} runs ({len(plan) // max(1, len(seeds))} combinations x {len(seeds)} seeds), '

@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.strategies import LASER_BEAM_COUNT, RADAR_SLICE_COUNT, BeamSector, SectorMinima
+from navigation_strategies.strategies import BeamSector, SectorMinima, checked_laser, checked_radar
 
 __all__ = [
     "CHOICE_PERIOD_TICKS",
@@ -98,18 +98,10 @@ def state_string(laser: np.ndarray, radar_slice: int) -> str:
     `STATE_WALL_THRESHOLD`, else '0'. Beams 55, 143 and 199 are in no sector.
     E.g. '1110' (walls all around, goal front-left), '0007'.
     """
-    ranges = np.asarray(laser, dtype=float)
-    if ranges.shape != (LASER_BEAM_COUNT,):
-        msg = f"laser must hold {LASER_BEAM_COUNT} ranges, got shape {ranges.shape}"
-        raise GatingError(msg)
-    if isinstance(radar_slice, bool) or not isinstance(radar_slice, (int, np.integer)):
-        msg = f"radar slice must be an int 0..{RADAR_SLICE_COUNT - 1}, got {radar_slice!r}"
-        raise GatingError(msg)
-    if not 0 <= radar_slice < RADAR_SLICE_COUNT:
-        msg = f"radar slice must be in 0..{RADAR_SLICE_COUNT - 1}, got {radar_slice}"
-        raise GatingError(msg)
+    ranges = checked_laser(laser, GatingError)
+    radar_slice = checked_radar(radar_slice, GatingError)
     right, front, left = _STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD
-    return f"{int(left)}{int(front)}{int(right)}{int(radar_slice)}"
+    return f"{int(left)}{int(front)}{int(right)}{radar_slice}"
 
 
 # --- softmax --------------------------------------------------------------

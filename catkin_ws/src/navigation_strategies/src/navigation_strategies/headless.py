@@ -166,14 +166,19 @@ class TickSlot(NamedTuple):
         return self.boundary + 1 - self.read_step
 
 
+def check_timing(name: str, error: type[ValueError]) -> None:
+    """Raises ``error`` unless ``name`` is one of TIMING_MODELS."""
+    if name not in TIMING_MODELS:
+        msg = f'unknown timing model {name!r}; valid: {", ".join(TIMING_MODELS)}'
+        raise error(msg)
+
+
 class TimingModel:
     """Draws the tick slots of a run (see the module docstring)."""
 
     def __init__(self, name: str, rng: np.random.Generator | None = None,
                  p_late: float = P_LATE, p_old: float = P_OLD) -> None:
-        if name not in TIMING_MODELS:
-            msg = f'unknown timing model {name!r}; valid: {", ".join(TIMING_MODELS)}'
-            raise HeadlessError(msg)
+        check_timing(name, HeadlessError)
         if name == 'ros' and rng is None:
             msg = 'the ros timing model needs a generator'
             raise HeadlessError(msg)
@@ -294,9 +299,7 @@ class HeadlessRun:
         simulator = import_simulator()
         Simulator, SimulatorError = simulator.Simulator, simulator.SimulatorError  # noqa: N806
 
-        if self.timing not in TIMING_MODELS:
-            msg = f'unknown timing model {self.timing!r}; valid: {", ".join(TIMING_MODELS)}'
-            raise HeadlessError(msg)
+        check_timing(self.timing, HeadlessError)  # before the world is loaded and the simulator started
         validate_run(self.info)
         if self.world is None:
             try:
@@ -537,9 +540,7 @@ class RunSpec:
 
     def validate(self) -> None:
         """Raises RunConfigError / HeadlessError for a bad setting (not the world: see :func:`check_world`)."""
-        if self.timing not in TIMING_MODELS:
-            msg = f'unknown timing model {self.timing!r}; valid: {", ".join(TIMING_MODELS)}'
-            raise RunConfigError(msg)
+        check_timing(self.timing, RunConfigError)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             msg = f'seed must be an integer >= 0, got {self.seed!r}'
             raise RunConfigError(msg)
@@ -620,6 +621,7 @@ __all__ = [
     'SPEC_DEFAULTS',
     'STEPS_PER_TICK',
     'TIMING_MODELS',
+    'check_timing',
     'WALL_FOLLOWER',
     'Choice',
     'HeadlessError',

@@ -40,6 +40,8 @@ __all__ = [
     "WALL_FOLLOWER_VARIANTS",
     "WallFollower",
     "WheelSpeeds",
+    "checked_laser",
+    "checked_radar",
     "side_wall_distances",
 ]
 
@@ -160,22 +162,24 @@ class Perception(NamedTuple):
     right_bumper: bool = False
 
 
-def _checked_laser(laser: np.ndarray) -> np.ndarray:
+def checked_laser(laser: np.ndarray, error: type[ValueError] = StrategyError) -> np.ndarray:
+    """The 200 ranges as a float array; anything else raises ``error`` (the caller module's error class)."""
     ranges = np.asarray(laser, dtype=float)
     if ranges.shape != (LASER_BEAM_COUNT,):
         msg = f"laser must hold {LASER_BEAM_COUNT} ranges, got shape {ranges.shape}"
-        raise StrategyError(msg)
+        raise error(msg)
     return ranges
 
 
-def _checked_radar(radar: int) -> int:
+def checked_radar(radar: int, error: type[ValueError] = StrategyError) -> int:
+    """The radar slice as an int 0..7; anything else raises ``error``."""
     # bool is an int subclass but never a meaningful slice.
     if isinstance(radar, bool) or not isinstance(radar, (int, np.integer)):
-        msg = f"radar must be an int slice 0..{RADAR_SLICE_COUNT - 1}, got {radar!r}"
-        raise StrategyError(msg)
+        msg = f"radar slice must be an int 0..{RADAR_SLICE_COUNT - 1}, got {radar!r}"
+        raise error(msg)
     if not 0 <= radar < RADAR_SLICE_COUNT:
         msg = f"radar slice must be in 0..{RADAR_SLICE_COUNT - 1}, got {radar}"
-        raise StrategyError(msg)
+        raise error(msg)
     return int(radar)
 
 
@@ -197,7 +201,7 @@ def side_wall_distances(laser: np.ndarray) -> tuple[float, float]:
     Each is min over the side sector of range_i * cos((i - normal) deg), i.e.
     the distance from the robot centre to a straight wall along that side.
     """
-    return _side_distances(_checked_laser(laser))
+    return _side_distances(checked_laser(laser))
 
 
 _SIDE_MINIMA = SectorMinima(WF_RIGHT_SECTOR, WF_LEFT_SECTOR)
@@ -280,8 +284,8 @@ class WallFollower:
 
     def command(self, p: Perception) -> WheelSpeeds:
         """The wheel speeds for this perception (updates the side memory)."""
-        ranges = _checked_laser(p.laser)
-        _checked_radar(p.radar)
+        ranges = checked_laser(p.laser)
+        checked_radar(p.radar)
 
         if self.variant == "fixed" and (p.left_bumper or p.right_bumper):
             self.last_situation = "bumper"
@@ -357,8 +361,8 @@ class RadarGuidance:
 
     def command(self, p: Perception) -> WheelSpeeds:
         """The wheel speeds for this perception."""
-        ranges = _checked_laser(p.laser)
-        radar = _checked_radar(p.radar)
+        ranges = checked_laser(p.laser)
+        radar = checked_radar(p.radar)
         v_fwd, v_turn = GUIDANCE_V_FWD, GUIDANCE_V_TURN
         right, front, left = _GUIDANCE_MINIMA(ranges)
 
