@@ -54,7 +54,7 @@ bench-graph: setup
 # The tutorial's whole analysis, headless, into study/REPORT.md and its PNGs (runs cached in
 # results/study-cache: a second `make study` only rewrites the report; ARGS e.g. --jobs 4).
 study: setup
-	@cd $(ROOT) && $(PY) -m navigation_strategies.study --out study --cache results/study-cache $(ARGS)
+	@cd $(ROOT) && $(PY) -m navigation_strategies.experiments.study --out study --cache results/study-cache $(ARGS)
 
 clean:
 	rm -rf $(WS)/build $(WS)/devel $(STAMPS)

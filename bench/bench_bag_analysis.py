@@ -26,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation_strategies import analyze_cli
-from navigation_strategies.bag_analysis import DECODED_TOPICS, BagFile
-from navigation_strategies.results import RunInfo, TrialRecord
-from navigation_strategies.synthetic_bag import RunBagWriter
+from navigation_strategies.cli import analyze_bag as analyze_cli
+from navigation_strategies.io.bag_reader import DECODED_TOPICS, BagFile
+from navigation_strategies.core.records import RunInfo, TrialRecord
+from navigation_strategies.io.bag_writer import RunBagWriter
 
 SIM_RATE = 30.0
 CONTROL_RATE = 10.0

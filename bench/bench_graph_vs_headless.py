@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation_strategies import results
-from navigation_strategies.headless import RunSpec, run_spec
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.experiments.specs import RunSpec, run_spec
 
 STEP = 1 / 30
 SIM_MSG_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navstrat_sim' / 'msg'
@@ -118,9 +118,9 @@ def graph_timing(bag: Path) -> dict:
 
     from navstrat_sim.simulator import radar_slice  # noqa: PLC0415
     from navstrat_sim.world import load_world  # noqa: PLC0415
-    from navigation_strategies.bag_analysis import PACKAGE_MSG_DIR  # noqa: PLC0415
-    from navigation_strategies.gating import state_string  # noqa: PLC0415
-    from navigation_strategies.strategies import Perception, RadarGuidance  # noqa: PLC0415
+    from navigation_strategies.io.bag_reader import PACKAGE_MSG_DIR  # noqa: PLC0415
+    from navigation_strategies.core.gating import state_string  # noqa: PLC0415
+    from navigation_strategies.core.strategies import Perception, RadarGuidance  # noqa: PLC0415
 
     store = get_typestore(Stores.ROS1_NOETIC)
     for package, directory, name in (('navigation_strategies', PACKAGE_MSG_DIR, 'Channel'),
@@ -251,7 +251,7 @@ def summary(trials, max_duration: float) -> dict:
 
 def mean_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     """Difference of the means with Welch's 95 % interval (trials as independent samples)."""
-    from navigation_strategies.study import t_quantile_975  # noqa: PLC0415
+    from navigation_strategies.experiments.study import t_quantile_975  # noqa: PLC0415
 
     if len(a) < 2 or len(b) < 2:
         return float('nan'), float('nan'), float('nan')
@@ -347,7 +347,7 @@ def main() -> int:
     print(text + note)
     if args.markdown:
         Path(args.markdown).write_text(text + '\n' + note)
-        # The numbers for the study's reading of the table (navigation_strategies.study).
+        # The numbers for the study's reading of the table (navigation_strategies.experiments.study).
         Path(args.markdown).with_suffix('.json').write_text(json.dumps(
             {'rtf': args.rtf, 'seeds': seeds, 'trials': args.trials, 'rows': numbers}, indent=1) + '\n')
     return 0

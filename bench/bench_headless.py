@@ -21,7 +21,9 @@ import sys
 import tempfile
 import time
 
-from navigation_strategies.headless import HeadlessRun, RunSpec
+from navigation_strategies.experiments.headless import HeadlessRun
+
+from navigation_strategies.experiments.specs import RunSpec
 
 
 def measure_run(trials: int, seed: int, timing: str) -> dict:
@@ -66,7 +68,7 @@ def measure_run(trials: int, seed: int, timing: str) -> dict:
 
 
 def measure_sweep(jobs: int, runs: int, trials: int) -> dict:
-    from navigation_strategies.sweep import SweepPlan, run_sweep  # noqa: PLC0415
+    from navigation_strategies.experiments.sweep import SweepPlan, run_sweep  # noqa: PLC0415
 
     specs = [RunSpec(gating=g, trials=trials, seed=s, max_trial_duration=200.0)
              for s in range(runs // 2) for g in ('qlearning', 'randomPersist')]

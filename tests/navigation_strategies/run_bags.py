@@ -6,8 +6,12 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from navigation_strategies.results import GUIDANCE, WALL_FOLLOWER, QTable, RunInfo, TrialRecord
-from navigation_strategies.synthetic_bag import RunBagWriter
+from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
+
+from navigation_strategies.io.results_csv import QTable
+
+from navigation_strategies.core.records import RunInfo, TrialRecord
+from navigation_strategies.io.bag_writer import RunBagWriter
 
 ODOM_RATE = 30.0  # Hz, one pose per simulation step
 CHOICE_PERIOD = 2.0  # s

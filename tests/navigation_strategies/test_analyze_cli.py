@@ -8,9 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from navigation_strategies import analyze_cli, results
-from navigation_strategies.results import RunInfo
-from navigation_strategies.synthetic_bag import RunBagWriter
+from navigation_strategies.cli import analyze_bag as analyze_cli
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.core.records import RunInfo
+from navigation_strategies.io.bag_writer import RunBagWriter
 
 from .run_bags import qlearning_info, trial_records, write_run, write_run_bag
 
@@ -105,7 +106,7 @@ def test_runs_from_the_venv_without_ros(run_bag, tmp_path):
     path, _ = run_bag
     env = {'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path)}  # no ROS environment at all
     done = subprocess.run(
-        [sys.executable, '-m', 'navigation_strategies.analyze_cli', str(path), '--out', str(tmp_path / 'o'),
+        [sys.executable, '-m', 'navigation_strategies.cli.analyze_bag', str(path), '--out', str(tmp_path / 'o'),
          '--no-plots'],
         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120,
     )
@@ -116,10 +117,10 @@ def test_runs_from_the_venv_without_ros(run_bag, tmp_path):
 
 def test_shim_scripts():
     assert (SCRIPTS / 'analyze_bag').read_text() == (
-        '#!/usr/bin/env python3\nfrom navigation_strategies.analyze_cli import main; main()\n'
+        '#!/usr/bin/env python3\nfrom navigation_strategies.cli.analyze_bag import main; main()\n'
     )
     assert (SCRIPTS / 'compare_runs').read_text() == (
-        '#!/usr/bin/env python3\nfrom navigation_strategies.analyze_cli import main_compare; main_compare()\n'
+        '#!/usr/bin/env python3\nfrom navigation_strategies.cli.analyze_bag import main_compare; main_compare()\n'
     )
 
 

@@ -8,10 +8,13 @@ import shutil
 import numpy as np
 import pytest
 
-from navigation_strategies import bag_analysis, results
-from navigation_strategies.bag_analysis import BagAnalysisError, BagFile, analyse_bags
-from navigation_strategies.results import GUIDANCE, WALL_FOLLOWER, RunInfo, TrialRecord
-from navigation_strategies.synthetic_bag import RunBagWriter
+from navigation_strategies.io import bag_reader as bag_analysis
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.io.bag_reader import BagAnalysisError, BagFile
+from navigation_strategies.io.run_assembly import analyse_bags
+from navigation_strategies.core.contract import GUIDANCE, NO_STRATEGY, WALL_FOLLOWER
+from navigation_strategies.core.records import RunInfo, TrialRecord
+from navigation_strategies.io.bag_writer import RunBagWriter
 
 from .run_bags import qlearning_info, trial_records, write_run, write_run_bag
 
@@ -84,7 +87,7 @@ def test_trajectories_per_trial_with_the_active_strategy(run_bag):
     first = run.trajectory(1)
     assert first.strategy[0] == GUIDANCE
     assert first.strategy[int(2.1 * 30)] == WALL_FOLLOWER
-    assert bag_analysis.NO_STRATEGY not in first.strategy
+    assert NO_STRATEGY not in first.strategy
 
 
 def test_unknown_trial_is_a_clear_error(run_bag):

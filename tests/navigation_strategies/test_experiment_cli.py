@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from navigation_strategies import results
-from navigation_strategies.headless import RunSpec
-from navigation_strategies.sweep import SweepError, SweepPlan, load_record, run_key, run_sweep, write_sweep_outputs
+from navigation_strategies.io import results_csv as results
+
+from navigation_strategies.experiments.sweep import SweepError, SweepPlan, load_record, run_key, run_sweep, write_sweep_outputs
 
 REPO = Path(__file__).resolve().parents[2]
 PYTHON = str(REPO / '.venv' / 'bin' / 'python') if (REPO / '.venv' / 'bin' / 'python').exists() else sys.executable
@@ -22,7 +22,7 @@ TINY = ['--trials', '2', '--max-trial-duration', '8']
 
 
 def cli(*args, cwd, timeout=120):
-    return subprocess.run([PYTHON, '-m', 'navigation_strategies.experiment_cli', *args], cwd=cwd,
+    return subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -73,7 +73,7 @@ def test_bad_world_file_is_named(tmp_path):
 
 
 def test_ctrl_c_writes_the_completed_trials(tmp_path):
-    proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.experiment_cli', '--trials', '500',
+    proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.cli.experiment', '--trials', '500',
                              '--max-trial-duration', '5', '--out', 'out'], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     trials = tmp_path / 'out'
@@ -134,7 +134,7 @@ def test_empty_grid_is_refused():
 
 
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
-    args = [PYTHON, '-m', 'navigation_strategies.experiment_cli', 'sweep', '--gating', 'randomPersist',
+    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--gating', 'randomPersist',
             '--trials', '2', '--max-trial-duration', '6', '--seeds', '20', '--jobs', '2', '--out', 'sw', '--no-plots']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     runs = tmp_path / 'sw' / 'runs'

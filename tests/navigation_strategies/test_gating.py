@@ -9,23 +9,9 @@ import warnings
 import numpy as np
 import pytest
 
-from navigation_strategies.gating import (
-    CHOICE_PERIOD_TICKS,
-    GATING_TYPES,
-    GUIDANCE,
-    TICK_HZ,
-    WALL_FOLLOWER,
-    Choice,
-    GatingConfig,
-    GatingError,
-    QTable,
-    QUpdateRecord,
-    draw_action,
-    make_gating,
-    q_update,
-    softmax_probabilities,
-    state_string,
-)
+from navigation_strategies.core.contract import CHOICE_PERIOD_TICKS, GATING_TYPES, GUIDANCE, TICK_HZ, WALL_FOLLOWER
+
+from navigation_strategies.core.gating import Choice, GatingConfig, GatingError, QTable, QUpdateRecord, draw_action, make_gating, q_update, softmax_probabilities, state_string
 
 FAR = 100.0
 

@@ -9,22 +9,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from navigation_strategies import results
-from navigation_strategies.gating_node import GatingNode
-from navigation_strategies.headless import (
-    P_LATE,
-    P_OLD,
-    STEPS_PER_TICK,
-    HeadlessError,
-    HeadlessRun,
-    RunSpec,
-    TimingModel,
-    import_simulator,
-    run_spec,
-)
-from navigation_strategies.sensing import SensorLatch
-from navigation_strategies.strategies import RadarGuidance, WallFollower
-from navigation_strategies.trials import TrialRunner
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.nodes.gating_node import GatingNode
+from navigation_strategies.experiments.headless import P_LATE, P_OLD, STEPS_PER_TICK, HeadlessError, HeadlessRun, TimingModel, import_simulator
+from navigation_strategies.experiments.specs import RunSpec, run_spec
+from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.core.strategies import RadarGuidance, WallFollower
+from navigation_strategies.core.trials import TrialRunner
 
 TINY = dict(trials=3, max_trial_duration=20.0)
 
@@ -248,7 +239,7 @@ def test_stop_request_keeps_the_completed_trials(tmp_path):
 
 
 def test_bag_of_a_headless_run_analyses_to_the_same_csvs(tmp_path):
-    from navigation_strategies.bag_analysis import analyse_bags
+    from navigation_strategies.io.run_assembly import analyse_bags
 
     spec = RunSpec(gating='qlearning', seed=3, **TINY)
     bag = tmp_path / f'{spec.run_id}_qlearning.bag'

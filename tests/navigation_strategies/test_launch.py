@@ -8,9 +8,6 @@ import pytest
 
 pytestmark = pytest.mark.ros
 
-LAUNCH_XML = Path(__file__).resolve().parents[2] / 'catkin_ws/src/navigation_strategies/launch/navstrat.launch.xml'
-
-
 def outputs(results: Path) -> dict[str, Path]:
     found = {}
     for path in results.iterdir():
@@ -55,7 +52,7 @@ def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(rosla
 
     # The round trip: the analyser reads the recorded bag and writes byte-identical CSVs.
     analysis = tmp_path / 'analysis'
-    result = launch.run(python, '-m', 'navigation_strategies.analyze_cli', str(found['bag']), '--out', str(analysis),
+    result = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(found['bag']), '--out', str(analysis),
                         '--no-plots', timeout=120)
     assert result.returncode == 0, result.stderr
     for kind in ('Trials', 'Stats', 'Bumps', 'Q-values'):
@@ -77,13 +74,12 @@ def test_ctrl_c_keeps_the_finished_trials_and_closes_the_bag(roslaunch, tmp_path
     assert 'Q-values' not in found  # randomPersist learns nothing
 
 
-def test_unknown_gating_type_stops_the_run_with_the_valid_ones(roslaunch):
-    launch = roslaunch(str(LAUNCH_XML), 'gating_type:=bogus', 'record:=false', 'real_time_factor:=5')
-    assert launch.wait(90) is not None, 'the run did not stop'
-    log = launch.log()
+def test_unknown_gating_type_stops_the_node_with_the_valid_ones(roscore):
+    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', '_gating_type:=bogus', timeout=60)
+    assert result.returncode == 2
     assert "strategy_gating: unknown gating type 'bogus'; valid types: random, randomPersist, wallFollower, " \
-           'guidance, qlearning' in log
-    assert 'Traceback' not in log
+           'guidance, qlearning' in result.stderr
+    assert 'Traceback' not in result.stderr
 
 
 @pytest.mark.parametrize('param, message', [

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from navigation_strategies import plots
-from navigation_strategies.bag_analysis import Trajectory
-from navigation_strategies.results import GUIDANCE, WALL_FOLLOWER, TrialRecord
+from navigation_strategies.analysis import plots
+from navigation_strategies.io.run_assembly import Trajectory
+from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
+from navigation_strategies.core.records import TrialRecord
 
 
 def make_trials(n: int, timed_out=()) -> list[TrialRecord]:

@@ -5,8 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from navigation_strategies import results
-from navigation_strategies.results import QTable, RunInfo, TrialRecord
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.io.results_csv import QTable
+
+# The tutorial's bump table (50 trials): averages 4.2 / 0.4 / 2.36, quartiles 1.25, 2.75, ...
+from navigation_strategies.core.records import RunInfo, TrialRecord
 
 # The tutorial's bump table (50 trials): averages 4.2 / 0.4 / 2.36, quartiles 1.25, 2.75, ...
 FIRST_10_BUMPS = [0, 10, 1, 7, 2, 8, 3, 0, 4, 7]  # sorted 0 0 1 2 3 4 7 7 8 10: mean 4.2, median 3.5, Q1 1.25, Q3 7

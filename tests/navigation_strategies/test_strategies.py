@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from navigation_strategies.strategies import (
+from navigation_strategies.core.strategies import (
     GUIDANCE_V_FWD,
     GUIDANCE_V_TURN,
     WF_V_FWD,
@@ -297,7 +297,8 @@ def test_commands_are_plain_float_pairs():
     ((10, 10), (199, 199)),              # single beams
 ])
 def test_sector_minima_equal_the_minima_of_each_slice(sectors):
-    from navigation_strategies.strategies import BeamSector, SectorMinima
+    from navigation_strategies.core.contract import BeamSector
+    from navigation_strategies.core.strategies import SectorMinima
 
     rng = np.random.default_rng(5)
     beam_sectors = [BeamSector(*s) for s in sectors]
@@ -310,7 +311,8 @@ def test_sector_minima_equal_the_minima_of_each_slice(sectors):
 
 @pytest.mark.parametrize('sectors', [((56, 142), (0, 54)), ((0, 60), (50, 100)), ((150, 200),)])
 def test_sector_minima_refuse_unordered_overlapping_or_outside_sectors(sectors):
-    from navigation_strategies.strategies import BeamSector, SectorMinima
+    from navigation_strategies.core.contract import BeamSector
+    from navigation_strategies.core.strategies import SectorMinima
 
     with pytest.raises(ValueError, match='increasing and disjoint'):
         SectorMinima(*(BeamSector(*s) for s in sectors))

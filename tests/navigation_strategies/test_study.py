@@ -1,6 +1,6 @@
 """The study report's reading of the graph-vs-headless benchmark numbers."""
 
-from navigation_strategies.study import graph_lines
+from navigation_strategies.experiments.study import graph_lines
 
 
 def row(gating, low, high):

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from navigation_strategies.results import RunInfo
-from navigation_strategies.strategies import Perception
-from navigation_strategies.trials import (
+from navigation_strategies.core.records import RunInfo
+from navigation_strategies.core.strategies import Perception
+from navigation_strategies.core.trials import (
     BUMP_REWARD,
     GOAL_REWARD,
     STALL_SECONDS,

@@ -1,24 +1,25 @@
 <launch>
   <!-- Shared by every gating launch file: the sim, both strategies, the gating node, a bag recorder.
-       Ends by itself after nb_trials (the gating node is required). -->
+       Ends by itself after nb_trials (the gating node is required). Every argument is given by the
+       including file (qlearning.launch, ...: their defaults are the run defaults). -->
   <arg name="gating_type"/>
-  <arg name="nb_trials" default="50"/>
-  <arg name="alpha" default="0.4"/>
-  <arg name="beta" default="8.0"/>
-  <arg name="gamma" default="0.9"/>
-  <arg name="seed" default="0"/>
-  <arg name="output_dir" default="$(optenv PWD .)/results"/>
-  <arg name="real_time_factor" default="20"/>
-  <arg name="record" default="true"/>
-  <arg name="world" default="$(find navstrat_sim)/worlds/entonnoir.yaml"/>
-  <arg name="max_trial_duration" default="600"/>
-  <arg name="gui" default="false"/>
-  <arg name="bump_reward" default="tick"/>
-  <arg name="wall_follower" default="original"/>
-  <arg name="start_heading" default="uniform"/>
-  <arg name="terminal" default="tutorial"/>
-  <arg name="reward" default="tutorial"/>
-  <arg name="goal_radius" default="30"/>
+  <arg name="nb_trials"/>
+  <arg name="alpha"/>
+  <arg name="beta"/>
+  <arg name="gamma"/>
+  <arg name="seed"/>
+  <arg name="output_dir"/>
+  <arg name="real_time_factor"/>
+  <arg name="record"/>
+  <arg name="world"/>
+  <arg name="max_trial_duration"/>
+  <arg name="gui"/>
+  <arg name="bump_reward"/>
+  <arg name="wall_follower"/>
+  <arg name="start_heading"/>
+  <arg name="terminal"/>
+  <arg name="reward"/>
+  <arg name="goal_radius"/>
 
   <param name="/use_sim_time" value="true"/>
   <include file="$(find navstrat_sim)/launch/sim.launch">

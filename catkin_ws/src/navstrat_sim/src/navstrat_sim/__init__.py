@@ -1,3 +1,8 @@
-"""navstrat_sim: the pybullet-backed simulator core (no rospy at module level)."""
+"""navstrat_sim: the pybullet-backed simulator core (no rospy at module level).
 
-STEP_DT = 1.0 / 30.0  # s of simulated time per step (fastsim's 30 Hz)
+Its contract (robot and sensor facts, topic and frame names) is :mod:`navstrat_sim.contract`.
+"""
+
+from navstrat_sim.contract import STEP_DT
+
+__all__ = ['STEP_DT']

@@ -31,19 +31,19 @@ import time
 
 from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, sync_publisher
 from navstrat_sim.tick_barrier import TickBarrier
-from navstrat_sim.simulator import (
+from navstrat_sim.contract import (
+    BASE_FRAME,
     LASER_BEAMS,
     LASER_FIRST_BEAM_DEG,
+    LASER_FRAME,
     LASER_INCREMENT_DEG,
     LASER_MAX_RANGE,
+    NODE_NAME,
+    ODOM_FRAME,
     STEP_DT,
-    Simulator,
-    SimulatorError,
-    StepResult,
 )
+from navstrat_sim.simulator import Simulator, SimulatorError, StepResult
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
-
-NODE_NAME = 'simu_fastsim'
 
 
 class WheelCommand:
@@ -179,7 +179,7 @@ class SimNode:
 
         scan = m['LaserScan']()
         scan.header.stamp = stamp
-        scan.header.frame_id = 'base_laser_link'
+        scan.header.frame_id = LASER_FRAME
         scan.angle_min = math.radians(LASER_FIRST_BEAM_DEG)
         scan.angle_increment = math.radians(LASER_INCREMENT_DEG)
         scan.angle_max = math.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * (LASER_BEAMS - 1))
@@ -195,8 +195,8 @@ class SimNode:
         qz, qw = math.sin(theta / 2), math.cos(theta / 2)
         odom = m['Odometry']()
         odom.header.stamp = stamp
-        odom.header.frame_id = 'odom'
-        odom.child_frame_id = 'base_link'
+        odom.header.frame_id = ODOM_FRAME
+        odom.child_frame_id = BASE_FRAME
         odom.pose.pose.position.x = x
         odom.pose.pose.position.y = y
         odom.pose.pose.orientation.z = qz
@@ -209,8 +209,8 @@ class SimNode:
 
         tf = m['TransformStamped']()
         tf.header.stamp = stamp
-        tf.header.frame_id = 'odom'
-        tf.child_frame_id = 'base_link'
+        tf.header.frame_id = ODOM_FRAME
+        tf.child_frame_id = BASE_FRAME
         tf.transform.translation.x = x
         tf.transform.translation.y = y
         tf.transform.rotation.z = qz

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from navstrat_sim import STEP_DT
+from navstrat_sim.contract import STEP_DT, TICK_TOPIC
 
 
 def exit_with(message: str, code: int = 1) -> None:
@@ -95,7 +95,6 @@ def sync_publisher(name: str, data_class, **kwargs):
         return rospy.Publisher(name, data_class, queue_size=None, **kwargs)
 
 
-TICK_TOPIC = '/simu_fastsim/tick_done'
 INPUT_WAIT_LIMIT = 0.2  # s of wall time a tick waits for its inputs of the previous step at most
 
 

@@ -49,16 +49,19 @@ from typing import NamedTuple
 
 import numpy as np
 
-from navstrat_sim import STEP_DT
+from navstrat_sim.contract import (
+    LASER_BEAMS,
+    LASER_FIRST_BEAM_DEG,
+    LASER_INCREMENT_DEG,
+    LASER_MAX_RANGE,
+    RADAR_SLICES,
+    ROBOT_RADIUS,
+    STEP_DT,
+    WHEEL_BASE,
+    Pose,
+)
 from navstrat_sim.world import World
 
-ROBOT_RADIUS = 10.0
-WHEEL_BASE = 20.0
-LASER_BEAMS = 200
-LASER_FIRST_BEAM_DEG = -100  # beam i points at heading + (i - 100) deg
-LASER_INCREMENT_DEG = 1
-LASER_MAX_RANGE = 3000.0
-RADAR_SLICES = 8
 MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
 CLEARANCE_QUERY = 20.0  # how far the clearance query looks for walls (world units)
 STRAIGHT_EPS = 1e-10  # |alpha| below which a step is a straight line
@@ -78,12 +81,6 @@ _BEAM_REACH = LASER_MAX_RANGE * np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEA
 
 class SimulatorError(RuntimeError):
     """The simulator cannot do what was asked (e.g. a start pose in a wall)."""
-
-
-class Pose(NamedTuple):
-    x: float
-    y: float
-    theta: float
 
 
 class StepResult(NamedTuple):

@@ -22,7 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Union
 
-WORLDS_DIR = Path(__file__).resolve().parents[2] / 'worlds'
+from navstrat_sim.contract import share_dir
+
+WORLDS_DIR = share_dir() / 'worlds'
 DEFAULT_WORLD = WORLDS_DIR / 'entonnoir.yaml'
 
 

@@ -31,7 +31,23 @@ from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.strategies import BeamSector, SectorMinima, checked_laser, checked_radar
+from navigation_strategies.core.contract import (
+    CHOICE_PERIOD_TICKS,
+    GATING_TYPES,
+    GUIDANCE,
+    N_STRATEGIES,
+    PINNED_STATES,
+    STATE_FRONT_SECTOR,
+    STATE_LEFT_SECTOR,
+    STATE_RIGHT_SECTOR,
+    STATE_WALL_THRESHOLD,
+    STRATEGY_NAMES,
+    TICK_HZ,
+    VARIANTS,
+    WALL_FOLLOWER,
+)
+
+from navigation_strategies.core.strategies import SectorMinima, checked_laser, checked_radar
 
 __all__ = [
     "CHOICE_PERIOD_TICKS",
@@ -62,29 +78,9 @@ __all__ = [
     "state_string",
 ]
 
-# --- strategies and timing ----------------------------------------------
+TERMINAL_VARIANTS = VARIANTS['terminal']
 
-WALL_FOLLOWER, GUIDANCE = 0, 1
-N_STRATEGIES = 2
-STRATEGY_NAMES = ("wall follower", "guidance")  # the tutorial's i2strat
-
-TICK_HZ = 10
-CHOICE_PERIOD_TICKS = 2 * TICK_HZ  # 2 s between timed choices
-
-GATING_TYPES = ("random", "randomPersist", "wallFollower", "guidance", "qlearning")
-TERMINAL_VARIANTS = ("tutorial", "textbook")
-
-# --- state (tutorial question 3) ------------------------------------------
-
-STATE_WALL_THRESHOLD = 35.0
-STATE_LEFT_SECTOR = BeamSector(144, 198)
-STATE_FRONT_SECTOR = BeamSector(56, 142)
-STATE_RIGHT_SECTOR = BeamSector(0, 54)
 _STATE_MINIMA = SectorMinima(STATE_RIGHT_SECTOR, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR)
-
-# The states the tutorial inspects, listed first in the Q-values CSV.
-PINNED_STATES = ("1110", "1117", "0000", "0007")
-
 
 class GatingError(ValueError):
     """A gating configuration or input the gating cannot work with."""

@@ -1,6 +1,6 @@
 """wall_follower / radar_guidance: a strategy's suggested wheel speeds on channel0 / channel1 at 10 Hz.
 
-Thin nodes around :mod:`navigation_strategies.strategies`. Private params:
+Thin nodes around :mod:`navigation_strategies.core.strategies`. Private params:
 ``~wall_follower`` (variant ``original`` or ``fixed``, wall follower only).
 Until a scan and a radar reading arrive, or when the scan is more than 1 s
 old, the channel says ``activated: false`` with zero speeds.
@@ -9,25 +9,10 @@ old, the channel says ``activated: false`` with zero speeds.
 from __future__ import annotations
 
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param
-from navigation_strategies.gating import TICK_HZ
-from navigation_strategies.sensing import SensorLatch
-from navigation_strategies.strategies import RadarGuidance, StrategyError, WallFollower
-
-SIM = '/simu_fastsim'
-
-
-def subscribe_sensors(latch: SensorLatch) -> None:
-    """Feeds the sim's laser, radar and bumper topics into ``latch``."""
-    import rospy  # noqa: PLC0415
-    from sensor_msgs.msg import LaserScan  # noqa: PLC0415
-    from std_msgs.msg import Bool, Int16MultiArray  # noqa: PLC0415
-
-    rospy.Subscriber(f'{SIM}/laser_scan', LaserScan,
-                     lambda m: latch.on_laser(m.ranges, m.header.stamp.to_sec()), queue_size=1)
-    rospy.Subscriber(f'{SIM}/radars', Int16MultiArray, lambda m: latch.on_radar(m.data), queue_size=1)
-    rospy.Subscriber(f'{SIM}/left_bumper', Bool, lambda m: latch.on_bumpers(left=m.data), queue_size=10)
-    rospy.Subscriber(f'{SIM}/right_bumper', Bool, lambda m: latch.on_bumpers(right=m.data), queue_size=10)
-
+from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ
+from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.nodes.conversions import subscribe_sensors
+from navigation_strategies.core.strategies import RadarGuidance, StrategyError, WallFollower
 
 def run_strategy(channel: str, strategy) -> None:
     """Publishes ``strategy``'s speeds on ``channel`` at 10 Hz until shutdown (node already initialised)."""
@@ -55,7 +40,7 @@ def run_strategy(channel: str, strategy) -> None:
 def main_wall_follower() -> None:
     init_node_or_exit('wall_follower')
     try:
-        strategy = WallFollower(param('~wall_follower', 'original', str))
+        strategy = WallFollower(param('~wall_follower', RUN_DEFAULTS.wall_follower, str))
     except StrategyError as err:
         exit_with(f'wall_follower: {err}')
     run_strategy('channel0', strategy)

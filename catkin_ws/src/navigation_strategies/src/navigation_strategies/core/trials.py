@@ -9,7 +9,7 @@ Per tick (:meth:`TrialRunner.tick`):
 
 ==========================  ==================================================
 in                          ``now`` (s, sim time), robot centre ``x, y``,
-                            :class:`~navigation_strategies.strategies.Perception`
+                            :class:`~navigation_strategies.core.strategies.Perception`
                             (bumpers latched since the previous tick)
 reward                      -1 at a tick a bumper reads true (``bump_reward``
                             ``tick``), or once per contact onset (``onset``);
@@ -40,23 +40,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.gating import (
-    WALL_FOLLOWER,
-    Choice,
-    GatingConfig,
-    GatingError,
-    QUpdateRecord,
-    make_gating,
-    state_string,
-)
-from navigation_strategies.results import RunInfo, TrialRecord
-from navigation_strategies.strategies import WALL_FOLLOWER_VARIANTS, Perception
+from navigation_strategies.core.contract import VARIANTS, WALL_FOLLOWER
+
+from navigation_strategies.core.gating import Choice, GatingConfig, GatingError, QUpdateRecord, make_gating, state_string
+from navigation_strategies.core.records import RunInfo, TrialRecord
+from navigation_strategies.core.strategies import WALL_FOLLOWER_VARIANTS, Perception
 
 BUMP_REWARD = -1.0
 GOAL_REWARD = 1.0
-BUMP_REWARD_VARIANTS = ('tick', 'onset')
-START_HEADING_VARIANTS = ('uniform', 'original')
-REWARD_VARIANTS = ('tutorial', 'distance')
+BUMP_REWARD_VARIANTS = VARIANTS['bump_reward']
+START_HEADING_VARIANTS = VARIANTS['start_heading']
+REWARD_VARIANTS = VARIANTS['reward']
 STALL_SECONDS = 5.0
 STALL_DISTANCE = 5.0  # world units the robot must move within STALL_SECONDS
 

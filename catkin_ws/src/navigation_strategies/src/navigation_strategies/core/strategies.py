@@ -22,11 +22,13 @@ headless runner convert messages to `Perception` and back.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import NamedTuple
 
 import numpy as np
+
+from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE, RADAR_SLICES
+from navigation_strategies.core.contract import VARIANTS, BeamSector
 
 __all__ = [
     "LASER_BEAM_COUNT",
@@ -45,26 +47,8 @@ __all__ = [
     "side_wall_distances",
 ]
 
-# --- sensors (DESIGN section 4) -------------------------------------------
-
-LASER_BEAM_COUNT = 200
-LASER_MAX_RANGE = 3000.0
-RADAR_SLICE_COUNT = 8
-
-
-@dataclass(frozen=True)
-class BeamSector:
-    """A contiguous range of laser beams, both bounds inclusive; ``beams`` is its slice of the 200 ranges."""
-
-    first: int
-    last: int
-    beams: slice = field(init=False, repr=False, compare=False)  # made once: the decisions index with it every tick
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, 'beams', slice(self.first, self.last + 1))
-
-    def __contains__(self, beam: object) -> bool:
-        return isinstance(beam, int) and self.first <= beam <= self.last
+LASER_BEAM_COUNT = LASER_BEAMS
+RADAR_SLICE_COUNT = RADAR_SLICES
 
 
 class SectorMinima:
@@ -113,7 +97,7 @@ WF_V_FWD = 1.0
 WF_V_TURN = 0.9
 WF_V_TURNF = 0.5
 
-WALL_FOLLOWER_VARIANTS = ("original", "fixed")
+WALL_FOLLOWER_VARIANTS = VARIANTS["wall_follower"]
 
 # --- radar guidance (DESIGN section 9) ------------------------------------
 

@@ -3,11 +3,11 @@
 Pure core (numpy, pybullet through :mod:`navstrat_sim.simulator`; no rospy,
 no messages, no matplotlib). It runs the very objects the nodes run:
 :class:`~navstrat_sim.simulator.Simulator` (what ``simu_fastsim`` steps),
-:class:`~navigation_strategies.strategies.WallFollower` and
-:class:`~navigation_strategies.strategies.RadarGuidance` (what
+:class:`~navigation_strategies.core.strategies.WallFollower` and
+:class:`~navigation_strategies.core.strategies.RadarGuidance` (what
 ``wall_follower`` / ``radar_guidance`` call), and
-:class:`~navigation_strategies.trials.TrialRunner` fed through
-:class:`~navigation_strategies.sensing.SensorLatch` (what
+:class:`~navigation_strategies.core.trials.TrialRunner` fed through
+:class:`~navigation_strategies.core.sensing.SensorLatch` (what
 ``strategy_gating`` does), with the same generator seeding as the gating
 node (``np.random.default_rng(seed)``), so the gating's draws are the same
 sequence.
@@ -90,20 +90,19 @@ import math
 import struct
 import time
 from collections.abc import Callable
-from dataclasses import MISSING, dataclass, field, fields, replace
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
 from navstrat_sim import STEP_DT
-from navigation_strategies import results
-from navigation_strategies.gating import GUIDANCE, WALL_FOLLOWER, Choice, QUpdateRecord
-from navigation_strategies.results import RunInfo, TrialRecord
-from navigation_strategies.sensing import SensorLatch
-from navigation_strategies.strategies import RadarGuidance, WallFollower
-from navigation_strategies.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.core.contract import GUIDANCE, TIMING_MODELS, WALL_FOLLOWER
+from navigation_strategies.core.records import RunInfo, TrialRecord
+from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.core.strategies import RadarGuidance, WallFollower
+from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
 
-TIMING_MODELS = ('ros', 'lockstep')
 #: Bump when a change of this module (or of the cores it runs) changes what a run gives: stored sweep records of an
 #: older model are then recomputed instead of reused.
 MODEL_VERSION = 1
@@ -276,7 +275,7 @@ class HeadlessRun:
     """One run of ``info`` under a timing model; :meth:`run` runs it to the end (or until stopped).
 
     ``trace``: called with a :class:`TickTrace` after every tick. ``bag``: a
-    :class:`~navigation_strategies.synthetic_bag.RunBagWriter` (opened) that
+    :class:`~navigation_strategies.io.bag_writer.RunBagWriter` (opened) that
     receives the live topics. ``on_trial``: called with each finished
     :class:`TrialRecord`. ``should_stop``: polled every ``STOP_CHECK_TICKS``
     ticks; True ends the run early (``interrupted``).
@@ -475,164 +474,3 @@ class HeadlessRun:
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
                          time.perf_counter() - wall_start, self.ticks, self.scans, interrupted)
-
-
-# --------------------------------------------------------------------------- run specs
-
-
-_INFO_DEFAULTS = {f.name: f.default for f in fields(RunInfo) if f.default is not MISSING}
-#: Settings whose non-default values name a run (run ids, sweep combinations).
-VARIANT_KEYS = ('timing', 'bump_reward', 'wall_follower', 'start_heading', 'terminal', 'reward', 'goal_radius')
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """Everything that determines a headless run (results depend on nothing else).
-
-    The settings it shares with :class:`RunInfo` take their defaults from it (the tutorial's choices, in one place).
-    """
-
-    gating: str = 'qlearning'
-    alpha: float = _INFO_DEFAULTS['alpha']
-    beta: float = _INFO_DEFAULTS['beta']
-    gamma: float = _INFO_DEFAULTS['gamma']
-    timing: str = 'ros'
-    bump_reward: str = _INFO_DEFAULTS['bump_reward']
-    wall_follower: str = _INFO_DEFAULTS['wall_follower']
-    start_heading: str = _INFO_DEFAULTS['start_heading']
-    terminal: str = _INFO_DEFAULTS['terminal']
-    reward: str = _INFO_DEFAULTS['reward']
-    goal_radius: float = _INFO_DEFAULTS['goal_radius']
-    max_trial_duration: float = _INFO_DEFAULTS['max_trial_duration']
-    trials: int = 50
-    world: str = _INFO_DEFAULTS['world']
-    seed: int = _INFO_DEFAULTS['seed']
-
-    def __post_init__(self) -> None:
-        for name in ('alpha', 'beta', 'gamma', 'goal_radius', 'max_trial_duration'):
-            value = getattr(self, name)
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                object.__setattr__(self, name, float(value))
-
-    def variant_tag(self) -> str:
-        """The non-default variant settings, e.g. ``lockstep-fixed-r50`` ('' for the tutorial's)."""
-        parts = []
-        for key in VARIANT_KEYS:
-            value = getattr(self, key)
-            if value != SPEC_DEFAULTS[key]:
-                parts.append(f'r{value:g}' if key == 'goal_radius' else str(value))
-        return '-'.join(parts)
-
-    @property
-    def run_id(self) -> str:
-        """``<gating>[-<variants>]-s<seed>``, e.g. ``qlearning-s3``, ``qlearning-lockstep-fixed-s3``.
-
-        The file names add the alpha/beta/gamma tag (DESIGN.md section 6).
-        """
-        tag = self.variant_tag()
-        return f'{self.gating}-{tag}-s{self.seed}' if tag else f'{self.gating}-s{self.seed}'
-
-    def run_info(self) -> RunInfo:
-        """The RunInfo of this run: the shared fields by name, plus the few RunInfo names differently."""
-        shared = {f.name: getattr(self, f.name) for f in fields(RunInfo) if f.name in _SPEC_FIELDS}
-        return RunInfo(**shared, run_id=self.run_id, gating_type=self.gating,
-                       nb_trials=int(self.trials), seed=int(self.seed))
-
-    def validate(self) -> None:
-        """Raises RunConfigError / HeadlessError for a bad setting (not the world: see :func:`check_world`)."""
-        check_timing(self.timing, RunConfigError)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            msg = f'seed must be an integer >= 0, got {self.seed!r}'
-            raise RunConfigError(msg)
-        validate_run(self.run_info())
-
-    def with_(self, **changes) -> RunSpec:
-        return replace(self, **changes)
-
-
-_SPEC_FIELDS = {f.name for f in fields(RunSpec)} - {'seed'}
-#: The settings of a run that the CLI and the sweeps vary, with their defaults.
-SPEC_DEFAULTS = {f.name: f.default for f in fields(RunSpec)}
-
-
-def check_world(world: str) -> None:
-    """Loads the world (and places the robot at its start) once; HeadlessError with the loader's message."""
-    from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
-
-    try:
-        loaded = load_world(world or DEFAULT_WORLD)
-    except WorldError as err:
-        raise HeadlessError(str(err)) from err
-    simulator = import_simulator()
-    try:
-        simulator.Simulator(loaded).close()
-    except simulator.SimulatorError as err:
-        raise HeadlessError(str(err)) from err
-
-
-def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None) -> RunResult:
-    """Runs one spec; with ``out_dir`` writes its section 6 CSVs (also when interrupted); ``bag_path``: a bag too."""
-    info = spec.run_info()
-    bag = None
-    if bag_path is not None:
-        from navigation_strategies.synthetic_bag import RunBagWriter  # noqa: PLC0415
-
-        bag = RunBagWriter(bag_path)
-        bag.__enter__()
-    run = HeadlessRun(info, spec.timing, bag=bag, on_trial=on_trial, should_stop=should_stop)
-    try:
-        result = run.run()
-    finally:
-        run.close()
-        if bag is not None:
-            bag.writer.close()  # a properly closed (indexed) bag, also after an interrupt
-    if out_dir is not None:
-        write_outputs(out_dir, result)
-    return result
-
-
-TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls')
-
-
-def trial_details_path(out_dir, info: RunInfo):
-    from pathlib import Path  # noqa: PLC0415
-
-    return Path(out_dir) / f'{info.run_id}_TrialDetails_{info.gating_type}_{info.params_tag}.csv'
-
-
-def write_outputs(out_dir, result: RunResult) -> list:
-    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
-    import csv  # noqa: PLC0415
-
-    paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
-    details = trial_details_path(out_dir, result.info)
-    with details.open('w', newline='') as f:
-        writer = csv.writer(f)
-        writer.writerow(TRIAL_DETAILS_HEADER)
-        for t in result.trials:
-            writer.writerow([t.trial, results.truncate(t.duration), t.bumps, int(t.timed_out), t.stalls])
-    return [*paths, details]
-
-
-__all__ = [
-    'GUIDANCE',
-    'P_LATE',
-    'P_OLD',
-    'SPEC_DEFAULTS',
-    'STEPS_PER_TICK',
-    'TIMING_MODELS',
-    'check_timing',
-    'WALL_FOLLOWER',
-    'Choice',
-    'HeadlessError',
-    'HeadlessRun',
-    'QUpdateRecord',
-    'RunResult',
-    'RunSpec',
-    'TickSlot',
-    'TickTrace',
-    'TimingModel',
-    'check_world',
-    'run_spec',
-    'write_outputs',
-]

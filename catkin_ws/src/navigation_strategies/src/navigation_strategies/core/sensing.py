@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from navigation_strategies.strategies import Perception
+from navigation_strategies.core.strategies import Perception
 
 SENSOR_TIMEOUT = 1.0  # s of (sim) time after which the last scan is stale
 

@@ -19,8 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation_strategies import results
-from navigation_strategies.results import GUIDANCE, STRATEGY_NAMES, WALL_FOLLOWER, TrialRecord
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.core.contract import GUIDANCE, STRATEGY_NAMES, WALL_FOLLOWER
+
+#: Colours of the path by active strategy (and before any choice).
+from navigation_strategies.core.records import TrialRecord
 
 #: Colours of the path by active strategy (and before any choice).
 STRATEGY_COLOURS = {WALL_FOLLOWER: 'tab:orange', GUIDANCE: 'tab:blue', -1: 'tab:gray'}

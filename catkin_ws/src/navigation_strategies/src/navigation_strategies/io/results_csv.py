@@ -31,7 +31,7 @@ Files written by :func:`write_run_outputs`, with ``<p>`` = :func:`params_tag`:
 
 Use from the gating node, at the end of a run::
 
-    from navigation_strategies import results
+    from navigation_strategies.io import results_csv as results
     q_table = results.QTable()              # feed it as the run goes:
     q_table.record_update(state, action, next_state, value)   # each QUpdate
     q_table.record_choice(state)                               # each Choice
@@ -56,13 +56,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-#: The states the tutorial looks at, written first in the Q-values file.
-TUTORIAL_STATES = ('1110', '1117', '0000', '0007')
-#: Action indices (Choice.strategy, QUpdate.action).
-WALL_FOLLOWER, GUIDANCE = 0, 1
-STRATEGY_NAMES = ('wall follower', 'guidance')
-#: Number of trials in the "first" and "last" statistics blocks.
-BLOCK = 10
+from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, TRIAL_BLOCK, WALL_FOLLOWER
+from navigation_strategies.core.records import RunInfo, TrialRecord, params_tag  # noqa: F401 - part of this API
 
 TRIALS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls')
 STATS_HEADER = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
@@ -87,51 +82,6 @@ def truncate(x: float) -> str:
     if '.' in text:  # not for 'nan' / 'inf'
         text = text.rstrip('0').rstrip('.')
     return '0' if text == '-0' else text
-
-
-def params_tag(alpha: float, beta: float, gamma: float) -> str:
-    """``a_<alpha>_b_<beta>_g_<gamma>`` with the numbers as Python prints floats: ``a_0.4_b_8.0_g_0.9``."""
-    return f'a_{float(alpha)}_b_{float(beta)}_g_{float(gamma)}'
-
-
-@dataclass(frozen=True)
-class TrialRecord:
-    """One finished trial (the Trial message)."""
-
-    trial: int  # 1-based
-    duration: float  # s of (sim) time
-    bumps: int  # ticks at which a bumper read true
-    timed_out: bool = False  # ended by max_trial_duration, not by the goal
-    stalls: int = 0  # stall episodes
-
-
-@dataclass(frozen=True)
-class RunInfo:
-    """What the RunInfo message says about a run; the variant fields default to the tutorial's choice."""
-
-    run_id: str
-    gating_type: str
-    alpha: float = 0.4
-    beta: float = 8.0
-    gamma: float = 0.9
-    nb_trials: int = 0
-    seed: int = 0
-    bump_reward: str = 'tick'
-    wall_follower: str = 'original'
-    start_heading: str = 'uniform'
-    terminal: str = 'tutorial'
-    reward: str = 'tutorial'
-    goal_radius: float = 30.0
-    max_trial_duration: float = 600.0
-    world: str = ''
-
-    @property
-    def params_tag(self) -> str:
-        return params_tag(self.alpha, self.beta, self.gamma)
-
-
-#: The issue text calls it RunRecord; same class.
-RunRecord = RunInfo
 
 
 class StatsRow(NamedTuple):
@@ -165,9 +115,9 @@ def trial_blocks(nb_trials: int) -> list[TrialBlock]:
     if nb_trials <= 0:
         return []
     blocks = [TrialBlock('All', slice(None))]
-    if nb_trials > BLOCK:
-        blocks.append(TrialBlock(f'1 to {BLOCK}', slice(None, BLOCK)))
-        blocks.append(TrialBlock(f'{nb_trials - BLOCK + 1} to {nb_trials}', slice(-BLOCK, None)))
+    if nb_trials > TRIAL_BLOCK:
+        blocks.append(TrialBlock(f'1 to {TRIAL_BLOCK}', slice(None, TRIAL_BLOCK)))
+        blocks.append(TrialBlock(f'{nb_trials - TRIAL_BLOCK + 1} to {nb_trials}', slice(-TRIAL_BLOCK, None)))
     return blocks
 
 
@@ -242,7 +192,7 @@ def q_value_rows(q_values: Mapping[str, Sequence[float]] | None) -> list[tuple[s
     Values are ``repr(float(q))``; a state never visited has 0.0 for both actions.
     """
     q_values = q_values or {}
-    states = list(dict.fromkeys([*TUTORIAL_STATES, *q_values]))
+    states = list(dict.fromkeys([*PINNED_STATES, *q_values]))
     rows = []
     for state in states:
         wall, guidance = q_values.get(state, (0.0, 0.0))

@@ -10,7 +10,7 @@ Usage::
     experiment sweep [the same options, each taking a comma-separated list of values] [--no-plots] [--run-csvs]
     sweep ...                                   (the same as ``experiment sweep``)
 
-Also, without sourcing ROS: ``.venv/bin/python -m navigation_strategies.experiment_cli ...``.
+Also, without sourcing ROS: ``.venv/bin/python -m navigation_strategies.cli.experiment ...``.
 
 ``experiment`` runs seeds S .. S+K-1 (``--seeds K``, default 1), in ``--jobs``
 processes, and writes for each run into DIR (default ``results``) the
@@ -49,16 +49,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from navigation_strategies import results
-from navigation_strategies.headless import (
-    SPEC_DEFAULTS,
-    TIMING_MODELS,
-    HeadlessError,
-    RunResult,
-    RunSpec,
-    check_world,
-)
-from navigation_strategies.trials import RunConfigError
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
+from navigation_strategies.core.contract import TIMING_MODELS, TRIAL_BLOCK
+from navigation_strategies.experiments.headless import HeadlessError, RunResult
+from navigation_strategies.core.trials import RunConfigError
 
 PROG = 'experiment'
 SWEEP_PROG = 'sweep'
@@ -189,8 +184,8 @@ def _summary_line(result: RunResult) -> str:
         rows = {r.trials: r for r in results.duration_stats_rows(durations)}
         bumps = {r.trials: r for r in results.bump_stats_rows([t.bumps for t in trials])}
         text = f'median {rows["All"].median} s'
-        if len(trials) > results.BLOCK:
-            last = f'{len(trials) - results.BLOCK + 1} to {len(trials)}'
+        if len(trials) > TRIAL_BLOCK:
+            last = f'{len(trials) - TRIAL_BLOCK + 1} to {len(trials)}'
             text += f' (1 to 10: {rows["1 to 10"].median}, {last}: {rows[last].median})'
         parts.append(text)
         parts.append(f'bumps avg {bumps["All"].average}')
@@ -221,7 +216,7 @@ def _output_dir(prog: str, path: str) -> Path | None:
 
 
 def experiment_main(argv: Sequence[str]) -> int:
-    from navigation_strategies.sweep import Interrupted, Progress, Task, run_many  # noqa: PLC0415
+    from navigation_strategies.experiments.sweep import Interrupted, Progress, Task, run_many  # noqa: PLC0415
 
     args = _parser(PROG, sweep=False).parse_args(argv)
     axes, seeds = _specs(args, sweep=False)
@@ -255,7 +250,7 @@ def experiment_main(argv: Sequence[str]) -> int:
 
 
 def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
-    from navigation_strategies.sweep import Interrupted, SweepError, SweepPlan, run_sweep, write_sweep_outputs  # noqa: PLC0415
+    from navigation_strategies.experiments.sweep import Interrupted, SweepError, SweepPlan, run_sweep, write_sweep_outputs  # noqa: PLC0415
 
     args = _parser(prog, sweep=True).parse_args(argv)
     axes, seeds = _specs(args, sweep=True)

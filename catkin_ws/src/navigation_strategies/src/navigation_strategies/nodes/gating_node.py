@@ -1,6 +1,6 @@
 """strategy_gating: gates the two strategies' channels at 10 Hz, learns, runs the trials and writes the CSVs.
 
-Thin node around :class:`navigation_strategies.trials.TrialRunner` (the same
+Thin node around :class:`navigation_strategies.core.trials.TrialRunner` (the same
 run logic the headless runner uses). Private params (DESIGN.md section 5):
 ``~gating_type`` (qlearning), ``~nb_trials`` (50), ``~alpha`` (0.4),
 ``~beta`` (8), ``~gamma`` (0.9), ``~seed`` (0), ``~output_dir`` (results),
@@ -18,38 +18,18 @@ from pathlib import Path
 
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
-from navigation_strategies import results
-from navigation_strategies.gating import STRATEGY_NAMES, TICK_HZ
-from navigation_strategies.sensing import SENSOR_TIMEOUT, SensorLatch
-from navigation_strategies.strategy_nodes import SIM, subscribe_sensors
-from navigation_strategies.trials import RunConfigError, TrialRunner
+from navigation_strategies.io import results_csv as results
+from navstrat_sim import contract as sim
+from navigation_strategies.core.contract import GATING_NODE, STRATEGY_NAMES, TICK_HZ
+from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.nodes.conversions import run_info_from_params, run_info_message, subscribe_sensors
+from navigation_strategies.core.trials import RunConfigError, TrialRunner
 
-NODE_NAME = 'strategy_gating'
+NODE_NAME = GATING_NODE
 CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy is treated as stopped
 RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
-
-
-def read_run_info() -> results.RunInfo:
-    """The run's settings from the node's private parameters (DESIGN.md section 5)."""
-    return results.RunInfo(
-        run_id=time.strftime('%Y%m%d-%H%M%S'),
-        gating_type=param('~gating_type', 'qlearning', str),
-        alpha=param('~alpha', 0.4, float),
-        beta=param('~beta', 8.0, float),
-        gamma=param('~gamma', 0.9, float),
-        nb_trials=param('~nb_trials', 50, int),
-        seed=param('~seed', 0, int),
-        bump_reward=param('~bump_reward', 'tick', str),
-        wall_follower=param('~wall_follower', 'original', str),
-        start_heading=param('~start_heading', 'uniform', str),
-        terminal=param('~terminal', 'tutorial', str),
-        reward=param('~reward', 'tutorial', str),
-        goal_radius=param('~goal_radius', 30.0, float),
-        max_trial_duration=param('~max_trial_duration', 600.0, float),
-        world=param('~world', str(DEFAULT_WORLD), str),
-    )
 
 
 class GatingNode:
@@ -63,7 +43,7 @@ class GatingNode:
 
         self.rospy = rospy
         self.Float32, self.Choice, self.QUpdate, self.Trial = Float32, Choice, QUpdate, Trial
-        self.info = read_run_info()
+        self.info = run_info_from_params(str(DEFAULT_WORLD))
         self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
         self.sim_timeout = param('~sim_timeout', 30.0, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
@@ -78,18 +58,18 @@ class GatingNode:
         subscribe_sensors(self.latch)
         self.pose = None
         self.odom_time = 0.0
-        rospy.Subscriber(f'{SIM}/odom', Odometry, self._on_odom, queue_size=1)
+        rospy.Subscriber(sim.ODOM_TOPIC, Odometry, self._on_odom, queue_size=1)
         self.channels = [None, None]  # (Channel, receive time) per strategy
         for index in range(2):
             rospy.Subscriber(f'channel{index}', Channel, self._on_channel, callback_args=index, queue_size=1)
         # Written at once (no queue thread), so they leave before the tick report (TickRate).
-        self.speed_topics = (f'{SIM}/speed_left', f'{SIM}/speed_right')
+        self.speed_topics = (sim.SPEED_LEFT_TOPIC, sim.SPEED_RIGHT_TOPIC)
         self.pub_left, self.pub_right = (sync_publisher(topic, Float32) for topic in self.speed_topics)
         self.pub_trial = rospy.Publisher('trial', Trial, queue_size=10)
         self.pub_q_update = rospy.Publisher('q_update', QUpdate, queue_size=100)
         self.pub_choice = rospy.Publisher('choice', Choice, queue_size=100)
         self.pub_run_info = rospy.Publisher('run_info', RunInfo, queue_size=1, latch=True)
-        self._run_info_msg = RunInfo(**{k: getattr(self.info, k) for k in RunInfo.__slots__})
+        self._run_info_msg = run_info_message(self.info)
         self._stale_warned = [False, False]
 
     # -- callbacks ----------------------------------------------------------------
@@ -107,13 +87,13 @@ class GatingNode:
         rospy = self.rospy
         from navstrat_sim.srv import Teleport  # noqa: PLC0415
 
-        rospy.loginfo(f'{NODE_NAME}: waiting for the simulator ({SIM}/teleport) ...')
+        rospy.loginfo(f'{NODE_NAME}: waiting for the simulator ({sim.TELEPORT_SERVICE}) ...')
         try:
-            rospy.wait_for_service(f'{SIM}/teleport', timeout=self.sim_timeout)
+            rospy.wait_for_service(sim.TELEPORT_SERVICE, timeout=self.sim_timeout)
         except rospy.ROSException:
-            exit_with(f'{NODE_NAME}: no simulator answered on {SIM}/teleport within {self.sim_timeout:g} s '
+            exit_with(f'{NODE_NAME}: no simulator answered on {sim.TELEPORT_SERVICE} within {self.sim_timeout:g} s '
                       '(is simu_fastsim running? roslaunch navstrat_sim sim.launch)')
-        self.teleport = rospy.ServiceProxy(f'{SIM}/teleport', Teleport)
+        self.teleport = rospy.ServiceProxy(sim.TELEPORT_SERVICE, Teleport)
         deadline = time.monotonic() + self.sim_timeout
         while not (self.latch.ready() and self.pose is not None):
             if rospy.is_shutdown():

@@ -6,7 +6,7 @@ Usage::
     analyze_bag compare RUN [RUN ...] [--labels L1,L2,...] [--out DIR] [--name NAME]
     compare_runs RUN [RUN ...] ...          (the same as ``analyze_bag compare``)
 
-Also, without sourcing ROS: ``.venv/bin/python -m navigation_strategies.analyze_cli ...``.
+Also, without sourcing ROS: ``.venv/bin/python -m navigation_strategies.cli.analyze_bag ...``.
 
 ``analyze_bag`` reads the bags (one run or several, told apart by their
 run_info; a run may span several bags, given in recording order) and
@@ -37,9 +37,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies import results
-from navigation_strategies.bag_analysis import BagAnalysisError, Problem, RunRecording, analyse_bags
-from navigation_strategies.results import ResultsError, TrialRecord
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.io.bag_reader import BagAnalysisError, Problem
+from navigation_strategies.io.run_assembly import RunRecording, analyse_bags
+from navigation_strategies.io.results_csv import ResultsError
+from navigation_strategies.core.contract import PINNED_STATES
+from navigation_strategies.core.records import TrialRecord
 
 PROG = 'analyze_bag'
 DEFAULT_OUT = Path('analysis')
@@ -111,7 +114,7 @@ def _output_stem(run: RunRecording, kind: str) -> str:
 
 
 def _field_for(run: RunRecording, world: str | None, reporter: _Reporter):
-    from navigation_strategies import plots  # noqa: PLC0415
+    from navigation_strategies.analysis import plots  # noqa: PLC0415
 
     if world is not None:
         field = plots.load_field(world)  # the user's choice: its problems are errors
@@ -153,14 +156,14 @@ def summarise(run: RunRecording) -> list[str]:
         lines.extend(_format_stats_line(label, durations[label], bumps[label]) for label in order)
     if info.gating_type == 'qlearning':
         lines.append(f'    Q-values (wall follower, guidance) after {run.q_update_count} update(s):')
-        for state, wall, guidance in results.q_value_rows(run.q_values)[: len(results.TUTORIAL_STATES)]:
+        for state, wall, guidance in results.q_value_rows(run.q_values)[: len(PINNED_STATES)]:
             seen = '' if state in run.q_values else '  (never visited)'
             lines.append(f'      {state}: {float(wall):9.4f} {float(guidance):9.4f}{seen}')
     return lines
 
 
 def _write_run(run: RunRecording, args, trajectories: list[int] | str, reporter: _Reporter) -> list[Path]:
-    from navigation_strategies import plots  # noqa: PLC0415
+    from navigation_strategies.analysis import plots  # noqa: PLC0415
 
     out_dir = args.out
     written = run.write_outputs(out_dir)
@@ -350,7 +353,7 @@ def compare_main(argv: Sequence[str], reporter: _Reporter, prog: str = f'{PROG} 
         csv.writer(f).writerows(rows)
     written = [table]
     if not args.no_plots:
-        from navigation_strategies import plots  # noqa: PLC0415
+        from navigation_strategies.analysis import plots  # noqa: PLC0415
 
         figure = plots.plot_comparison([(r.label, r.trials) for r in runs_with_trials], args.name)
         written.append(plots.save_figure(figure, args.out / f'{args.name}_Compare.png'))

@@ -2,7 +2,7 @@
 
 Pure core (numpy, multiprocessing; matplotlib only inside :func:`write_sweep_boxplots`).
 
-* :func:`run_many` runs :class:`~navigation_strategies.headless.RunSpec` s in
+* :func:`run_many` runs :class:`~navigation_strategies.experiments.specs.RunSpec` s in
   the calling process (``jobs=1``) or in ``jobs`` worker processes (fork;
   each worker builds its own Simulator per run). Results do not depend on
   ``jobs``: a run depends on its spec only.
@@ -39,9 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation_strategies import results
-from navigation_strategies.headless import MODEL_VERSION, RunResult, RunSpec, run_spec
-from navigation_strategies.results import TrialRecord
+from navigation_strategies.io import results_csv as results
+from navigation_strategies.experiments.headless import MODEL_VERSION, RunResult
+from navigation_strategies.experiments.specs import RunSpec, run_spec
+from navigation_strategies.core.records import TrialRecord
 
 RECORD_VERSION = 1
 SPEC_FIELDS = tuple(f.name for f in fields(RunSpec))
@@ -510,7 +511,7 @@ def markdown_summary(summaries: Sequence[CombinationSummary]) -> str:
 
 
 def write_sweep_boxplots(path, summaries: Sequence[CombinationSummary], title: str = '') -> Path:
-    from navigation_strategies import plots  # noqa: PLC0415
+    from navigation_strategies.analysis import plots  # noqa: PLC0415
 
     figure = plots.plot_comparison([(s.label, s.trials) for s in summaries], title)
     return plots.save_figure(figure, path, dpi=80)

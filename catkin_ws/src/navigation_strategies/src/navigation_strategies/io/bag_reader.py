@@ -1,4 +1,4 @@
-"""Reading ROS1 bags of navstrat runs back into runs: trials, Q-table, trajectories, active strategy.
+"""Reading ROS1 bags of navstrat runs: their connections and messages, decoded (runs: :mod:`.run_assembly`).
 
 Pure core (rosbags, numpy; no rospy, no matplotlib). Messages are decoded
 with the definitions embedded in each bag (``rosbags.typesys``), so the
@@ -19,27 +19,6 @@ Reading (:class:`BagFile`, :func:`iter_bag_messages`):
   is skipped, and counted in one error line per topic;
 * only the topics the analysis needs are decoded (see ``DECODED_TOPICS``).
 
-Runs (:func:`assemble_runs`, :func:`analyse_bags`), from the messages of
-all bags, bag after bag in the order given:
-
-* a ``run_info`` message starts a run; another with the same ``run_id``
-  (a latched re-publication, the next file of a split recording) continues
-  it;
-* messages before any ``run_info`` (the recorder often starts first) go to
-  the run announced next; if they include trials and the next run_info
-  announces another run, or none comes, they form a run of their own,
-  with default parameters and a warning;
-* a bag whose first message is older than the last one seen starts a new
-  recording (runs recorded with sim time all start near 0), so its
-  messages before its own ``run_info`` are not added to the previous run;
-* trials come from the Trial messages (deduplicated by number); trial k
-  spans the bag time from the end of trial k-1 (the first one: from
-  ``end - duration``, not before the run's first message) to its Trial
-  message; the Q-table is the replay of QUpdate messages (value = Q after
-  the update), with states in first-visit order (as state or next_state of
-  an update, or state of a choice: :class:`results.QTable`); the active
-  strategy at a time is the one of the latest Choice message.
-
 Problems are collected as :class:`Problem` values (warning or error), not
 printed; a bag that cannot be read at all raises :class:`BagAnalysisError`
 from :class:`BagFile`, and :func:`analyse_bags` turns that into an error
@@ -53,27 +32,25 @@ import math
 import struct
 from collections import Counter
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-import numpy as np
 
-from navigation_strategies import results
-from navigation_strategies.results import QTable, RunInfo, TrialRecord
-
-NS = 'navigation_strategies'
-RUN_INFO_TOPIC = f'/{NS}/run_info'
-TRIAL_TOPIC = f'/{NS}/trial'
-Q_UPDATE_TOPIC = f'/{NS}/q_update'
-CHOICE_TOPIC = f'/{NS}/choice'
-CHANNEL_TOPICS = (f'/{NS}/channel0', f'/{NS}/channel1')
-ODOM_TOPIC = '/simu_fastsim/odom'
-SIM_TOPICS = tuple(
-    f'/simu_fastsim/{name}'
-    for name in ('odom', 'left_bumper', 'right_bumper', 'laser_scan', 'radars', 'speed_left', 'speed_right')
+from navstrat_sim import contract as sim_contract
+from navstrat_sim.contract import Pose
+from navigation_strategies.core.contract import (
+    CHANNEL_TOPICS,
+    CHOICE_TOPIC,
+    NAMESPACE,
+    PACKAGE,
+    Q_UPDATE_TOPIC,
+    RUN_INFO_TOPIC,
+    TRIAL_TOPIC,
 )
-#: Every topic of DESIGN.md section 5; a bag with none of them is not a navstrat recording.
+
+ODOM_TOPIC = sim_contract.ODOM_TOPIC
+SIM_TOPICS = (*sim_contract.SENSOR_TOPICS, sim_contract.SPEED_LEFT_TOPIC, sim_contract.SPEED_RIGHT_TOPIC)
+#: Every topic of the project; a bag with none of them is not a navstrat recording.
 PROJECT_TOPICS = (RUN_INFO_TOPIC, TRIAL_TOPIC, Q_UPDATE_TOPIC, CHOICE_TOPIC, *CHANNEL_TOPICS, *SIM_TOPICS)
 #: The topics the analysis decodes (the others are only counted).
 DECODED_TOPICS = (RUN_INFO_TOPIC, TRIAL_TOPIC, Q_UPDATE_TOPIC, CHOICE_TOPIC, ODOM_TOPIC)
@@ -81,12 +58,8 @@ DECODED_TOPICS = (RUN_INFO_TOPIC, TRIAL_TOPIC, Q_UPDATE_TOPIC, CHOICE_TOPIC, ODO
 ODOMETRY_TYPE = 'nav_msgs/msg/Odometry'
 #: md5sum of the standard nav_msgs/Odometry: its pose is read straight from the bytes.
 ODOMETRY_MD5 = 'cd5e73d190d741a2f92e81eda573aca7'
-#: A pose jump longer than this between two odometry samples is a teleport, not a move.
-TELEPORT_JUMP = 30.0
-#: Unknown strategy (before any Choice message).
-NO_STRATEGY = -1
-
-PACKAGE_MSG_DIR = Path(__file__).resolve().parents[2] / 'msg'
+#: The package's own message definitions, for connections recorded without one.
+PACKAGE_MSG_DIR = sim_contract.package_share(PACKAGE, __file__) / 'msg'
 
 
 class BagAnalysisError(Exception):
@@ -100,11 +73,11 @@ class Problem(NamedTuple):
     message: str
 
 
-def _error(message: str) -> Problem:
+def error_problem(message: str) -> Problem:
     return Problem('error', message)
 
 
-def _warning(message: str) -> Problem:
+def warning_problem(message: str) -> Problem:
     return Problem('warning', message)
 
 
@@ -129,19 +102,11 @@ class BagMessage(NamedTuple):
     message: object
 
 
-class Pose2D(NamedTuple):
-    """What the analysis keeps of an Odometry message (world units, radians)."""
-
-    x: float
-    y: float
-    theta: float
-
-
 _odom_strlen = struct.Struct('<I').unpack_from
 _odom_pose = struct.Struct('<7d').unpack_from
 
 
-def decode_odometry_pose(data: bytes | memoryview) -> Pose2D:
+def decode_odometry_pose(data: bytes | memoryview) -> Pose:
     """The pose of a serialized standard nav_msgs/Odometry, read without building the message."""
     (frame_len,) = _odom_strlen(data, 12)  # after seq, stamp.sec, stamp.nsec
     offset = 16 + frame_len
@@ -151,17 +116,17 @@ def decode_odometry_pose(data: bytes | memoryview) -> Pose2D:
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
-    return Pose2D(x, y, theta)
+    return Pose(x, y, theta)
 
 
-def _pose_from_odometry(message) -> Pose2D:
+def _pose_from_odometry(message) -> Pose:
     pose = message.pose.pose
     q = pose.orientation
     theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
     if not (math.isfinite(pose.position.x) and math.isfinite(pose.position.y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
-    return Pose2D(pose.position.x, pose.position.y, theta)
+    return Pose(pose.position.x, pose.position.y, theta)
 
 
 _typestores: dict[tuple[str, str], object] = {}
@@ -170,7 +135,7 @@ _typestores: dict[tuple[str, str], object] = {}
 def _package_msgdef(msgtype: str) -> str:
     name = msgtype.rsplit('/', 1)[-1]
     path = PACKAGE_MSG_DIR / f'{name}.msg'
-    return path.read_text() if msgtype.startswith(f'{NS}/') and path.exists() else ''
+    return path.read_text() if msgtype.startswith(f'{PACKAGE}/') and path.exists() else ''
 
 
 def _typestore_for(connection: BagConnection):
@@ -546,7 +511,7 @@ class BagFile:
             problem += f', messages up to {_describe_time(scanner.last_time_ns)} are analysed'
         if self._reader is None and not scanner.corrupt_at and scanner.truncated_at is None and not failure:
             problem += f'; `rosbag reindex {self.path}` repairs the file'
-        self.problems.insert(0, _error(problem))
+        self.problems.insert(0, error_problem(problem))
 
     def messages(self, topics: Iterable[str] = DECODED_TOPICS) -> Iterator[BagMessage]:
         """The decoded messages on ``topics``; a message that does not decode is skipped and reported."""
@@ -575,7 +540,7 @@ class BagFile:
             yield BagMessage(connection.topic, time_ns, message)
         for topic, count in failures.items():
             self.problems.append(
-                _error(f'{self.path}: {count} message(s) on {topic} could not be decoded ({first_failure[topic]})')
+                error_problem(f'{self.path}: {count} message(s) on {topic} could not be decoded ({first_failure[topic]})')
             )
 
 
@@ -593,349 +558,17 @@ def iter_bag_messages(
         try:
             with BagFile(path) as bag:
                 if bag.indexed and not bag.topics & set(PROJECT_TOPICS):
-                    problems.append(_error(_no_project_topics(path, bag.topics)))
+                    problems.append(error_problem(_no_project_topics(path, bag.topics)))
                     continue
                 for message in bag.messages(topics):
                     yield path, message
                 if not bag.indexed and not bag.topics & set(PROJECT_TOPICS):
-                    problems.append(_error(_no_project_topics(path, bag.topics)))
+                    problems.append(error_problem(_no_project_topics(path, bag.topics)))
                 problems.extend(bag.problems)
         except BagAnalysisError as err:
-            problems.append(_error(str(err)))
+            problems.append(error_problem(str(err)))
 
 
 def _no_project_topics(path: Path, topics: set[str]) -> str:
     found = ', '.join(sorted(topics)[:5]) + (', ...' if len(topics) > 5 else '') if topics else 'no topic at all'
-    return f'{path} has none of the project\'s topics (/{NS}/..., /simu_fastsim/...): it has {found}'
-
-
-# --------------------------------------------------------------------------- runs
-
-
-@dataclass(frozen=True)
-class StrategyTrack:
-    """The active strategy over bag time: ``strategy[i]`` from ``times_ns[i]`` on (Choice messages)."""
-
-    times_ns: np.ndarray  # int64, sorted
-    strategy: np.ndarray  # int8, 0 wall follower, 1 guidance
-
-    def at(self, times_ns: np.ndarray) -> np.ndarray:
-        """The active strategy at each time; NO_STRATEGY before the first choice."""
-        index = np.searchsorted(self.times_ns, times_ns, side='right') - 1
-        active = np.full(len(times_ns), NO_STRATEGY, dtype=np.int8)
-        known = index >= 0
-        active[known] = self.strategy[index[known]]
-        return active
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """The robot's path during one trial, with the strategy active at each pose."""
-
-    trial: int
-    t: np.ndarray  # s since the trial's start
-    x: np.ndarray
-    y: np.ndarray
-    theta: np.ndarray
-    strategy: np.ndarray  # int8 per pose: 0 wall follower, 1 guidance, NO_STRATEGY unknown
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-
-@dataclass(frozen=True)
-class TrialSpan:
-    """A trial's bag-time interval (ns), bounds included."""
-
-    trial: int
-    start_ns: int
-    end_ns: int
-
-
-@dataclass
-class RunRecording:
-    """One run reconstructed from a recording."""
-
-    info: RunInfo
-    info_recorded: bool  # False: no run_info in the bags, parameters are defaults
-    bags: tuple[Path, ...]
-    trials: list[TrialRecord]
-    q_values: dict[str, tuple[float, float]]  # visited-state order
-    q_update_count: int
-    first_messages_missing: bool  # a Q-update of a state never chosen before: the recording started late
-    spans: dict[int, TrialSpan]
-    odom_times_ns: np.ndarray
-    odom_poses: np.ndarray  # (n, 3): x, y, theta
-    strategies: StrategyTrack
-
-    @property
-    def trial_numbers(self) -> list[int]:
-        return [t.trial for t in self.trials]
-
-    def trajectory(self, trial: int) -> Trajectory:
-        """The path of one trial; :class:`BagAnalysisError` for a trial the run does not have."""
-        span = self.spans.get(trial)
-        if span is None:
-            numbers = self.trial_numbers
-            have = f'{numbers[0]} to {numbers[-1]}' if numbers else 'none'
-            msg = f'run {self.info.run_id} has no trial {trial} (its trials: {have})'
-            raise BagAnalysisError(msg)
-        lo = np.searchsorted(self.odom_times_ns, span.start_ns, side='left')
-        hi = np.searchsorted(self.odom_times_ns, span.end_ns, side='right')
-        times, poses = self.odom_times_ns[lo:hi], self.odom_poses[lo:hi]
-        # The first samples of a trial may still show the pose before the teleport to the start.
-        jumps = np.flatnonzero(np.hypot(*np.diff(poses[:, :2], axis=0).T) > TELEPORT_JUMP) if len(poses) > 1 else []
-        if len(jumps) and times[jumps[0] + 1] - span.start_ns < 2 * 10**9:
-            times, poses = times[jumps[0] + 1 :], poses[jumps[0] + 1 :]
-        return Trajectory(
-            trial=trial,
-            t=(times - span.start_ns) / 1e9,
-            x=poses[:, 0].copy(),
-            y=poses[:, 1].copy(),
-            theta=poses[:, 2].copy(),
-            strategy=self.strategies.at(times),
-        )
-
-    def write_outputs(self, out_dir: str | Path) -> list[Path]:
-        """The section 6 CSVs, through the same writer as the gating node."""
-        return results.write_run_outputs(out_dir, self.info, self.trials, self.q_values)
-
-
-def _run_info_from_message(message) -> RunInfo:
-    defaults = RunInfo(run_id='', gating_type='')
-    values = {}
-    for name in RunInfo.__dataclass_fields__:
-        value = getattr(message, name, getattr(defaults, name))
-        kind = type(getattr(defaults, name))
-        values[name] = kind(value)
-    return RunInfo(**values)
-
-
-def _trial_from_message(message) -> TrialRecord:
-    return TrialRecord(
-        trial=int(message.trial),
-        duration=float(message.duration),
-        bumps=int(message.bumps),
-        timed_out=bool(message.timed_out),
-        stalls=int(getattr(message, 'stalls', 0)),
-    )
-
-
-class _QEvent(NamedTuple):
-    time_ns: int
-    state: str
-    action: int | None  # None: a choice
-    next_state: str
-    value: float
-
-
-@dataclass
-class _RunBuilder:
-    """Collects the messages of one run; ``info`` None until its run_info is seen."""
-
-    info: RunInfo | None
-    bags: list[Path] = field(default_factory=list)
-    first_time_ns: int | None = None
-    trials: dict[int, tuple[TrialRecord, int]] = field(default_factory=dict)
-    q_events: list[_QEvent] = field(default_factory=list)
-    q_update_count: int = 0
-    choice_times: list[int] = field(default_factory=list)
-    choice_strategies: list[int] = field(default_factory=list)
-    odom_times: list[int] = field(default_factory=list)
-    odom_poses: list[Pose2D] = field(default_factory=list)
-    duplicate_trials: int = 0
-
-    def touch(self, bag: Path, time_ns: int) -> None:
-        if bag not in self.bags:
-            self.bags.append(bag)
-        if self.first_time_ns is None or time_ns < self.first_time_ns:
-            self.first_time_ns = time_ns
-
-    def add(self, bag: Path, message: BagMessage) -> None:
-        self.touch(bag, message.time_ns)
-        topic, time_ns, body = message
-        if topic == ODOM_TOPIC:
-            self.odom_times.append(time_ns)
-            self.odom_poses.append(body)
-        elif topic == TRIAL_TOPIC:
-            self._add_trial(_trial_from_message(body), time_ns)
-        elif topic == Q_UPDATE_TOPIC:
-            self.q_update_count += 1
-            self.q_events.append(
-                _QEvent(time_ns, str(body.state), int(body.action), str(body.next_state), float(body.value))
-            )
-        elif topic == CHOICE_TOPIC:
-            self.q_events.append(_QEvent(time_ns, str(body.state), None, '', 0.0))
-            self.choice_times.append(time_ns)
-            self.choice_strategies.append(int(body.strategy))
-
-    def _add_trial(self, trial: TrialRecord, end_ns: int) -> None:
-        if trial.trial in self.trials:
-            self.duplicate_trials += 1
-        else:
-            self.trials[trial.trial] = (trial, end_ns)
-
-    def absorb(self, other: _RunBuilder) -> None:
-        """Takes the messages of ``other`` (recorded without a run_info before this run's) as its own."""
-        for bag in other.bags:
-            self.touch(bag, other.first_time_ns)
-        for trial, end_ns in other.trials.values():
-            self._add_trial(trial, end_ns)
-        self.duplicate_trials += other.duplicate_trials
-        self.q_events += other.q_events
-        self.q_update_count += other.q_update_count
-        self.choice_times += other.choice_times
-        self.choice_strategies += other.choice_strategies
-        self.odom_times += other.odom_times
-        self.odom_poses += other.odom_poses
-
-    def has_trials_or_learning(self) -> bool:
-        return bool(self.trials or self.q_update_count)
-
-    def build(self, fallback_id: str) -> RunRecording:
-        info = self.info
-        if info is None:
-            gating = 'qlearning' if self.q_update_count else 'unknown'
-            info = RunInfo(run_id=fallback_id, gating_type=gating, nb_trials=len(self.trials))
-        trials_by_number = dict(sorted(self.trials.items()))
-        spans: dict[int, TrialSpan] = {}
-        previous: tuple[int, int] | None = None  # (number, end)
-        run_start = self.first_time_ns or 0
-        for number, (trial, end_ns) in trials_by_number.items():
-            if previous is not None and previous[0] == number - 1:
-                start_ns = previous[1]
-            else:
-                start_ns = max(run_start, end_ns - round(trial.duration * 1e9))
-            spans[number] = TrialSpan(number, start_ns, end_ns)
-            previous = (number, end_ns)
-        q_table = QTable()
-        update_before_its_choice = False  # the node chooses in a state before it updates it
-        for event in sorted(self.q_events, key=lambda e: e.time_ns):  # stable: ties keep bag order
-            if event.action is None:
-                q_table.record_choice(event.state)
-            else:
-                update_before_its_choice = update_before_its_choice or event.state not in q_table.values
-                q_table.record_update(event.state, event.action, event.next_state, event.value)
-        odom_times = np.asarray(self.odom_times, dtype=np.int64)
-        odom_order = np.argsort(odom_times, kind='stable')
-        choice_times = np.asarray(self.choice_times, dtype=np.int64)
-        choice_order = np.argsort(choice_times, kind='stable')
-        return RunRecording(
-            info=info,
-            info_recorded=self.info is not None,
-            bags=tuple(self.bags),
-            trials=[trial for trial, _ in trials_by_number.values()],
-            q_values=q_table.q_values(),
-            q_update_count=self.q_update_count,
-            first_messages_missing=update_before_its_choice,
-            spans=spans,
-            odom_times_ns=odom_times[odom_order],
-            odom_poses=np.asarray(self.odom_poses, dtype=float).reshape(-1, 3)[odom_order],
-            strategies=StrategyTrack(
-                choice_times[choice_order], np.asarray(self.choice_strategies, dtype=np.int8)[choice_order]
-            ),
-        )
-
-
-def assemble_runs(messages: Iterable[tuple[Path, BagMessage]], problems: list[Problem]) -> list[RunRecording]:
-    """Splits the messages of one or more bags into runs (see the module doc for the rules)."""
-    announced: dict[str, _RunBuilder] = {}  # by run_id
-    order: list[_RunBuilder] = []  # every run, in order of appearance
-    current: _RunBuilder | None = None
-    current_bag: Path | None = None
-    latest_time: int | None = None
-
-    def close_unannounced(builder: _RunBuilder | None) -> None:
-        if builder is not None and builder.info is None and builder.has_trials_or_learning():
-            order.append(builder)
-
-    for bag, message in messages:
-        if bag != current_bag:
-            current_bag = bag
-            if latest_time is not None and message.time_ns < latest_time:
-                # time went back: a new recording, whose messages before its run_info are not the previous run's
-                close_unannounced(current)
-                current = None
-        latest_time = message.time_ns if latest_time is None else max(latest_time, message.time_ns)
-        if message.topic != RUN_INFO_TOPIC:
-            if current is None:
-                current = _RunBuilder(None)
-            current.add(bag, message)
-            continue
-        info = _run_info_from_message(message.message)
-        target = announced.get(info.run_id)
-        if target is None:
-            target = announced[info.run_id] = _RunBuilder(info)
-            if current is not None and current.info is None and current.trials:
-                close_unannounced(current)  # trials before a new run's run_info: another, unannounced run
-                current = None
-            order.append(target)
-        elif target.info != info:
-            problems.append(_warning(f'run {info.run_id}: run_info messages disagree; the first one is used'))
-        if current is not None and current.info is None:
-            target.absorb(current)  # recorded before its run_info
-        target.touch(bag, message.time_ns)
-        current = target
-    close_unannounced(current)
-
-    runs = []
-    for builder in order:
-        fallback_id = builder.bags[0].name.split('.')[0] if builder.bags else 'run'
-        run = builder.build(fallback_id)
-        if not run.info_recorded:
-            problems.append(
-                _warning(
-                    f'{", ".join(str(b) for b in builder.bags)}: trial messages but no run_info; analysed as one run '
-                    f'with run id {run.info.run_id!r}, gating type {run.info.gating_type!r} and default parameters '
-                    f'({run.info.params_tag})'
-                )
-            )
-        if run.first_messages_missing and run.info.gating_type == 'qlearning':
-            problems.append(
-                _warning(
-                    f'run {run.info.run_id}: the recording misses the first learning messages (a Q-update of a state '
-                    'never chosen before; a re-recording made without `rosbag play -d 3`?): the Q-values may differ '
-                    "from the node's"
-                )
-            )
-        if builder.duplicate_trials:
-            problems.append(
-                _warning(f'run {run.info.run_id}: {builder.duplicate_trials} repeated trial message(s) ignored')
-            )
-        numbers = run.trial_numbers
-        if not numbers:
-            problems.append(_warning(f'run {run.info.run_id}: no finished trial in the recording'))
-        elif numbers != list(range(1, len(numbers) + 1)):
-            problems.append(
-                _warning(
-                    f'run {run.info.run_id}: the recording has {len(numbers)} trials, numbered {numbers[0]} to '
-                    f'{numbers[-1]}, not 1 to {len(numbers)} (some are missing); the statistics use those recorded'
-                )
-            )
-        runs.append(run)
-    return runs
-
-
-class BagAnalysis(NamedTuple):
-    """The runs found in a set of bags, and the problems met."""
-
-    runs: list[RunRecording]
-    problems: list[Problem]
-
-
-def analyse_bags(paths: Sequence[str | Path]) -> BagAnalysis:
-    """Reads the bags (in the order given) and reconstructs their runs; never raises for bad input.
-
-    Identical paths given twice are read once. No run at all adds an error.
-    """
-    problems: list[Problem] = []
-    unique_paths = list(dict.fromkeys(Path(p) for p in paths))
-    runs = assemble_runs(iter_bag_messages(unique_paths, problems), problems)
-    if not runs and not any(p.severity == 'error' for p in problems):
-        problems.append(
-            _error(
-                f'no run found in {", ".join(str(p) for p in unique_paths)}: '
-                f'no {RUN_INFO_TOPIC} and no {TRIAL_TOPIC} message'
-            )
-        )
-    return BagAnalysis(runs, problems)
+    return f'{path} has none of the project\'s topics ({NAMESPACE}/..., {sim_contract.NAMESPACE}/...): it has {found}'

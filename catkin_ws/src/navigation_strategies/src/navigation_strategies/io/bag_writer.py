@@ -26,16 +26,16 @@ from pathlib import Path
 
 import numpy as np
 
-from navigation_strategies.bag_analysis import (
+from navigation_strategies.core.contract import (
+    CHANNEL_TOPICS,
     CHOICE_TOPIC,
-    NS,
-    ODOM_TOPIC,
-    PACKAGE_MSG_DIR,
+    PACKAGE,
     Q_UPDATE_TOPIC,
     RUN_INFO_TOPIC,
     TRIAL_TOPIC,
 )
-from navigation_strategies.results import RunInfo, TrialRecord
+from navigation_strategies.io.bag_reader import ODOM_TOPIC, PACKAGE_MSG_DIR
+from navigation_strategies.core.records import RunInfo, TrialRecord
 
 #: Fields of RunInfo and Trial in their first version (DESIGN.md section 5).
 LEGACY_FIELDS = {
@@ -70,7 +70,7 @@ class RunBagWriter:
             text = (PACKAGE_MSG_DIR / f'{name}.msg').read_text()
             if legacy:
                 text = _legacy_definition(name, text)
-            msgtype = f'{NS}/msg/{name}'
+            msgtype = f'{PACKAGE}/msg/{name}'
             self.store.register(get_types_from_msg(text, msgtype))
             self.msgdefs[msgtype] = text
         self.writer = Writer(self.path)
@@ -147,11 +147,11 @@ class RunBagWriter:
     # -- project topics
     def run_info(self, time_s: float, info: RunInfo) -> None:
         fields = {name: getattr(info, name) for name in info.__dataclass_fields__}
-        msgtype = f'{NS}/msg/RunInfo'
+        msgtype = f'{PACKAGE}/msg/RunInfo'
         self.write(RUN_INFO_TOPIC, msgtype, time_s, self.message(msgtype, **fields), latching=True)
 
     def trial(self, time_s: float, trial: TrialRecord) -> None:
-        msgtype = f'{NS}/msg/Trial'
+        msgtype = f'{PACKAGE}/msg/Trial'
         fields = {name: getattr(trial, name) for name in trial.__dataclass_fields__}
         self.write(TRIAL_TOPIC, msgtype, time_s, self.message(msgtype, **fields))
 
@@ -159,7 +159,7 @@ class RunBagWriter:
         self, time_s: float, state: str, action: int, value: float, *, next_state: str = '', reward: float = 0.0,
         delta: float = 0.0,
     ) -> None:
-        msgtype = f'{NS}/msg/QUpdate'
+        msgtype = f'{PACKAGE}/msg/QUpdate'
         message = self.message(
             msgtype, state=state, action=action, reward=reward, next_state=next_state or state, delta=delta,
             value=value,
@@ -167,13 +167,13 @@ class RunBagWriter:
         self.write(Q_UPDATE_TOPIC, msgtype, time_s, message)
 
     def choice(self, time_s: float, strategy: int, state: str) -> None:
-        msgtype = f'{NS}/msg/Choice'
+        msgtype = f'{PACKAGE}/msg/Choice'
         self.write(CHOICE_TOPIC, msgtype, time_s, self.message(msgtype, strategy=strategy, state=state))
 
     def channel(self, time_s: float, index: int, activated: bool, speed_left: float, speed_right: float) -> None:
-        msgtype = f'{NS}/msg/Channel'
+        msgtype = f'{PACKAGE}/msg/Channel'
         message = self.message(msgtype, activated=activated, speed_left=speed_left, speed_right=speed_right)
-        self.write(f'/{NS}/channel{index}', msgtype, time_s, message)
+        self.write(CHANNEL_TOPICS[index], msgtype, time_s, message)
 
     # -- simulator topics
     def odom(self, time_s: float, x: float, y: float, theta: float) -> None:

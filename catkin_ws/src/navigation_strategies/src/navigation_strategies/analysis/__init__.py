@@ -1,0 +1,1 @@
+"""Analysis: statistics and plots of finished runs."""

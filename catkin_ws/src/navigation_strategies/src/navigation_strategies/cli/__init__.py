@@ -1,0 +1,1 @@
+"""Command-line programs: experiment, sweep, analyze_bag, compare_runs."""

@@ -1,0 +1,122 @@
+"""The facts of the practical that every layer shares, each defined once.
+
+Pure (standard library only). The nodes, the headless runner, the CLIs, the
+bag analysis and the launch files take these from here; a test checks the
+launch files' argument defaults against :data:`RUN_DEFAULTS`.
+
+=====================  =======================================================
+strategy ids           0 = wall follower, 1 = guidance (``Choice.strategy``,
+                       ``QUpdate.action``, the Q-values CSV's columns)
+state string           4 characters: wall closer than ``STATE_WALL_THRESHOLD``
+                       (35) on the left, in front, on the right (``1`` / ``0``,
+                       beam sectors below), then the radar slice ``0``-``7``;
+                       e.g. ``1117``: walls left, front and right, goal
+                       front-right
+timing                 strategies and gating tick at ``TICK_HZ`` (10 Hz); the
+                       gating chooses anew when the state changes or
+                       ``CHOICE_PERIOD_TICKS`` (20 ticks, 2 s) have passed
+run settings           :data:`RUN_DEFAULTS` (the tutorial's choices) and the
+                       allowed values of each variant, :data:`VARIANTS`
+=====================  =======================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+# --- strategies -------------------------------------------------------------
+
+WALL_FOLLOWER, GUIDANCE = 0, 1
+N_STRATEGIES = 2
+STRATEGY_NAMES = ('wall follower', 'guidance')  # the tutorial's i2strat
+NO_STRATEGY = -1  # before the first choice of a run (analysis pictures)
+
+TICK_HZ = 10
+CHOICE_PERIOD_TICKS = 2 * TICK_HZ  # 2 s between timed choices
+
+# --- topics (in the package's namespace; the simulator's are in navstrat_sim.contract) ---
+
+PACKAGE = 'navigation_strategies'
+NAMESPACE = f'/{PACKAGE}'
+CHANNEL_TOPICS = (f'{NAMESPACE}/channel0', f'{NAMESPACE}/channel1')  # by strategy id
+TRIAL_TOPIC = f'{NAMESPACE}/trial'
+Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
+CHOICE_TOPIC = f'{NAMESPACE}/choice'
+RUN_INFO_TOPIC = f'{NAMESPACE}/run_info'
+GATING_NODE = 'strategy_gating'
+
+# --- laser sectors ----------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BeamSector:
+    """A contiguous range of laser beams, both bounds inclusive; ``beams`` is its slice of the 200 ranges."""
+
+    first: int
+    last: int
+    beams: slice = field(init=False, repr=False, compare=False)  # made once: the decisions index with it every tick
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'beams', slice(self.first, self.last + 1))
+
+    def __contains__(self, beam: object) -> bool:
+        return isinstance(beam, int) and self.first <= beam <= self.last
+
+
+# The gating's state (tutorial question 3): a wall closer than 35 in these sectors.
+STATE_WALL_THRESHOLD = 35.0
+STATE_LEFT_SECTOR = BeamSector(144, 198)
+STATE_FRONT_SECTOR = BeamSector(56, 142)
+STATE_RIGHT_SECTOR = BeamSector(0, 54)
+
+#: The states the tutorial inspects, listed first in the Q-values CSV.
+PINNED_STATES = ('1110', '1117', '0000', '0007')
+
+# --- trials, statistics -----------------------------------------------------
+
+#: Trials in the "first" and "last" statistics blocks (``1 to 10``, ``N-9 to N``).
+TRIAL_BLOCK = 10
+#: A jump of the odometry longer than this (world units) between two samples is a teleport.
+TELEPORT_JUMP = 30.0
+
+# --- run settings -------------------------------------------------------------
+
+GATING_TYPES = ('random', 'randomPersist', 'wallFollower', 'guidance', 'qlearning')
+
+#: Each variant's allowed values, the tutorial's choice first (it is the default).
+VARIANTS: dict[str, tuple[str, ...]] = {
+    'bump_reward': ('tick', 'onset'),
+    'wall_follower': ('original', 'fixed'),
+    'start_heading': ('uniform', 'original'),
+    'terminal': ('tutorial', 'textbook'),
+    'reward': ('tutorial', 'distance'),
+}
+#: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep``.
+TIMING_MODELS = ('ros', 'lockstep')
+
+
+@dataclass(frozen=True)
+class RunDefaults:
+    """The defaults of a run's settings: the tutorial's choices."""
+
+    gating_type: str = 'qlearning'
+    nb_trials: int = 50
+    alpha: float = 0.4
+    beta: float = 8.0
+    gamma: float = 0.9
+    seed: int = 0
+    max_trial_duration: float = 600.0  # s of sim time
+    goal_radius: float = 30.0  # world units (the default world's goal radius)
+    bump_reward: str = VARIANTS['bump_reward'][0]
+    wall_follower: str = VARIANTS['wall_follower'][0]
+    start_heading: str = VARIANTS['start_heading'][0]
+    terminal: str = VARIANTS['terminal'][0]
+    reward: str = VARIANTS['reward'][0]
+    timing: str = TIMING_MODELS[0]
+    real_time_factor: float = 20.0  # graph runs: simulated s per wall s
+
+    def as_dict(self) -> dict[str, object]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+RUN_DEFAULTS = RunDefaults()

@@ -1,0 +1,1 @@
+"""Experiments: the headless runner and its timing models, run specs, sweeps and the study."""

@@ -1,0 +1,48 @@
+"""Messages to and from the cores, shared by the nodes (rospy and messages imported when called).
+
+The nodes never import each other: what two of them convert the same way lives here.
+"""
+
+from __future__ import annotations
+
+import time
+
+from navstrat_sim import contract as sim
+from navstrat_sim.rosutil import param
+from navigation_strategies.core.contract import RUN_DEFAULTS
+from navigation_strategies.core.records import RunInfo
+from navigation_strategies.core.sensing import SensorLatch
+
+
+def subscribe_sensors(latch: SensorLatch) -> None:
+    """Feeds the simulator's laser, radar and bumper topics into ``latch``."""
+    import rospy  # noqa: PLC0415
+    from sensor_msgs.msg import LaserScan  # noqa: PLC0415
+    from std_msgs.msg import Bool, Int16MultiArray  # noqa: PLC0415
+
+    rospy.Subscriber(sim.LASER_TOPIC, LaserScan, lambda m: latch.on_laser(m.ranges, m.header.stamp.to_sec()),
+                     queue_size=1)
+    rospy.Subscriber(sim.RADAR_TOPIC, Int16MultiArray, lambda m: latch.on_radar(m.data), queue_size=1)
+    rospy.Subscriber(sim.LEFT_BUMPER_TOPIC, Bool, lambda m: latch.on_bumpers(left=m.data), queue_size=10)
+    rospy.Subscriber(sim.RIGHT_BUMPER_TOPIC, Bool, lambda m: latch.on_bumpers(right=m.data), queue_size=10)
+
+
+#: The run settings a gating node reads from its private parameters, with their types.
+RUN_PARAMS = {
+    'gating_type': str, 'alpha': float, 'beta': float, 'gamma': float, 'nb_trials': int, 'seed': int,
+    'bump_reward': str, 'wall_follower': str, 'start_heading': str, 'terminal': str, 'reward': str,
+    'goal_radius': float, 'max_trial_duration': float,
+}
+
+
+def run_info_from_params(world: str) -> RunInfo:
+    """The run's settings from the node's private parameters (``~alpha`` ...), defaults :data:`RUN_DEFAULTS`."""
+    values = {name: param(f'~{name}', getattr(RUN_DEFAULTS, name), kind) for name, kind in RUN_PARAMS.items()}
+    return RunInfo(run_id=time.strftime('%Y%m%d-%H%M%S'), world=param('~world', world, str), **values)
+
+
+def run_info_message(info: RunInfo):
+    """The RunInfo message of a run (every field the message has, by name)."""
+    from navigation_strategies.msg import RunInfo as RunInfoMsg  # noqa: PLC0415
+
+    return RunInfoMsg(**{name: getattr(info, name) for name in RunInfoMsg.__slots__})

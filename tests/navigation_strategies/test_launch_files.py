@@ -1,0 +1,51 @@
+"""The launch files: generated from the run defaults, and the shared file passes every run setting to the node."""
+
+from __future__ import annotations
+
+import importlib.util
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS
+from navigation_strategies.nodes.conversions import RUN_PARAMS
+
+REPO = Path(__file__).resolve().parents[2]
+LAUNCH_DIR = REPO / 'catkin_ws/src/navigation_strategies/launch'
+
+
+def _generator():
+    spec = importlib.util.spec_from_file_location('generate_launch_files', REPO / 'tools/generate_launch_files.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_committed_gating_launch_files_are_the_generated_ones():
+    assert _generator().main(['--check']) == 0
+
+
+@pytest.mark.parametrize('gating_type', GATING_TYPES)
+def test_every_gating_launch_file_defaults_to_the_run_defaults(gating_type):
+    root = ET.parse(LAUNCH_DIR / f'{gating_type}.launch').getroot()
+    defaults = {arg.get('name'): arg.get('default') for arg in root.findall('arg')}
+    for name, kind in RUN_PARAMS.items():
+        if name == 'gating_type':
+            continue
+        assert kind(defaults[name]) == getattr(RUN_DEFAULTS, name), name
+    assert float(defaults['real_time_factor']) == RUN_DEFAULTS.real_time_factor
+    include = root.find('include')
+    assert include.get('pass_all_args') == 'true'
+    assert {a.get('name'): a.get('value') for a in include.findall('arg')} == {'gating_type': gating_type}
+
+
+def test_the_shared_file_takes_every_argument_and_passes_each_run_setting_to_the_gating_node():
+    root = ET.parse(LAUNCH_DIR / 'navstrat.launch.xml').getroot()
+    declared = {arg.get('name') for arg in root.findall('arg')}
+    assert all(arg.get('default') is None for arg in root.findall('arg'))  # defaults live in the generated files
+    assert declared == {a.name for a in _generator().LAUNCH_ARGS} | {'gating_type'}
+    gating = next(n for n in root.iter('node') if n.get('type') == 'strategy_gating')
+    params = {p.get('name'): p.get('value') for p in gating.findall('param')}
+    for name in RUN_PARAMS:
+        assert params.get(name) == f'$(arg {name})', name
