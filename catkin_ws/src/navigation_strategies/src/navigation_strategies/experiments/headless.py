@@ -322,6 +322,8 @@ class HeadlessRun:
         self.channels: tuple[tuple[float, float], tuple[float, float]] | None = None
         self.ticks = 0
         self.scans = 0
+        self.applied: list | None = None  # the channel values the last tick's gating applied
+        self.perception = None  # what the last tick's gating read
         self._sensed_step = -1
         self._sensed_pose = (math.nan, math.nan)
         self._sensed_theta = 0.0
@@ -436,6 +438,7 @@ class HeadlessRun:
             self.speeds = (0.0, 0.0)
         else:
             self.speeds = self._channel(applied, outcome.action)
+        self.applied, self.perception = applied, perception  # for steer() and the envs' observations
         if stale and fresh is not None:
             self.channels = fresh  # what the gating will apply at its next tick
         if bag is not None:
@@ -448,6 +451,34 @@ class HeadlessRun:
                                  outcome, computed, self.speeds))
         return outcome
 
+    # -- one tick at a time (run() below, and the Gymnasium environments) ---------------------
+
+    def start(self) -> TickSlot:
+        """Teleports the robot to the first trial's start; returns the slot of the run's first tick."""
+        self._teleport(self.runner.begin(0.0))
+        return self.model.first()
+
+    def tick(self, slot: TickSlot) -> TickOutcome:
+        """Runs the tick of ``slot``: the simulator up to it, the sensors, the strategies and the gating."""
+        return self._tick(slot)
+
+    def next_slot(self, outcome: TickOutcome) -> TickSlot | None:
+        """The slot of the tick after the one that gave ``outcome`` (None: the run is done).
+
+        After a trial's last tick, this is where the robot is teleported to
+        the next trial's start.
+        """
+        if outcome.done:
+            return None
+        if outcome.reset_pose is not None:
+            self._teleport(outcome.reset_pose)
+            return self.model.reset(self.sim.steps)
+        return self.model.grid()
+
+    def steer(self, action: int) -> None:
+        """Makes strategy ``action`` drive from the last tick on, instead of the one its gating chose."""
+        self.speeds = self._channel(self.applied, action)
+
     def run(self) -> RunResult:
         """Runs the trials; Ctrl-C (KeyboardInterrupt) or ``should_stop`` end it early, trials so far kept."""
         wall_start = time.perf_counter()
@@ -455,17 +486,12 @@ class HeadlessRun:
         if self.bag is not None:
             self.bag.run_info(0.0, self.info)
         try:
-            self._teleport(self.runner.begin(0.0))
-            slot = self.model.first()
+            slot = self.start()
             while True:
                 outcome = self._tick(slot)
-                if outcome.done:
+                slot = self.next_slot(outcome)
+                if slot is None:
                     break
-                if outcome.reset_pose is not None:
-                    self._teleport(outcome.reset_pose)
-                    slot = self.model.reset(self.sim.steps)
-                else:
-                    slot = self.model.grid()
                 if self.should_stop is not None and self.ticks % STOP_CHECK_TICKS == 0 and self.should_stop():
                     interrupted = True
                     break

@@ -1,0 +1,27 @@
+"""The headless runner gives the very trials it gave before it could be driven a tick at a time.
+
+``data/headless_reference/<timing>/`` holds the TrialDetails and Q-values CSVs that
+``experiment --trials 5 --seeds 3 --timing <timing>`` wrote before the run loop was
+split into ``start`` / ``tick`` / ``next_slot`` (the Gymnasium environments' steps);
+any change of what a run gives shows up here (and must bump ``MODEL_VERSION``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from navigation_strategies.experiments.specs import RunSpec, run_spec
+
+REFERENCE = Path(__file__).parent / 'data' / 'headless_reference'
+
+
+@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_headless_run_gives_the_reference_trials(tmp_path, timing, seed):
+    run_spec(RunSpec(gating='qlearning', seed=seed, timing=timing, trials=5), out_dir=tmp_path)
+    expected = sorted((REFERENCE / timing).glob(f'qlearning*-s{seed}_*.csv'))
+    assert len(expected) == 2  # TrialDetails, Q-values
+    for path in expected:
+        assert (tmp_path / path.name).read_text() == path.read_text(), path.name
