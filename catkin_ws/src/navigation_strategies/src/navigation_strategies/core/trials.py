@@ -152,6 +152,21 @@ class TrialRunner:
     def done(self) -> bool:
         return len(self.trials) >= self.info.nb_trials
 
+    @property
+    def pending_reward(self) -> float:
+        """The reward the gating is given at the next tick (after a trial's last tick: that tick's reward and the goal's)."""
+        return self._pending_reward
+
+    @property
+    def trial_bumps(self) -> int:
+        """The bump count of the current trial so far."""
+        return self._counters.bumps if self._counters is not None else 0
+
+    @property
+    def trial_start(self) -> float:
+        """The sim time (s) the current trial started at."""
+        return self._counters.start_time if self._counters is not None else 0.0
+
     def begin(self, now: float) -> Pose2D:
         """Starts the first trial; returns the start pose to teleport to."""
         return self._new_trial(now)

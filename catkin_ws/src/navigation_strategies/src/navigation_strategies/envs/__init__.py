@@ -1,0 +1,38 @@
+"""The practical as Gymnasium environments: ``import navigation_strategies.envs`` registers them.
+
+==========================  ====================================================================
+``navstrat/Gating-v0``      the tutorial's decision problem: observe the state (walls left, front,
+                            right, radar slice), choose the wall follower (0) or the guidance (1)
+                            for one decision interval (:class:`~.gating.GatingEnv`)
+``navstrat/Wheels-v0``      below the strategies: laser, radar and bumpers in, wheel speeds out,
+                            one 10 Hz tick per step (:class:`~.wheels.WheelsEnv`)
+==========================  ====================================================================
+
+Both run the headless runner's simulator, strategies, trial logic and timing models
+(:mod:`navigation_strategies.experiments.headless`). Only gymnasium is imported here; the
+environments' modules load when ``gymnasium.make`` builds one, and rendering imports its
+drawing libraries only when a frame is asked for.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+GATING_ENV_ID = 'navstrat/Gating-v0'
+WHEELS_ENV_ID = 'navstrat/Wheels-v0'
+_ENTRY_POINTS = {
+    GATING_ENV_ID: 'navigation_strategies.envs.gating:GatingEnv',
+    WHEELS_ENV_ID: 'navigation_strategies.envs.wheels:WheelsEnv',
+}
+
+
+def register() -> None:
+    """Registers the environments (once: importing this package calls it)."""
+    for env_id, entry_point in _ENTRY_POINTS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry_point)
+
+
+register()
+
+__all__ = ['GATING_ENV_ID', 'WHEELS_ENV_ID', 'register']

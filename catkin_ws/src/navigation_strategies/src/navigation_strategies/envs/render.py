@@ -1,0 +1,79 @@
+"""``rgb_array`` frames: the field, the goal, the episode's trail and the robot, drawn from the World.
+
+The field is the analysis pictures' (:func:`~navigation_strategies.analysis.plots.field_from_world`)
+and so are the strategy colours (wall follower orange, guidance blue); drawn with Pillow,
+a frame costs well under a millisecond. Imported only when a frame is asked for.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.colors import to_rgb
+from PIL import Image, ImageDraw
+
+from navstrat_sim.contract import ROBOT_RADIUS
+from navigation_strategies.analysis.plots import STRATEGY_COLOURS, field_from_world
+
+FRAME_SIZE = 600  # pixels along the field's longer side
+_BACKGROUND = (255, 255, 255)
+_WALL = (89, 89, 89)
+_GOAL = (255, 215, 0)
+_GOAL_EDGE = (218, 165, 32)
+_START = (44, 160, 44)
+_ROBOT = (40, 40, 40)
+
+
+def _scale(world) -> float:
+    return FRAME_SIZE / max(world.width, world.height)
+
+
+def frame_shape(world) -> tuple[int, int, int]:
+    """(height, width, 3) of the frames of ``world``."""
+    scale = _scale(world)
+    return round(world.height * scale), round(world.width * scale), 3
+
+
+def _rgb(colour) -> tuple[int, int, int]:
+    return tuple(round(255 * c) for c in to_rgb(colour))
+
+
+class FieldRenderer:
+    """Draws frames of one world (the background once, the moving parts per frame)."""
+
+    def __init__(self, world, goal_radius: float) -> None:
+        self.field = field_from_world(world).with_goal_radius(goal_radius)
+        self.scale = _scale(world)
+        self.height, self.width, _ = frame_shape(world)
+        self.colours = {strategy: _rgb(colour) for strategy, colour in STRATEGY_COLOURS.items()}
+        image = Image.new('RGB', (self.width, self.height), _BACKGROUND)
+        draw = ImageDraw.Draw(image)
+        for corners in self.field.walls:
+            draw.polygon([self._pixel(x, y) for x, y in corners], fill=_WALL)
+        self._disc(draw, self.field.goal, self.field.goal_radius, fill=_GOAL, outline=_GOAL_EDGE)
+        sx, sy = self._pixel(*self.field.start)
+        draw.regular_polygon((sx, sy, 6), 3, fill=_START)
+        self.background = image
+
+    def _pixel(self, x: float, y: float) -> tuple[float, float]:
+        """Image coordinates of a field point (y up in the field, down in the image)."""
+        return x * self.scale, self.height - y * self.scale
+
+    def _disc(self, draw, centre, radius: float, **style) -> None:
+        cx, cy = self._pixel(*centre)
+        r = radius * self.scale
+        draw.ellipse((cx - r, cy - r, cx + r, cy + r), **style)
+
+    def frame(self, pose, trail) -> np.ndarray:
+        """An RGB frame (uint8, ``frame_shape``): the robot at ``pose``, ``trail`` = [(x, y, strategy), ...]."""
+        image = self.background.copy()
+        draw = ImageDraw.Draw(image)
+        for (x0, y0, _), (x1, y1, strategy) in zip(trail, trail[1:]):
+            draw.line((self._pixel(x0, y0), self._pixel(x1, y1)), fill=self.colours.get(strategy, _ROBOT), width=2)
+        x, y, theta = pose
+        strategy = trail[-1][2] if trail else -1
+        self._disc(draw, (x, y), ROBOT_RADIUS, fill=self.colours.get(strategy, _ROBOT), outline=_ROBOT)
+        tip = (x + ROBOT_RADIUS * math.cos(theta), y + ROBOT_RADIUS * math.sin(theta))
+        draw.line((self._pixel(x, y), self._pixel(*tip)), fill=_ROBOT, width=2)
+        return np.asarray(image, dtype=np.uint8)
