@@ -1,0 +1,106 @@
+"""The tutorial's Q-learning as an agent on ``navstrat/Gating-v0``.
+
+:class:`TutorialQLearning` learns what the ``qlearning`` gating learns, with its pieces
+(``QTable``, ``softmax_probabilities``, ``draw_action``, ``q_update``), from what the
+environment gives: a choice at each step, and the updates the gating does at its ticks,
+replayed from ``info['tick_rewards']``:
+
+* at a tick inside the interval with a non-zero reward (a bump), Q(s, a) is updated
+  with that reward and S(t) = s (the state has not changed: the interval would have
+  ended);
+* at the interval's last tick, Q(s, a) is updated with its reward and the new state,
+  then a choice is drawn by softmax (beta) in the new state;
+* a trial's last tick is not a gating tick: its reward (its bumps, +1 at the goal) is
+  learned at the next trial's first tick, bootstrapping from the state seen after the
+  reset (``terminal`` ``tutorial``; ``textbook``: no bootstrap at the goal, and after a
+  timeout nothing is learned across the reset).
+
+As in the tutorial, S(t-dt), a(t-dt) and the 20-tick timer carry over from one trial
+to the next: at a trial's first tick the agent keeps the previous action (no draw)
+when the state is the one it was chosen in and 20 ticks have not passed. The
+environment's interval then still runs up to 20 ticks from there, where the gating
+would choose again after the rest of its timer: from such a trial on (if the state
+does not change before) the decision sequences differ.
+
+Drawing from the environment's ``np_random`` (pass ``env.unwrapped.np_random`` after
+``reset(seed=s)``) makes the agent draw the very numbers the gating of
+``experiment --seed s`` draws.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from navigation_strategies.core.contract import CHOICE_PERIOD_TICKS, RUN_DEFAULTS
+from navigation_strategies.core.gating import GatingConfig, QTable, draw_action, q_update, softmax_probabilities
+
+
+class TutorialQLearning:
+    """Q-learning with softmax choices and hybrid timing, fed by Gating-v0 (see the module docstring)."""
+
+    def __init__(self, rng: np.random.Generator, alpha: float = RUN_DEFAULTS.alpha, beta: float = RUN_DEFAULTS.beta,
+                 gamma: float = RUN_DEFAULTS.gamma, terminal: str = RUN_DEFAULTS.terminal) -> None:
+        self.config = GatingConfig('qlearning', alpha=alpha, beta=beta, gamma=gamma, terminal=terminal)  # checks them
+        self.rng = rng
+        self.q_table = QTable()
+        self.state: str | None = None  # S(t-dt): the state the current action was chosen in
+        self.action: int | None = None
+        self.ticks_since_choice = 0
+        self.kept_at_reset = 0  # trials whose first tick kept the previous trial's action
+        self._pending: tuple[float, bool] | None = None  # a trial's last reward, and whether it was the goal
+
+    def _choose(self, state: str) -> int:
+        self.q_table.visit(state)
+        probabilities = softmax_probabilities(self.q_table.action_value_list(state), self.config.beta)
+        self.action = draw_action(probabilities, self.rng)
+        self.ticks_since_choice = 0
+        return self.action
+
+    def _update(self, reward: float, next_state: str, bootstrap: bool = True) -> None:
+        q_update(self.q_table, self.state, self.action, reward, next_state, self.config.alpha, self.config.gamma,
+                 bootstrap=bootstrap)
+
+    def _inner_ticks(self, rewards: Sequence[float]) -> None:
+        """The gating ticks of an interval before its last one: updates at the bumps."""
+        for reward in rewards:
+            if reward != 0.0:
+                self._update(reward, self.state)
+            self.ticks_since_choice += 1
+
+    def begin(self, state: str) -> int:
+        """The first tick of an episode (after ``reset``): learns the last trial's end, returns the action."""
+        pending, self._pending = self._pending, None
+        if self.state is None or self.action is None:
+            action = self._choose(state)
+        else:
+            reward, goal = pending if pending is not None else (0.0, False)
+            choice_due = self.ticks_since_choice >= CHOICE_PERIOD_TICKS or state != self.state
+            if choice_due or reward != 0.0 or goal:
+                self._update(reward, state, bootstrap=not (goal and self.config.terminal == 'textbook'))
+            if choice_due or (goal and self.config.terminal == 'textbook'):
+                action = self._choose(state)
+            else:
+                action = self.action
+                self.kept_at_reset += 1
+        self.state = state
+        self.ticks_since_choice += 1
+        return action
+
+    def step(self, tick_rewards: Sequence[float], state: str) -> int:
+        """After a step that did not end the episode: learns the interval, returns the next action."""
+        self._inner_ticks(tick_rewards[:-1])
+        self._update(tick_rewards[-1], state)
+        action = self._choose(state)
+        self.state = state
+        self.ticks_since_choice += 1
+        return action
+
+    def end(self, tick_rewards: Sequence[float], terminated: bool) -> None:
+        """After the step that ended the episode (goal: ``terminated``; time limit otherwise)."""
+        self._inner_ticks(tick_rewards[:-1])
+        self._pending = (tick_rewards[-1], terminated)
+        if not terminated and self.config.terminal == 'textbook':
+            self.state = None  # a timeout ends the episode: nothing is learned across the reset
+        # (the trial's last tick is no gating tick: the timer does not count it)
