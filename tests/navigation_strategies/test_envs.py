@@ -1,0 +1,267 @@
+"""The Gymnasium environments: checker, spaces, determinism, interval semantics, episode ends, frames, bad input."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import navigation_strategies.envs  # noqa: F401 - registers
+from navigation_strategies.core.contract import CHOICE_PERIOD_TICKS, GUIDANCE, WALL_FOLLOWER
+from navigation_strategies.core.records import RunInfo
+from navigation_strategies.core.trials import BUMP_REWARD, GOAL_REWARD
+from navigation_strategies.envs import GATING_ENV_ID, WHEELS_ENV_ID
+from navigation_strategies.envs.agents import TutorialQLearning
+from navigation_strategies.envs.gating import observation_state
+from navigation_strategies.envs.wheels import StrategyPolicy
+from navigation_strategies.experiments.headless import HeadlessRun
+from navstrat_sim.world import Box, World
+
+SHORT = 20.0  # s: max_trial_duration of the quick episodes
+
+
+def open_world() -> World:
+    """A small field without obstacles: the guidance reaches the goal in a few seconds."""
+    walls = (Box(0, 0, 3, 200), Box(197, 0, 200, 200), Box(0, 0, 200, 3), Box(0, 197, 200, 200))
+    return World('open', 200.0, 200.0, walls, (150.0, 150.0), 20.0, (50.0, 50.0))
+
+
+def make(env_id=GATING_ENV_ID, **kwargs):
+    return gymnasium.make(env_id, **kwargs)
+
+
+def episode(env, policy, seed, limit=10_000):
+    """(observations, rewards, infos, terminated, truncated) of one episode from reset(seed)."""
+    observation, info = env.reset(seed=seed)
+    observations, rewards, infos = [observation], [], [info]
+    for _ in range(limit):
+        observation, reward, terminated, truncated, info = env.step(policy(observation))
+        observations.append(observation)
+        rewards.append(reward)
+        infos.append(info)
+        if terminated or truncated:
+            return observations, rewards, infos, terminated, truncated
+    raise AssertionError('the episode did not end')
+
+
+def alternate():
+    steps = iter(range(10**9))
+    return lambda observation: next(steps) % 2
+
+
+@pytest.mark.parametrize('env_id', [GATING_ENV_ID, WHEELS_ENV_ID])
+@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
+def test_check_env_passes(env_id, timing):
+    env = make(env_id, timing=timing)
+    with warnings.catch_warnings():
+        warnings.filterwarnings('ignore', message='.*symmetric and normalized space.*')  # Box(-2, 2): the contract's
+        check_env(env.unwrapped, skip_render_check=False)
+    env.close()
+
+
+def test_spaces_and_dtypes():
+    gating = make()
+    assert gating.observation_space == gymnasium.spaces.MultiDiscrete([2, 2, 2, 8])
+    assert gating.action_space == gymnasium.spaces.Discrete(2)
+    observation, info = gating.reset(seed=1)
+    assert observation.dtype == np.int64 and observation in gating.observation_space
+    assert set(info) >= {'sim_time', 'trial_time', 'bumps', 'pose', 'ticks'}
+    assert info['pose'].shape == (3,) and info['ticks'] == 0
+    assert observation_state(observation) == info['state']
+    gating.close()
+
+    wheels = make(WHEELS_ENV_ID)
+    space = wheels.observation_space
+    assert space['laser'] == gymnasium.spaces.Box(0, 3000, (200,), np.float32)
+    assert space['radar'] == gymnasium.spaces.Discrete(8)
+    assert space['bumpers'] == gymnasium.spaces.MultiBinary(2)
+    assert wheels.action_space == gymnasium.spaces.Box(-2, 2, (2,), np.float32)
+    observation, _ = wheels.reset(seed=1)
+    assert observation['laser'].dtype == np.float32 and observation['bumpers'].dtype == np.int8
+    assert observation in space
+    assert observation['laser'].min() < 3000  # the walls are in sight somewhere
+    wheels.close()
+
+
+def same(a, b) -> bool:
+    return gymnasium.utils.env_checker.data_equivalence(a, b)
+
+
+@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
+def test_a_fixed_policy_gives_the_same_episode_twice_for_a_seed(timing):
+    env = make(timing=timing, max_trial_duration=SHORT)
+    first = episode(env, alternate(), seed=4)
+    second = episode(env, alternate(), seed=4)
+    other = episode(env, alternate(), seed=5)
+    env.close()
+    assert same(first, second)
+    assert len(first[1]) > 5
+    assert not same(first[2][-1]['pose'], other[2][-1]['pose'])
+
+    wheels = make(WHEELS_ENV_ID, timing=timing, max_trial_duration=5.0)
+    runs = [episode(wheels, StrategyPolicy.wall_follower(), seed=4) for _ in range(2)]
+    wheels.close()
+    assert same(runs[0], runs[1])
+    assert len(runs[0][1]) >= 50 and runs[0][4]  # 5 s of 10 Hz ticks, then the time limit
+
+
+@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
+def test_a_step_is_one_decision_interval(timing):
+    """Every tick of a step but the last has the step's starting state; the last one changed it, or 20 ticks passed."""
+    env = make(timing=timing, max_trial_duration=60.0)
+    observation, _ = env.reset(seed=2)
+    ticks = []
+    env.unwrapped.run.trace = ticks.append
+    policy = alternate()
+    ends = {'state change': 0, '20 ticks': 0}
+    done = False
+    while not done:
+        start_state = observation_state(observation)
+        del ticks[:]
+        observation, reward, terminated, truncated, info = env.step(policy(observation))
+        done = terminated or truncated
+        states = [tick.state for tick in ticks]
+        assert len(states) == info['ticks'] == len(info['tick_rewards'])
+        assert states[-1] == observation_state(observation) == info['state']
+        assert reward == pytest.approx(sum(info['tick_rewards']))
+        assert set(states[:-1]) <= {start_state}
+        assert 1 <= len(states) <= CHOICE_PERIOD_TICKS
+        if not done:
+            if states[-1] != start_state:
+                ends['state change'] += 1
+            else:
+                assert len(states) == CHOICE_PERIOD_TICKS
+                ends['20 ticks'] += 1
+        for tick, tick_reward in zip(ticks[:-1], info['tick_rewards']):
+            assert tick_reward == (BUMP_REWARD if any(tick.bumpers) else 0.0)
+    assert min(ends.values()) > 0, ends
+    env.close()
+
+
+def test_the_goal_terminates_and_the_time_limit_truncates():
+    env = make(world=open_world(), timing='lockstep', max_trial_duration=60.0)
+    _, rewards, infos, terminated, truncated = episode(env, lambda observation: GUIDANCE, seed=0)
+    assert terminated and not truncated
+    assert rewards[-1] == pytest.approx(sum(infos[-1]['tick_rewards']))
+    assert infos[-1]['tick_rewards'][-1] in (GOAL_REWARD, GOAL_REWARD + BUMP_REWARD)  # the goal tick's reward
+    assert all(r <= 0 for info in infos[1:] for r in info['tick_rewards'][:-1]) and infos[-1]['trial_time'] < 60.0
+    x, y, _ = infos[-1]['pose']
+    assert np.hypot(x - 150.0, y - 150.0) <= 30.0  # at the goal (the run's goal_radius), not yet teleported
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.unwrapped.step(GUIDANCE)
+    # The next episode goes on with the run: the next trial, from the start.
+    observation, info = env.reset()
+    assert info['trial'] == 2 and info['trial_time'] == 0.0
+    assert info['sim_time'] == infos[-1]['sim_time']  # lockstep: the reset tick is at the teleport's boundary
+    assert tuple(info['pose'][:2]) == (50.0, 50.0)
+    env.close()
+
+    limited = make(timing='ros', max_trial_duration=3.0)
+    _, _, infos, terminated, truncated = episode(limited, lambda observation: WALL_FOLLOWER, seed=0)
+    assert truncated and not terminated
+    assert 3.0 <= infos[-1]['trial_time'] < 3.0 + 0.2
+    limited.close()
+
+
+@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
+def test_the_tutorial_agent_runs_the_headless_runners_trials(timing):
+    """Same seed, same decisions: the trials of `experiment`, until a trial starts with a kept action."""
+    seed, trials = 2, 3
+    env = make(timing=timing, max_trial_duration=120.0)
+    observation, _ = env.reset(seed=seed)
+    agent = TutorialQLearning(env.unwrapped.np_random)
+    comparable = None
+    for trial in range(trials):
+        if trial:
+            observation, _ = env.reset()
+        action = agent.begin(observation_state(observation))
+        if agent.kept_at_reset and comparable is None:
+            comparable = trial  # from this trial on the decision sequences may differ
+        while True:
+            observation, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                agent.end(info['tick_rewards'], terminated)
+                break
+            action = agent.step(info['tick_rewards'], observation_state(observation))
+    mine = env.unwrapped.run.runner.trials
+    env.close()
+    info = RunInfo('qlearning-s2', 'qlearning', nb_trials=trials, seed=seed, max_trial_duration=120.0)
+    run = HeadlessRun(info, timing=timing)
+    result = run.run()
+    run.close()
+    comparable = trials if comparable is None else comparable
+    assert comparable >= 1
+    assert mine[:comparable] == result.trials[:comparable]
+    assert result.q_values is not None
+
+
+def test_the_wall_follower_policy_on_wheels_drives_as_the_wall_follower_on_gating():
+    gating = make(timing='lockstep', max_trial_duration=SHORT)
+    wheels = make(WHEELS_ENV_ID, timing='lockstep', max_trial_duration=SHORT)
+    gating_run = episode(gating, lambda observation: WALL_FOLLOWER, seed=3)
+    wheels_run = episode(wheels, StrategyPolicy.wall_follower(), seed=3)
+    assert same(gating_run[2][-1]['pose'], wheels_run[2][-1]['pose'])
+    assert gating_run[2][-1]['bumps'] == wheels_run[2][-1]['bumps']
+    assert sum(gating_run[1]) == pytest.approx(sum(wheels_run[1]))
+    gating.close()
+    wheels.close()
+
+
+@pytest.mark.parametrize('env_id', [GATING_ENV_ID, WHEELS_ENV_ID])
+def test_rgb_array_frames_have_the_declared_shape(env_id):
+    env = make(env_id, render_mode='rgb_array', max_trial_duration=SHORT)
+    env.reset(seed=0)
+    first = env.render()
+    shape = env.unwrapped.frame_shape
+    assert shape == (600, 600, 3)
+    assert first.shape == shape and first.dtype == np.uint8
+    for _ in range(10):
+        env.step(env.action_space.sample())
+    later = env.render()
+    assert later.shape == shape and not np.array_equal(first, later)  # the robot moved, its trail is drawn
+    env.close()
+    small = make(env_id, render_mode='rgb_array', world=open_world())
+    small.reset(seed=0)
+    assert small.render().shape == small.unwrapped.frame_shape == (600, 600, 3)
+    small.close()
+
+
+def test_human_mode_runs_without_a_display(monkeypatch):
+    monkeypatch.delenv('DISPLAY', raising=False)
+    env = make(render_mode='human', timing='lockstep', max_trial_duration=1.0)
+    env.reset(seed=0)
+    assert env.render() is None
+    env.close()
+
+
+def test_bad_settings_and_actions_are_refused_clearly():
+    with pytest.raises(TypeError, match='colour'):
+        make(colour='red')
+    with pytest.raises(ValueError, match="unknown bump_reward 'often'; valid: tick, onset"):
+        make(bump_reward='often')
+    with pytest.raises(ValueError, match="unknown timing model 'fast'"):
+        make(WHEELS_ENV_ID, timing='fast')
+    with pytest.raises(ValueError, match='goal_radius must be a number > 0'):
+        make(goal_radius=-1)
+    with pytest.raises(ValueError, match='cannot read world file'):
+        make(world='/nonexistent/world.yaml')
+    env = make()
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(0)  # before reset
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.unwrapped.step(0)
+    env.reset(seed=0)
+    for action in (2, -1, 0.5, 'wall'):
+        with pytest.raises(gymnasium.error.InvalidAction):
+            env.unwrapped.step(action)
+    env.close()
+    wheels = make(WHEELS_ENV_ID)
+    wheels.reset(seed=0)
+    for action in ([3.0, 0.0], [np.nan, 0.0], [1.0], 'fast'):
+        with pytest.raises(gymnasium.error.InvalidAction):
+            wheels.unwrapped.step(action)
+    wheels.unwrapped.step(np.array([1.0, 1.0]))  # float64 within the bounds is fine
+    wheels.close()
