@@ -265,3 +265,21 @@ def test_bad_settings_and_actions_are_refused_clearly():
             wheels.unwrapped.step(action)
     wheels.unwrapped.step(np.array([1.0, 1.0]))  # float64 within the bounds is fine
     wheels.close()
+
+
+def test_nothing_is_imported_for_rendering_until_a_frame_is_asked_for():
+    import subprocess  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    script = (
+        "import sys, gymnasium, navigation_strategies.envs\n"
+        "env = gymnasium.make('navstrat/Gating-v0', render_mode='rgb_array', max_trial_duration=5.0)\n"
+        "env.reset(seed=0); env.step(0)\n"
+        "drawing = ('PIL', 'matplotlib', 'navigation_strategies.envs.render')\n"
+        "print(sorted(m for m in drawing if m in sys.modules))\n"
+        "env.render()\n"
+        "print(sorted(m for m in drawing if m in sys.modules))\n"
+    )
+    lines = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, check=True).stdout.split('\n')
+    assert lines[0] == '[]'
+    assert lines[1] == "['PIL', 'matplotlib', 'navigation_strategies.envs.render']"
