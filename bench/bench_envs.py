@@ -85,7 +85,7 @@ def tutorial_agent(seed: int, trials: int, timing: str) -> tuple[float, float, f
     steps = 0
     for trial in range(trials):
         if trial:
-            observation, _ = env.reset()
+            observation, _ = env.reset(options=agent.reset_options())
         action = agent.begin(observation_state(observation))
         while True:
             observation, _, terminated, truncated, info = env.step(action)

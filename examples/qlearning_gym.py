@@ -33,7 +33,7 @@ def run_agent(seed: int, trials: int, args) -> tuple[list, int]:
     agent = TutorialQLearning(env.unwrapped.np_random, args.alpha, args.beta, args.gamma, args.terminal)
     for trial in range(trials):
         if trial:
-            observation, _ = env.reset()
+            observation, _ = env.reset(options=agent.reset_options())
         action = agent.begin(observation_state(observation))
         while True:
             observation, _, terminated, truncated, info = env.step(action)

@@ -168,18 +168,15 @@ def test_the_goal_terminates_and_the_time_limit_truncates():
 
 @pytest.mark.parametrize('timing', ['ros', 'lockstep'])
 def test_the_tutorial_agent_runs_the_headless_runners_trials(timing):
-    """Same seed, same decisions: the trials of `experiment`, until a trial starts with a kept action."""
-    seed, trials = 2, 3
+    """Same seed, same decisions, same draws: the trials and Q-values of `experiment`."""
+    seed, trials = 3, 3
     env = make(timing=timing, max_trial_duration=120.0)
     observation, _ = env.reset(seed=seed)
     agent = TutorialQLearning(env.unwrapped.np_random)
-    comparable = None
     for trial in range(trials):
         if trial:
-            observation, _ = env.reset()
+            observation, _ = env.reset(options=agent.reset_options())
         action = agent.begin(observation_state(observation))
-        if agent.kept_at_reset and comparable is None:
-            comparable = trial  # from this trial on the decision sequences may differ
         while True:
             observation, _, terminated, truncated, info = env.step(action)
             if terminated or truncated:
@@ -188,14 +185,33 @@ def test_the_tutorial_agent_runs_the_headless_runners_trials(timing):
             action = agent.step(info['tick_rewards'], observation_state(observation))
     mine = env.unwrapped.run.runner.trials
     env.close()
-    info = RunInfo('qlearning-s2', 'qlearning', nb_trials=trials, seed=seed, max_trial_duration=120.0)
+    info = RunInfo(f'qlearning-s{seed}', 'qlearning', nb_trials=trials, seed=seed, max_trial_duration=120.0)
     run = HeadlessRun(info, timing=timing)
     result = run.run()
     run.close()
-    comparable = trials if comparable is None else comparable
-    assert comparable >= 1
-    assert mine[:comparable] == result.trials[:comparable]
-    assert result.q_values is not None
+    assert mine == result.trials
+    assert {state: tuple(agent.q_table.action_value_list(state)) for state in result.q_values} == result.q_values
+    if timing == 'lockstep':
+        assert agent.kept_at_reset == 1  # a trial began in the state of the last choice: the timer carried over
+
+
+def test_the_choice_timer_carries_over_a_reset_when_asked():
+    env = make(timing='lockstep')
+    observation, _ = env.reset(seed=3)
+    state = observation_state(observation)
+    _, _, _, _, plain = env.step(WALL_FOLLOWER)
+    observation, _ = env.reset(seed=3, options={'choice_state': state, 'ticks_since_choice': 15})
+    assert observation_state(observation) == state
+    _, _, _, _, carried = env.step(WALL_FOLLOWER)
+    assert plain['ticks'] == CHOICE_PERIOD_TICKS and carried['ticks'] == 5  # the rest of the timer
+    env.reset(seed=3, options={'choice_state': '1110', 'ticks_since_choice': 15})  # not this trial's first state
+    _, _, _, _, other = env.step(WALL_FOLLOWER)
+    assert same(other, plain)
+    for options in ({'choice_state': state}, {'choice_state': '0009', 'ticks_since_choice': 1},
+                    {'choice_state': state, 'ticks_since_choice': -1}, {'speed': 2}):
+        with pytest.raises(ValueError, match='choice_state|reset options'):
+            env.reset(options=options)
+    env.close()
 
 
 def test_the_wall_follower_policy_on_wheels_drives_as_the_wall_follower_on_gating():

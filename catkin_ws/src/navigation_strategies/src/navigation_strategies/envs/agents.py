@@ -17,10 +17,11 @@ replayed from ``info['tick_rewards']``:
 
 As in the tutorial, S(t-dt), a(t-dt) and the 20-tick timer carry over from one trial
 to the next: at a trial's first tick the agent keeps the previous action (no draw)
-when the state is the one it was chosen in and 20 ticks have not passed. The
-environment's interval then still runs up to 20 ticks from there, where the gating
-would choose again after the rest of its timer: from such a trial on (if the state
-does not change before) the decision sequences differ.
+when the state is the one it was chosen in and 20 ticks have not passed, and
+:meth:`TutorialQLearning.reset_options` tells the environment the rest of the timer
+(``env.reset(options=agent.reset_options())``), so that the first interval ends where
+the gating would choose again. With ``terminal`` ``textbook`` the gating drives its old
+action one more tick after a goal before it chooses; the agent chooses at once.
 
 Drawing from the environment's ``np_random`` (pass ``env.unwrapped.np_random`` after
 ``reset(seed=s)``) makes the agent draw the very numbers the gating of
@@ -68,6 +69,12 @@ class TutorialQLearning:
             if reward != 0.0:
                 self._update(reward, self.state)
             self.ticks_since_choice += 1
+
+    def reset_options(self) -> dict | None:
+        """Gating-v0's reset options carrying the choice timer into the next trial (None: nothing to carry)."""
+        if self.state is None or self.action is None or self.config.terminal != 'tutorial':
+            return None
+        return {'choice_state': self.state, 'ticks_since_choice': self.ticks_since_choice}
 
     def begin(self, state: str) -> int:
         """The first tick of an episode (after ``reset``): learns the last trial's end, returns the action."""
