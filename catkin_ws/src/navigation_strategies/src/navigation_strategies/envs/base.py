@@ -157,11 +157,11 @@ class NavstratEnv(gymnasium.Env):
 
     def _begin_episode(self, seed: int | None) -> TickOutcome:
         """Resets as the module docstring says; returns the episode's first tick."""
-        if seed is not None or self._timing_rng is None:
+        if self.timing == 'ros' and (seed is not None or self._timing_rng is None):
             base = self.np_random_seed
             if base < 0:  # np_random was set directly: spawn from it
                 base = int(self.np_random.integers(2**63))
-            self._timing_rng = np.random.default_rng([base, 1]) if self.timing == 'ros' else None
+            self._timing_rng = np.random.default_rng([base, 1])
         self._trail = []
         self._wall_start = time.perf_counter() - self.sim.time
         if seed is not None or self.run is None or not self._episode_over or self._outcome is None:
