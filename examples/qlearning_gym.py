@@ -5,10 +5,10 @@
 
 Runs ``--trials`` episodes (trials) per seed with
 :class:`navigation_strategies.envs.agents.TutorialQLearning` drawing from the
-environment's generator, and prints the trials' durations and bumps. ``--compare`` also
-runs ``experiment``'s headless runner with the same seeds and settings and prints, per
-seed, how many leading trials are identical, then both sets' duration statistics and a
-Mann-Whitney U test of the per-trial durations.
+environment's generator (``--own-generator``: from its own), and prints the trials'
+durations and bumps. ``--compare`` also runs ``experiment``'s headless runner with the
+same seeds and settings and prints, per seed, how many leading trials are identical,
+then both sets' duration statistics and a Mann-Whitney U test of the per-trial durations.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import statistics
 import sys
 
 import gymnasium
+import numpy as np
 
 import navigation_strategies.envs  # noqa: F401 - registers the environments
 from navigation_strategies.core.contract import RUN_DEFAULTS, TIMING_MODELS
@@ -30,7 +31,8 @@ def run_agent(seed: int, trials: int, args) -> tuple[list, int]:
     """The trials of one seed through the environment, and how many kept an action across a reset."""
     env = gymnasium.make(GATING_ENV_ID, timing=args.timing, max_trial_duration=args.max_trial_duration)
     observation, _ = env.reset(seed=seed)
-    agent = TutorialQLearning(env.unwrapped.np_random, args.alpha, args.beta, args.gamma, args.terminal)
+    rng = np.random.default_rng([seed, 2]) if args.own_generator else env.unwrapped.np_random
+    agent = TutorialQLearning(rng, args.alpha, args.beta, args.gamma, args.terminal)
     for trial in range(trials):
         if trial:
             observation, _ = env.reset(options=agent.reset_options())
@@ -68,9 +70,14 @@ def leading_identical(a: list, b: list) -> int:
     return count
 
 
-def describe(name: str, durations: list[float]) -> str:
-    return (f'{name}: {len(durations)} trials, mean duration {statistics.fmean(durations):.1f} s '
-            f'(sd {statistics.stdev(durations):.1f}), median {statistics.median(durations):.1f} s')
+def describe(name: str, durations: list[list[float]]) -> str:
+    """Durations pooled over the seeds: mean, median, and the tutorial's first-10 / last-10 medians."""
+    every = [d for run in durations for d in run]
+    first = [d for run in durations for d in run[:10]]
+    last = [d for run in durations for d in run[-10:]]
+    return (f'{name}: {len(every)} trials, mean duration {statistics.fmean(every):.1f} s '
+            f'(sd {statistics.stdev(every):.1f}), median {statistics.median(every):.1f} s, '
+            f'median of trials 1-10 {statistics.median(first):.1f} s, of the last 10 {statistics.median(last):.1f} s')
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--terminal', choices=('tutorial', 'textbook'), default=RUN_DEFAULTS.terminal)
     parser.add_argument('--max-trial-duration', type=float, default=RUN_DEFAULTS.max_trial_duration)
     parser.add_argument('--compare', action='store_true', help='also run the headless runner and compare')
+    parser.add_argument('--own-generator', action='store_true',
+                        help="the agent draws from its own generator, not the environment's: other trials, "
+                             'the same statistics')
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.trials < 2:
         parser.error('--seeds must be >= 1 and --trials >= 2')
@@ -92,12 +102,12 @@ def main(argv: list[str] | None = None) -> int:
         env_durations, headless_durations = [], []
         for seed in range(args.seed, args.seed + args.seeds):
             records, kept = run_agent(seed, args.trials, args)
-            env_durations += [r.duration for r in records]
+            env_durations.append([r.duration for r in records])
             line = (f'seed {seed}: env mean duration {statistics.fmean(r.duration for r in records):.1f} s, '
                     f'bumps {sum(r.bumps for r in records)}, {kept} trial starts kept the previous action')
             if args.compare:
                 reference = run_headless(seed, args.trials, args)
-                headless_durations += [r.duration for r in reference]
+                headless_durations.append([r.duration for r in reference])
                 line += (f'; headless mean {statistics.fmean(r.duration for r in reference):.1f} s, '
                          f'identical leading trials {leading_identical(records, reference)}/{args.trials}')
             print(line, flush=True)
@@ -109,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         from scipy.stats import mannwhitneyu  # noqa: PLC0415
 
         print(describe('headless', headless_durations))
-        test = mannwhitneyu(env_durations, headless_durations)
+        test = mannwhitneyu([d for run in env_durations for d in run], [d for run in headless_durations for d in run])
         print(f'Mann-Whitney U on the durations: U = {test.statistic:.0f}, p = {test.pvalue:.3f}')
     return 0
 
