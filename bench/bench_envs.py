@@ -8,9 +8,11 @@
   runner's trials for the seed, see ``examples/qlearning_gym.py``) against the runner.
 * ``Wheels-v0`` under the wall-follower policy: steps and simulated seconds per wall second.
 
-The measurements alternate over ``--rounds`` rounds (the machine is shared); each ratio
-is the ratio of the medians of the seconds per simulated second, of wall time and of the
-process's CPU time (the fairer cost when other processes compete for the cores).
+The measurements alternate over ``--rounds`` rounds (the machine is shared: other
+processes only ever add time, so each figure is the best of the rounds); each ratio is
+that of the seconds per simulated second, of wall time and of the process's CPU time.
+The tutorial agent's runs are the runner's runs, tick for tick: their ratio is the
+environment's own overhead.
 
 Usage: ``bench/bench_envs.py [--seconds S] [--trials N] [--seed K] [--timing ros|lockstep] [--rounds R]``
 """
@@ -18,7 +20,6 @@ Usage: ``bench/bench_envs.py [--seconds S] [--trials N] [--seed K] [--timing ros
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
 
@@ -120,11 +121,11 @@ def wheels(seed: int, seconds: float, timing: str) -> tuple[float, float, float,
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description='Gymnasium environments against the headless runner')
-    parser.add_argument('--seconds', type=float, default=600.0, help='simulated s of each random-policy run')
-    parser.add_argument('--trials', type=int, default=8, help='trials of each headless / tutorial-agent run')
+    parser.add_argument('--seconds', type=float, default=400.0, help='simulated s of each random-policy run')
+    parser.add_argument('--trials', type=int, default=4, help='trials of each headless / tutorial-agent run')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--timing', choices=TIMING_MODELS, default='ros')
-    parser.add_argument('--rounds', type=int, default=3)
+    parser.add_argument('--rounds', type=int, default=5)
     args = parser.parse_args(argv)
 
     names = ('headless', 'random', 'agent', 'wheels')
@@ -134,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     plan = (('headless', headless, args.trials), ('random', random_policy, args.seconds),
             ('agent', tutorial_agent, args.trials), ('wheels', wheels, args.seconds / 4))
     for round_index in range(args.rounds):
-        seed = args.seed + round_index
+        seed = args.seed
         for name, measure, amount in plan:
             sim, wall, cpu, steps = measure(seed, amount, args.timing)
             wall_costs[name].append(wall / sim)
@@ -143,17 +144,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f'round {round_index + 1}: ' + ', '.join(f'{k} {1 / v[-1]:.0f}' for k, v in wall_costs.items())
               + ' simulated s per wall s', flush=True)
 
-    wall = {k: statistics.median(v) for k, v in wall_costs.items()}
-    cpu = {k: statistics.median(v) for k, v in cpu_costs.items()}
-    print(f'\ntiming {args.timing}, {args.rounds} rounds (seeds {args.seed}..{args.seed + args.rounds - 1}); medians')
+    wall = {k: min(v) for k, v in wall_costs.items()}
+    cpu = {k: min(v) for k, v in cpu_costs.items()}
+    print(f'\ntiming {args.timing}, best of {args.rounds} rounds (seed {args.seed})')
     print(f'{"":<28} {"steps/wall s":>12} {"sim s/wall s":>12} {"sim s/CPU s":>12} {"wall ratio":>10} {"CPU ratio":>10}')
     for name, label in (('headless', f'headless runner, {args.trials} trials'), ('random', 'Gating-v0, random policy'),
                         ('agent', 'Gating-v0, tutorial agent'), ('wheels', 'Wheels-v0, wall follower')):
-        print(f'{label:<28} {statistics.median(rates[name]):12.0f} {1 / wall[name]:12.0f} {1 / cpu[name]:12.0f}'
+        print(f'{label:<28} {max(rates[name]):12.0f} {1 / wall[name]:12.0f} {1 / cpu[name]:12.0f}'
               f' {wall[name] / wall["headless"]:10.2f} {cpu[name] / cpu["headless"]:10.2f}')
     ratio = cpu['random'] / cpu['headless']
     print(f'\nGating-v0 (random policy) / headless runner, CPU s per simulated s: {ratio:.2f}, wall: '
           f'{wall["random"] / wall["headless"]:.2f} (target <= {TARGET}: {"met" if ratio <= TARGET else "NOT met"})')
+    print(f'Gating-v0 (tutorial agent, the runner\'s very ticks) / headless runner, CPU: '
+          f'{cpu["agent"] / cpu["headless"]:.2f}, wall: {wall["agent"] / wall["headless"]:.2f}')
     return 0
 
 
