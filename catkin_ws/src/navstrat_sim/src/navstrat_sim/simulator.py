@@ -1,10 +1,13 @@
 """The simulator core: a disc robot with a laser, a radar and two bumpers.
 
-pybullet does the geometry: every wall is a box collision shape (for the
-robot's overlap queries, ``getClosestPoints``) and the same walls as one
-triangle mesh (for the laser's ``rayTestBatch``: ray/triangle hits are exact
-and about twice as fast as ray/box casts in Bullet). Both live in one
-headless pybullet client owned by the :class:`Simulator`.
+pybullet does the geometry: every box or thick segment is a box collision
+shape and every convex polygon a convex hull (for the robot's overlap
+queries, ``getClosestPoints``), and every wall's outline
+(:meth:`World.outlines`) is also extruded into one triangle mesh (for the
+laser's ``rayTestBatch``: ray/triangle hits are exact and about twice as fast
+as ray/box casts in Bullet), so contacts and rays see the same walls. All
+live in one pybullet client owned by the :class:`Simulator`; with ``gui``,
+pybullet's window draws the same outlines.
 
 Step (:meth:`Simulator.step`), one call = 1/30 s of simulated time:
 
@@ -50,7 +53,7 @@ from typing import NamedTuple
 import numpy as np
 
 from navstrat_sim import STEP_DT
-from navstrat_sim.world import World
+from navstrat_sim.world import Outline, Polygon, World
 
 ROBOT_RADIUS = 10.0
 WHEEL_BASE = 20.0
@@ -65,6 +68,13 @@ STRAIGHT_EPS = 1e-10  # |alpha| below which a step is a straight line
 OVERLAP_EPS = 1e-7  # penetration below which a touch is not an overlap
 WALL_HALF_HEIGHT = 20.0  # walls are prisms around the z = 0 plane of motion
 BUMPER_HALF_SPAN = math.pi / 2
+# pybullet gives every convex hull this collision margin (its default, not
+# settable per shape): the hull's surface lies that far outside its points.
+# Polygon hulls are built from the outline inset by it, so their surface is
+# the outline itself (corners rounded with this radius).
+HULL_MARGIN = 0.001
+_LINKS_PER_BODY = 127  # pybullet's limit of links in one multibody
+WALL_COLOUR = (0.35, 0.35, 0.35, 1.0)  # the pybullet window's walls, as the pictures draw them
 
 # Collision filter groups: boxes meet only the robot, the mesh only rays.
 _WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP = 8, 2, 4
@@ -147,6 +157,48 @@ def _bumpers_from_patches(patches: list[tuple[float, float]]) -> tuple[bool, boo
     return left, right
 
 
+def _inset(outline: Outline, distance: float) -> list[tuple[float, float]]:
+    """The convex counter-clockwise outline with every edge moved ``distance`` inward."""
+    n = len(outline)
+    normals = []
+    for i in range(n):
+        (ax, ay), (bx, by) = outline[i], outline[(i + 1) % n]
+        length = math.hypot(bx - ax, by - ay)
+        normals.append((-(by - ay) / length, (bx - ax) / length))  # left of the edge: inward
+    out = []
+    for i in range(n):
+        (px, py), (qx, qy) = normals[i - 1], normals[i]  # the edges ending and starting at vertex i
+        k = distance / (1.0 + px * qx + py * qy)
+        out.append((outline[i][0] + k * (px + qx), outline[i][1] + k * (py + qy)))
+    return out
+
+
+def _hull_shape(outline: Outline, client: int) -> tuple[int, tuple[float, float]]:
+    """A convex-hull collision shape of the polygon prism, and where its local origin goes (the centroid)."""
+    points = _inset(outline, HULL_MARGIN)
+    cx = sum(p[0] for p in points) / len(points)
+    cy = sum(p[1] for p in points) / len(points)
+    vertices = [[x - cx, y - cy, z] for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT) for x, y in points]
+    return pybullet.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices, physicsClientId=client), (cx, cy)
+
+
+def _prisms(outlines, caps: bool) -> tuple[list[list[float]], list[int]]:
+    """Triangles of every outline extruded to +-WALL_HALF_HEIGHT: the vertical faces, and with ``caps`` top and bottom."""
+    vertices: list[list[float]] = []
+    indices: list[int] = []
+    for outline in outlines:
+        base, n = len(vertices), len(outline)
+        for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT):
+            vertices.extend([x, y, z] for x, y in outline)
+        for i in range(n):  # the vertical faces, two triangles each
+            j = (i + 1) % n
+            indices += [base + i, base + j, base + n + j, base + i, base + n + j, base + n + i]
+        if caps:  # convex outlines: a fan from the first vertex
+            for i in range(1, n - 1):
+                indices += [base + n, base + n + i, base + n + i + 1, base, base + i + 1, base + i]
+    return vertices, indices
+
+
 class Simulator:
     """A world, a robot pose, and the pybullet client that answers geometry queries.
 
@@ -166,7 +218,7 @@ class Simulator:
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self.steps = 0
         self._known_clearance: float | None = None
-        start = pose if pose is not None else Pose(*world.start, 0.0)
+        start = pose if pose is not None else Pose(*world.start, world.start_theta)
         self.pose = Pose(float('nan'), float('nan'), 0.0)
         if not self.teleport(*start):
             msg = f'start pose ({start.x:g}, {start.y:g}) is outside the field or overlaps a wall in {world.source or world.name}'
@@ -195,29 +247,42 @@ class Simulator:
 
     def _build_walls(self) -> None:
         cid = self._client
-        rects = [wall.rectangle() for wall in self.world.walls]
-        self._walls = None
-        if not rects:
+        self._wall_bodies: list[int] = []
+        if not self.world.walls:
             return
-        # One compound body of boxes: one closest-points query covers every wall.
-        boxes = pybullet.createCollisionShapeArray(
-            [pybullet.GEOM_BOX] * len(rects),
-            halfExtents=[[r.half_length, r.half_width, WALL_HALF_HEIGHT] for r in rects],
-            collisionFramePositions=[[r.cx, r.cy, 0.0] for r in rects],
-            collisionFrameOrientations=[pybullet.getQuaternionFromEuler([0, 0, r.yaw]) for r in rects],
-            physicsClientId=cid,
-        )
-        self._walls = pybullet.createMultiBody(0, boxes, physicsClientId=cid)
-        pybullet.setCollisionFilterGroupMask(self._walls, -1, _WALLS_GROUP, _ROBOT_GROUP, physicsClientId=cid)
-        vertices: list[list[float]] = []
-        indices: list[int] = []
-        for rect in rects:
-            base = len(vertices)
-            for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT):
-                vertices.extend([cx, cy, z] for cx, cy in rect.corners())
-            for i in range(4):  # the four vertical faces, two triangles each
-                j = (i + 1) % 4
-                indices += [base + i, base + j, base + 4 + j, base + i, base + 4 + j, base + 4 + i]
+        # Boxes and thick segments: one compound of boxes (exact, and one
+        # query covers them all). Each polygon: a convex hull. They become
+        # the base and links of as few multibodies as pybullet allows, so a
+        # closest-points query per body covers every wall.
+        shapes = []
+        rects = [wall.rectangle() for wall in self.world.walls if not isinstance(wall, Polygon)]
+        if rects:
+            shapes.append((pybullet.createCollisionShapeArray(
+                [pybullet.GEOM_BOX] * len(rects),
+                halfExtents=[[r.half_length, r.half_width, WALL_HALF_HEIGHT] for r in rects],
+                collisionFramePositions=[[r.cx, r.cy, 0.0] for r in rects],
+                collisionFrameOrientations=[pybullet.getQuaternionFromEuler([0, 0, r.yaw]) for r in rects],
+                physicsClientId=cid,
+            ), (0.0, 0.0)))
+        for wall in self.world.walls:
+            if isinstance(wall, Polygon):
+                shapes.append(_hull_shape(wall.outline(), cid))
+        for first in range(0, len(shapes), _LINKS_PER_BODY + 1):
+            (base, base_at), *links = shapes[first:first + _LINKS_PER_BODY + 1]
+            n = len(links)
+            body = pybullet.createMultiBody(
+                0, base, basePosition=[*base_at, 0.0],
+                linkMasses=[0] * n, linkCollisionShapeIndices=[shape for shape, _ in links],
+                linkVisualShapeIndices=[-1] * n, linkPositions=[[ax - base_at[0], ay - base_at[1], 0.0] for _, (ax, ay) in links],
+                linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
+                linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
+                linkJointTypes=[pybullet.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n,
+                physicsClientId=cid,
+            )
+            for link in range(-1, n):
+                pybullet.setCollisionFilterGroupMask(body, link, _WALLS_GROUP, _ROBOT_GROUP, physicsClientId=cid)
+            self._wall_bodies.append(body)
+        vertices, indices = _prisms(self.world.outlines(), caps=False)
         mesh = pybullet.createCollisionShape(
             pybullet.GEOM_MESH,
             vertices=vertices,
@@ -228,6 +293,19 @@ class Simulator:
         mesh_body = pybullet.createMultiBody(0, mesh, physicsClientId=cid)
         # Bullet's ray callbacks carry group 1: the mesh's mask must let them in.
         pybullet.setCollisionFilterGroupMask(mesh_body, -1, _RAYS_GROUP, _RAY_CALLBACK_GROUP, physicsClientId=cid)
+        if self.gui:
+            self._show_walls([*self._wall_bodies, mesh_body])
+
+    def _show_walls(self, bodies: list[int]) -> None:
+        """The window draws the walls' outlines, solid, instead of each collision shape on its own."""
+        cid = self._client
+        for body in bodies:
+            for link in range(-1, pybullet.getNumJoints(body, physicsClientId=cid)):
+                pybullet.changeVisualShape(body, link, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
+        vertices, indices = _prisms(self.world.outlines(), caps=True)
+        visual = pybullet.createVisualShape(pybullet.GEOM_MESH, vertices=vertices, indices=indices,
+                                            rgbaColor=list(WALL_COLOUR), physicsClientId=cid)
+        pybullet.createMultiBody(0, -1, visual, physicsClientId=cid)
 
     def close(self) -> None:
         if self._client is not None:
@@ -247,11 +325,16 @@ class Simulator:
     # -- geometry queries -------------------------------------------------
 
     def _contacts(self, x: float, y: float, distance: float) -> list:
-        if self._walls is None:
+        if not self._wall_bodies:
             return []
         cid = self._client
         pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], [0, 0, 0, 1], physicsClientId=cid)
-        return pybullet.getClosestPoints(self._robot, self._walls, distance, physicsClientId=cid)
+        if len(self._wall_bodies) == 1:
+            return pybullet.getClosestPoints(self._robot, self._wall_bodies[0], distance, physicsClientId=cid)
+        points = []
+        for body in self._wall_bodies:
+            points += pybullet.getClosestPoints(self._robot, body, distance, physicsClientId=cid)
+        return points
 
     def _overlaps(self, x: float, y: float) -> list:
         return [p for p in self._contacts(x, y, 0.0) if p[8] < -OVERLAP_EPS]
