@@ -45,16 +45,24 @@ def field():
         yield sim
 
 
-def test_laser_in_the_default_world_matches_hand_computed_ranges(field):
-    assert field.teleport(300, 40, 0)
-    ranges = field.laser()
-    assert ranges.shape == (200,)
-    assert ranges[100] == pytest.approx(594 - 300)  # straight ahead: the right border's inner face
-    assert ranges[190] == pytest.approx(291 - 40)  # +90 deg: the U's bottom bar
-    assert ranges[10] == pytest.approx(40 - 4)  # -90 deg: the bottom border
-    assert ranges[0] == pytest.approx(36 / math.cos(math.radians(10)))  # -100 deg
-    assert field.teleport(300, 40, math.pi)
-    assert field.laser()[100] == pytest.approx(300 - 3)
+@pytest.fixture(scope='module')
+def flat_field():
+    with Simulator(load_world('entonnoir_flat')) as sim:
+        yield sim
+
+
+@pytest.mark.parametrize(('world', 'bar'), [('entonnoir', 289), ('entonnoir_flat', 291)])
+def test_laser_in_the_built_in_worlds_matches_hand_computed_ranges(world, bar):
+    with Simulator(load_world(world)) as sim:
+        assert sim.teleport(300, 40, 0)
+        ranges = sim.laser()
+        assert ranges.shape == (200,)
+        assert ranges[100] == pytest.approx(594 - 300)  # straight ahead: the right border's inner face
+        assert ranges[190] == pytest.approx(bar - 40)  # +90 deg: the U's bottom bar (its lower face)
+        assert ranges[10] == pytest.approx(40 - 4)  # -90 deg: the bottom border
+        assert ranges[0] == pytest.approx(36 / math.cos(math.radians(10)))  # -100 deg
+        assert sim.teleport(300, 40, math.pi)
+        assert sim.laser()[100] == pytest.approx(300 - 3)
 
 
 def test_laser_in_a_room_matches_hand_computed_ranges(room):
@@ -68,9 +76,9 @@ def test_laser_in_a_room_matches_hand_computed_ranges(room):
     assert room.laser()[190] == pytest.approx(80 - 2 * math.sqrt(1.25) - 50)
 
 
-def test_laser_matches_independent_ray_casting_at_random_poses(field, room):
+def test_laser_matches_independent_ray_casting_at_random_poses(field, flat_field, room):
     rng = np.random.default_rng(3)
-    for sim in (field, room):
+    for sim in (field, flat_field, room):
         checked = 0
         while checked < 15:
             x, y = rng.uniform(0, sim.world.width), rng.uniform(0, sim.world.height)
@@ -207,9 +215,9 @@ def random_rollout(sim, rng, steps):
     return poses
 
 
-def test_never_tunnels_under_random_commands(field, room):
+def test_never_tunnels_under_random_commands(field, flat_field, room):
     rng = np.random.default_rng(11)
-    for sim in (field, room):
+    for sim in (field, flat_field, room):
         assert sim.teleport(*sim.world.start, 0.0)
         for _ in range(3000):
             scale = rng.choice([1.0, 3.0, 20.0, 150.0, 1000.0])

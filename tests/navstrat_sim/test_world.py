@@ -2,21 +2,34 @@ import math
 
 import pytest
 
-from navstrat_sim.world import DEFAULT_WORLD, Box, Segment, WorldError, load_world
+from navstrat_sim.world import DEFAULT_WORLD, Box, Polygon, Segment, WorldError, load_world
 
 
-def test_default_world_is_the_tutorials_field():
+BORDERS = [Box(0, 0, 3, 600), Box(594, 0, 600, 600), Box(0, 0, 600, 4), Box(0, 595, 600, 600)]
+
+
+def test_default_world_is_the_tutorials_field_with_the_original_outlines():
     world = load_world()
+    assert world.source == str(DEFAULT_WORLD) and world.name == 'entonnoir'
     assert (world.width, world.height) == (600, 600)
     assert world.goal == (300, 480) and world.goal_radius == 30
     assert world.start == (300, 40)
-    boxes = [w for w in world.walls if isinstance(w, Box)]
-    segments = [w for w in world.walls if isinstance(w, Segment)]
-    assert Box(0, 0, 3, 600) in boxes and Box(594, 0, 600, 600) in boxes
-    assert Box(0, 0, 600, 4) in boxes and Box(0, 595, 600, 600) in boxes
-    assert Box(229, 291, 372, 302) in boxes
-    assert Segment(143, 161, 240, 297, 12) in segments
-    assert Segment(450, 160, 362, 297, 12) in segments
+    assert [w for w in world.walls if isinstance(w, Box)] == BORDERS
+    polygons = [w for w in world.walls if isinstance(w, Polygon)]
+    assert len(polygons) == 3 and len(world.walls) == 7
+    left, right, bar = polygons
+    # a few vertices of the outlines, and the tips cut by a horizontal and a vertical edge
+    assert {(138, 163), (138, 170), (140, 161), (147, 161)} <= set(left.vertices)
+    assert {(454, 160), (447, 160), (456, 162), (456, 169)} <= set(right.vertices)
+    assert min(y for _, y in bar.vertices) == 289 and max(y for _, y in bar.vertices) == 303
+
+
+def test_flat_world_keeps_the_old_geometry():
+    world = load_world('entonnoir_flat')
+    assert world.name == 'entonnoir_flat'
+    assert (world.goal, world.start, world.goal_radius) == ((300, 480), (300, 40), 30)
+    assert list(world.walls) == [*BORDERS, Segment(143, 161, 240, 297, 12), Segment(450, 160, 362, 297, 12),
+                                 Box(229, 291, 372, 302)]
 
 
 def test_segment_rectangle_has_flat_ends_at_the_points():
