@@ -64,3 +64,21 @@ def disc_penetration(world, x: float, y: float, radius: float) -> float:
 
 def laser_by_hand(world, x: float, y: float, theta: float) -> np.ndarray:
     return np.array([ray_range(world, x, y, theta + math.radians(i - 100)) for i in range(200)])
+
+
+def inside_any(walls, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Boolean grid [row, column]: the points (xs[column], ys[row]) inside or on a wall (sorted 1-D xs and ys)."""
+    inside = np.zeros((len(ys), len(xs)), bool)
+    for wall in walls:
+        points = corners(wall)
+        area2 = sum(points[i - 1][0] * points[i][1] - points[i][0] * points[i - 1][1] for i in range(len(points)))
+        orientation = 1.0 if area2 > 0 else -1.0
+        # only the grid points in the wall's bounding box can be inside it
+        c0, c1 = np.searchsorted(xs, min(p[0] for p in points)), np.searchsorted(xs, max(p[0] for p in points), 'right')
+        r0, r1 = np.searchsorted(ys, min(p[1] for p in points)), np.searchsorted(ys, max(p[1] for p in points), 'right')
+        gx, gy = xs[None, c0:c1], ys[r0:r1, None]
+        here = np.ones((r1 - r0, c1 - c0), bool)
+        for (ax, ay), (bx, by) in edges(wall):
+            here &= orientation * ((bx - ax) * (gy - ay) - (by - ay) * (gx - ax)) >= 0
+        inside[r0:r1, c0:c1] |= here
+    return inside

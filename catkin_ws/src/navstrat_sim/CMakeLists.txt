@@ -9,6 +9,6 @@ generate_messages(DEPENDENCIES std_msgs)
 # workspace, so `python3` there can import rospy, pybullet and the cores.
 catkin_add_env_hooks(50.navstrat_venv SHELLS sh DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/env-hooks)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
-catkin_install_python(PROGRAMS scripts/simu_fastsim
+catkin_install_python(PROGRAMS scripts/simu_fastsim scripts/export_world
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch worlds DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
