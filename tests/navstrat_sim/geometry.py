@@ -82,3 +82,36 @@ def inside_any(walls, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
             here &= orientation * ((bx - ax) * (gy - ay) - (by - ay) * (gx - ax)) >= 0
         inside[r0:r1, c0:c1] |= here
     return inside
+
+
+def boxes_array(walls) -> np.ndarray:
+    """[n, 4] xmin, ymin, xmax, ymax of axis-aligned boxes (bitmap worlds), for the vectorised helpers below."""
+    return np.array([(w.xmin, w.ymin, w.xmax, w.ymax) for w in walls], float)
+
+
+def box_penetration(boxes: np.ndarray, x: float, y: float, radius: float) -> float:
+    """disc_penetration for axis-aligned boxes only, vectorised."""
+    dx = np.maximum(boxes[:, 0] - x, x - boxes[:, 2])
+    dy = np.maximum(boxes[:, 1] - y, y - boxes[:, 3])
+    outside = np.hypot(np.maximum(dx, 0), np.maximum(dy, 0))
+    signed = np.where((dx > 0) | (dy > 0), outside, np.maximum(dx, dy))
+    return max(0.0, float(radius - signed.min()))
+
+
+def box_laser(boxes: np.ndarray, x: float, y: float, theta: float, max_range: float = 3000.0) -> np.ndarray:
+    """laser_by_hand for axis-aligned boxes only: the slab method, vectorised over beams and boxes."""
+    angles = theta + np.radians(np.arange(200) - 100)[:, None]
+    dx, dy = np.cos(angles), np.sin(angles)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        tx1, tx2 = (boxes[:, 0] - x) / dx, (boxes[:, 2] - x) / dx
+        ty1, ty2 = (boxes[:, 1] - y) / dy, (boxes[:, 3] - y) / dy
+    # a beam parallel to a slab's faces is inside it for every t, or never
+    inside_x = (boxes[:, 0] <= x) & (x <= boxes[:, 2])
+    inside_y = (boxes[:, 1] <= y) & (y <= boxes[:, 3])
+    lo_x = np.where(dx == 0, np.where(inside_x, -np.inf, np.inf), np.minimum(tx1, tx2))
+    hi_x = np.where(dx == 0, np.where(inside_x, np.inf, -np.inf), np.maximum(tx1, tx2))
+    lo_y = np.where(dy == 0, np.where(inside_y, -np.inf, np.inf), np.minimum(ty1, ty2))
+    hi_y = np.where(dy == 0, np.where(inside_y, np.inf, -np.inf), np.maximum(ty1, ty2))
+    enter, leave = np.maximum(lo_x, lo_y), np.minimum(hi_x, hi_y)
+    hit = (enter <= leave) & (leave >= 0)
+    return np.minimum(np.where(hit, np.maximum(enter, 0), max_range), max_range).min(axis=1)

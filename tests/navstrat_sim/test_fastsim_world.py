@@ -347,3 +347,44 @@ def test_export_refuses_a_field_that_is_not_square(tmp_path):
     with pytest.raises(WorldError, match='fastsim maps are square, this field is 200 x 100'):
         export_fastsim(world, tmp_path / 'r.xml')
     assert list(tmp_path.iterdir()) == []
+
+
+def test_contacts_and_laser_in_an_exported_world_match_the_independent_geometry(tmp_path):
+    """Hundreds of boxes: every one of them takes part in the contacts and the rays."""
+    from .geometry import box_laser, box_penetration, boxes_array, disc_penetration, laser_by_hand
+
+    assert export_main(['entonnoir', str(tmp_path / 'e.xml')]) == 0
+    world = load_world(tmp_path / 'e.xml')
+    assert len(world.walls) > 200
+    boxes = boxes_array(world.walls)
+    rng = np.random.default_rng(7)
+    with Simulator(world) as sim:
+        # every box takes part: a disc centred on it overlaps
+        for box in world.walls:
+            cx, cy = (box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2
+            if sim.in_field(cx, cy):
+                assert not sim.pose_is_free(cx, cy), box
+        checked = 0
+        while checked < 1000:
+            x, y = rng.uniform(10, 590, 2)
+            depth = box_penetration(boxes, x, y, ROBOT_RADIUS)
+            if box_penetration(boxes, x, y, ROBOT_RADIUS + 1e-6) > 0 and box_penetration(boxes, x, y, ROBOT_RADIUS - 1e-6) == 0:
+                continue  # touching: either answer is right
+            assert sim.pose_is_free(x, y) is (depth == 0), (x, y, depth)
+            checked += 1
+        assert box_penetration(boxes, 300, 296, ROBOT_RADIUS) == disc_penetration(world, 300, 296, ROBOT_RADIUS) > 0
+        for k in range(20):
+            while not sim.teleport(*rng.uniform(10, 590, 2), rng.uniform(-math.pi, math.pi)):
+                pass
+            expected, ranges = box_laser(boxes, *sim.pose), sim.laser()
+            # Bullet lets a ray that grazes a corner within ~1e-4 of the face's size hit it (or slip by):
+            # any difference must be such a graze, i.e. the nearer of the two hits lies on a box corner.
+            for beam in np.flatnonzero(np.abs(ranges - expected) > 1e-3):
+                angle = sim.pose.theta + math.radians(beam - 100)
+                reach = min(ranges[beam], expected[beam])
+                hx, hy = sim.pose.x + reach * math.cos(angle), sim.pose.y + reach * math.sin(angle)
+                corner = ((boxes[:, [0, 2]] - hx) ** 2)[:, :, None] + ((boxes[:, [1, 3]] - hy) ** 2)[:, None, :]
+                assert math.sqrt(corner.min()) < 0.02, (sim.pose, beam, ranges[beam], expected[beam])
+            assert np.mean(np.abs(ranges - expected) <= 1e-3) > 0.97
+            if k == 0:  # the vectorised caster agrees with the plain one
+                np.testing.assert_allclose(expected, laser_by_hand(world, *sim.pose), atol=1e-9)

@@ -73,7 +73,7 @@ BUMPER_HALF_SPAN = math.pi / 2
 # Polygon hulls are built from the outline inset by it, so their surface is
 # the outline itself (corners rounded with this radius).
 HULL_MARGIN = 0.001
-_LINKS_PER_BODY = 127  # pybullet's limit of links in one multibody
+_LINKS_PER_BODY = 127  # pybullet's limit of links in one multibody (its MAX_DEGREE_OF_FREEDOM)
 WALL_COLOUR = (0.35, 0.35, 0.35, 1.0)  # the pybullet window's walls, as the pictures draw them
 
 # Collision filter groups: boxes meet only the robot, the mesh only rays.
@@ -248,39 +248,40 @@ class Simulator:
     def _build_walls(self) -> None:
         cid = self._client
         self._wall_bodies: list[int] = []
+        self._wall_links: set[tuple[int, int]] = set()
         if not self.world.walls:
             return
-        # Boxes and thick segments: one compound of boxes (exact, and one
-        # query covers them all). Each polygon: a convex hull. They become
-        # the base and links of as few multibodies as pybullet allows, so a
-        # closest-points query per body covers every wall.
+        # Each box or thick segment is a box shape (exact), each polygon a
+        # convex hull: one shape per wall, each a link of a multibody
+        # without a base shape (pybullet caps compounds at 16 children and
+        # multibodies at 127 links, and a bitmap world has hundreds of
+        # boxes). Queries ask the broadphase which links are near, then
+        # only those (see _contacts).
         shapes = []
-        rects = [wall.rectangle() for wall in self.world.walls if not isinstance(wall, Polygon)]
-        if rects:
-            shapes.append((pybullet.createCollisionShapeArray(
-                [pybullet.GEOM_BOX] * len(rects),
-                halfExtents=[[r.half_length, r.half_width, WALL_HALF_HEIGHT] for r in rects],
-                collisionFramePositions=[[r.cx, r.cy, 0.0] for r in rects],
-                collisionFrameOrientations=[pybullet.getQuaternionFromEuler([0, 0, r.yaw]) for r in rects],
-                physicsClientId=cid,
-            ), (0.0, 0.0)))
         for wall in self.world.walls:
             if isinstance(wall, Polygon):
-                shapes.append(_hull_shape(wall.outline(), cid))
-        for first in range(0, len(shapes), _LINKS_PER_BODY + 1):
-            (base, base_at), *links = shapes[first:first + _LINKS_PER_BODY + 1]
+                shapes.append((*_hull_shape(wall.outline(), cid), 0.0))
+            else:
+                r = wall.rectangle()
+                box = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[r.half_length, r.half_width,
+                                                    WALL_HALF_HEIGHT], physicsClientId=cid)
+                shapes.append((box, (r.cx, r.cy), r.yaw))
+        for first in range(0, len(shapes), _LINKS_PER_BODY):
+            links = shapes[first:first + _LINKS_PER_BODY]
             n = len(links)
             body = pybullet.createMultiBody(
-                0, base, basePosition=[*base_at, 0.0],
-                linkMasses=[0] * n, linkCollisionShapeIndices=[shape for shape, _ in links],
-                linkVisualShapeIndices=[-1] * n, linkPositions=[[ax - base_at[0], ay - base_at[1], 0.0] for _, (ax, ay) in links],
-                linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
+                0, -1,
+                linkMasses=[0] * n, linkCollisionShapeIndices=[shape for shape, _, _ in links],
+                linkVisualShapeIndices=[-1] * n, linkPositions=[[x, y, 0.0] for _, (x, y), _ in links],
+                linkOrientations=[pybullet.getQuaternionFromEuler([0, 0, yaw]) for _, _, yaw in links],
+                linkInertialFramePositions=[[0, 0, 0]] * n,
                 linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
                 linkJointTypes=[pybullet.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n,
                 physicsClientId=cid,
             )
-            for link in range(-1, n):
+            for link in range(n):
                 pybullet.setCollisionFilterGroupMask(body, link, _WALLS_GROUP, _ROBOT_GROUP, physicsClientId=cid)
+                self._wall_links.add((body, link))
             self._wall_bodies.append(body)
         vertices, indices = _prisms(self.world.outlines(), caps=False)
         mesh = pybullet.createCollisionShape(
@@ -325,15 +326,20 @@ class Simulator:
     # -- geometry queries -------------------------------------------------
 
     def _contacts(self, x: float, y: float, distance: float) -> list:
-        if not self._wall_bodies:
+        """Closest points (pybullet's tuples) of every wall within ``distance`` of the robot disc at (x, y)."""
+        if not self._wall_links:
             return []
         cid = self._client
+        reach = ROBOT_RADIUS + distance + 1.0  # a margin over the shapes' own AABB margins
+        near = pybullet.getOverlappingObjects([x - reach, y - reach, -1.0], [x + reach, y + reach, 1.0],
+                                              physicsClientId=cid) or ()
+        near = [item for item in near if item in self._wall_links]
+        if not near:
+            return []
         pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], [0, 0, 0, 1], physicsClientId=cid)
-        if len(self._wall_bodies) == 1:
-            return pybullet.getClosestPoints(self._robot, self._wall_bodies[0], distance, physicsClientId=cid)
         points = []
-        for body in self._wall_bodies:
-            points += pybullet.getClosestPoints(self._robot, body, distance, physicsClientId=cid)
+        for body, link in near:
+            points += pybullet.getClosestPoints(self._robot, body, distance, linkIndexB=link, physicsClientId=cid)
         return points
 
     def _overlaps(self, x: float, y: float) -> list:
