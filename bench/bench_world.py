@@ -23,30 +23,42 @@ from navstrat_sim.simulator import Simulator
 from navstrat_sim.world import load_world
 
 
-def step_costs(world, steps: int, threads: int) -> tuple[float, float, float]:
-    """Seconds per full step, per laser scan and per bare ray batch in ``world``."""
-    rng = np.random.default_rng(0)
-    commands = rng.uniform(0.3, 1.5, size=(steps, 2))
-    with Simulator(world, laser_threads=threads) as sim:
-        index = iter(range(10**9))
+class Bench:
+    """A simulator in a world, with the same seeded commands as bench_sim's full step."""
 
-        def full_step():
-            i = next(index) % steps
-            if not sim.step(*commands[i]).moved:
-                sim.teleport(*world.start, rng.uniform(0, 6.28))
-            sim.laser()
-            sim.radar()
+    def __init__(self, world, steps: int, threads: int):
+        self.world = world
+        self.rng = np.random.default_rng(0)
+        self.commands = self.rng.uniform(0.3, 1.5, size=(steps, 2))
+        self.sim = Simulator(world, laser_threads=threads)
+        self.sim.laser()
+        self.i = 0
 
-        sim.laser()
-        bare = best_of(sim.bare_ray_batch, steps)
-        step = best_of(full_step, steps)
-        laser = best_of(sim.laser, steps)
-    return step, laser, bare
+    def full_step(self) -> None:
+        self.i = (self.i + 1) % len(self.commands)
+        if not self.sim.step(*self.commands[self.i]).moved:
+            self.sim.teleport(*self.world.start, self.rng.uniform(0, 6.28))
+        self.sim.laser()
+        self.sim.radar()
+
+
+def interleaved(benches: list[Bench], what: str, repeats: int, rounds: int) -> list[float]:
+    """Seconds per call of ``what`` in each bench: the best round, the benches' rounds alternating.
+
+    Alternating keeps the ratios fair on a shared machine: both worlds see the same load.
+    """
+    best = [float('inf')] * len(benches)
+    for _ in range(rounds):
+        for k, bench in enumerate(benches):
+            fn = bench.full_step if what == 'step' else getattr(bench.sim, what)
+            best[k] = min(best[k], best_of(fn, repeats, rounds=1))
+    return best
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--steps', type=int, default=2000)
+    parser.add_argument('--steps', type=int, default=1000, help='calls per timed round')
+    parser.add_argument('--rounds', type=int, default=5, help='rounds per world, alternating; the best counts')
     parser.add_argument('--threads', type=int, default=1, help='pybullet ray threads (0 = pybullet picks)')
     args = parser.parse_args()
     yaml_world = load_world()
@@ -56,14 +68,16 @@ def main() -> int:
         image = read_pbm(pbm)
         merge = best_of(lambda: bitmap_boxes(image, 1.0), 20, rounds=3)
         pbm_world = load_world(xml)
-        build = best_of(lambda: Simulator(pbm_world).close(), 5, rounds=3)
-        yaml_build = best_of(lambda: Simulator(yaml_world).close(), 5, rounds=3)
+    yaml_build, build = (best_of(lambda w=w: Simulator(w).close(), 5, rounds=3) for w in (yaml_world, pbm_world))
     noise = pbm_bytes(np.random.default_rng(1).random((600, 600)) < 0.1)
     noise_boxes = len(bitmap_boxes(parse_pbm(noise, 'noise'), 1.0))
     noise_load = best_of(lambda: bitmap_boxes(parse_pbm(noise, 'noise'), 1.0), 3, rounds=3)
 
-    yaml_step, yaml_laser, yaml_bare = step_costs(yaml_world, args.steps, args.threads)
-    pbm_step, pbm_laser, pbm_bare = step_costs(pbm_world, args.steps, args.threads)
+    benches = [Bench(yaml_world, args.steps, args.threads), Bench(pbm_world, args.steps, args.threads)]
+    (yaml_bare, pbm_bare), (yaml_step, pbm_step), (yaml_laser, pbm_laser) = (
+        interleaved(benches, what, args.steps, args.rounds) for what in ('bare_ray_batch', 'step', 'laser'))
+    for bench in benches:
+        bench.sim.close()
     print(f'worlds: entonnoir.yaml ({len(yaml_world.walls)} walls) and its 600 x 600 PBM export '
           f'({len(pbm_world.walls)} boxes)')
     print(f'{"":24}{"YAML":>10}{"PBM":>10}{"PBM / YAML":>12}')
