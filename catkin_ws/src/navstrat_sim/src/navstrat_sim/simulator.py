@@ -7,7 +7,10 @@ queries, ``getClosestPoints``), and every wall's outline
 laser's ``rayTestBatch``: ray/triangle hits are exact and about twice as fast
 as ray/box casts in Bullet), so contacts and rays see the same walls. All
 live in one pybullet client owned by the :class:`Simulator`; with ``gui``,
-pybullet's window draws the same outlines.
+pybullet's window draws the same outlines. Precision: edges are exact; a
+polygon's corners are rounded by pybullet's hull margin (``HULL_MARGIN``,
+a thousandth of a unit) for contacts, and a ray grazing a corner within
+about 1e-4 of the face's size may count as a hit (Bullet's triangle test).
 
 Step (:meth:`Simulator.step`), one call = 1/30 s of simulated time:
 
