@@ -90,6 +90,7 @@ def main():
     wait_sim(1.0)
     out['watchdog_drift'] = math.hypot(pose()[0] - stopped[0], pose()[1] - stopped[1])
 
+    out['pose_before_nan'] = pose()
     for _ in range(10):
         left.publish(Float32(float('nan')))
         right.publish(Float32(1.0))

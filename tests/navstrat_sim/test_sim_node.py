@@ -35,7 +35,8 @@ def test_sim_launch_publishes_every_topic_and_serves_teleport(roslaunch, python)
     assert 60 < driven < 120  # ~90 steps of 1 unit over 3 s of sim time
     assert out['watchdog_drift'] == pytest.approx(0, abs=1e-6)
     nan_pose = out['pose_after_nan']
-    assert nan_pose[2] > 0.1  # only the right wheel moved: turned left, the sim kept running
+    turned = math.remainder(nan_pose[2] - out['pose_before_nan'][2], math.tau)
+    assert turned > 0.1  # only the right wheel moved: turned left, the sim kept running
 
     assert out['teleport_near_wall'] is True
     assert out['bumps']['left'] > 0 and out['bumps']['right'] > 0  # head-on into the right border
