@@ -6,7 +6,7 @@ Usage::
                [--world W] [--timing ros|lockstep] [--bump-reward tick|onset]
                [--wall-follower original|fixed] [--start-heading uniform|original]
                [--terminal tutorial|textbook] [--reward tutorial|distance] [--goal-radius R]
-               [--max-trial-duration T] [--out DIR] [--bag] [--jobs J] [--quiet]
+               [--max-trial-duration T] [--out DIR] [--bag] [--jobs J | --scheduler ADDRESS] [--quiet]
     experiment sweep [the same options, each taking a comma-separated list of values] [--no-plots] [--run-csvs]
     sweep ...                                   (the same as ``experiment sweep``)
 
@@ -33,16 +33,25 @@ trial), ``summary.csv`` / ``summary.md`` (per combination: average duration
 and bumps, mean and spread across seeds) and ``boxplots.png``. ``--jobs``
 defaults to the number of cores there.
 
+``--scheduler tcp://HOST:PORT`` (or the ``DASK_SCHEDULER_ADDRESS``
+environment variable) runs every run as a task on that Dask distributed
+cluster instead of local processes (not with ``--jobs`` or ``--bag``): the
+workers return the results and this process writes every file, so the tables
+are the same as a local run's (docs/dask.md).
+
 Exit status: 0 done; 2 bad input (one line on stderr: unknown option or
 value, alpha outside (0, 1], gamma outside [0, 1), zero trials, a world that
-does not load, a grid with no runs); 130 interrupted by Ctrl-C (the CSVs of
-the completed trials are written, and a sweep's finished runs kept); 1 when
-the outputs cannot be written.
+does not load, a grid with no runs, a scheduler address that is malformed or
+does not answer, workers that cannot run the project's code); 130 interrupted
+by Ctrl-C (the CSVs of the completed trials are written, and a sweep's
+finished runs kept); 1 when the outputs cannot be written or a run fails (the
+finished runs are kept).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
@@ -52,6 +61,7 @@ from pathlib import Path
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.core.contract import TIMING_MODELS, TRIAL_BLOCK
+from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
 from navigation_strategies.experiments.headless import HeadlessError, RunResult
 from navigation_strategies.core.trials import RunConfigError
 
@@ -110,6 +120,9 @@ def _parser(prog: str, sweep: bool) -> _Parser:
     parser.add_argument('--world', default='', help='world file or name (default entonnoir)')
     parser.add_argument('--out', default=None, help=f'output directory (default {"sweep" if sweep else "results"})')
     parser.add_argument('--jobs', default=None, help=f'parallel processes (default {"the number of cores" if sweep else 1})')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help=f'run on the Dask scheduler at ADDRESS (tcp://HOST:PORT; default ${SCHEDULER_ENV} if set) '
+                             'instead of local processes')
     parser.add_argument('--quiet', action='store_true', help='no progress bar, no summary')
     if sweep:
         parser.add_argument('--no-plots', action='store_true', help='no boxplots.png')
@@ -175,6 +188,37 @@ def _jobs(args, default: int) -> int:
     return default if args.jobs is None else _int_option(args.jobs, '--jobs', 1)
 
 
+def _scheduler(args) -> str | None:
+    """The Dask scheduler's address (``--scheduler`` or the environment), checked against ``--jobs`` / ``--bag``."""
+    try:
+        address = scheduler_address(args.scheduler)
+    except ClusterError as err:
+        raise UsageError(str(err)) from None
+    if address is None:
+        return None
+    given = '--scheduler' if args.scheduler is not None else f'{SCHEDULER_ENV}={address}'
+    if args.jobs is not None:
+        msg = (f'--jobs and {given} exclude each other (the cluster\'s workers are the parallelism)'
+               + ('' if args.scheduler is not None else f'; unset {SCHEDULER_ENV} to run locally'))
+        raise UsageError(msg)
+    if getattr(args, 'bag', False):
+        msg = f'--bag writes the bag where the run runs: not with {given}'
+        raise UsageError(msg)
+    return address
+
+
+def _connect(address: str | None):
+    """The connected cluster (None: the local pool); UsageError if it cannot be used."""
+    if address is None:
+        return None
+    from navigation_strategies.experiments.cluster import connect  # noqa: PLC0415
+
+    try:
+        return connect(address)
+    except ClusterError as err:
+        raise UsageError(str(err)) from None
+
+
 def _summary_line(result: RunResult) -> str:
     trials = result.trials
     durations = [t.duration for t in trials]
@@ -216,41 +260,54 @@ def _output_dir(prog: str, path: str) -> Path | None:
 
 
 def experiment_main(argv: Sequence[str]) -> int:
-    from navigation_strategies.experiments.sweep import Interrupted, Progress, Task, run_many  # noqa: PLC0415
+    from navigation_strategies.experiments.pool import Interrupted, Progress, RunFailed, Task, run_many  # noqa: PLC0415
 
     args = _parser(PROG, sweep=False).parse_args(argv)
     axes, seeds = _specs(args, sweep=False)
     base = RunSpec(**{name: values[0] for name, values in axes.items()})
     specs = [base.with_(seed=seed) for seed in seeds]
     _validate(specs)
+    address = _scheduler(args)
     jobs = _jobs(args, 1)
-    out = _output_dir(PROG, args.out or 'results')
-    if out is None:
-        return 1
-    tasks = [Task(i, spec, out_dir=out,
-                  bag_path=out / f'{spec.run_id}_{spec.gating}.bag' if args.bag else None)
-             for i, spec in enumerate(specs)]
-    progress = Progress(sum(s.trials for s in specs), len(specs), enabled=not args.quiet, label=f'{PROG}: ')
-    status = 0
-    try:
-        done = run_many(tasks, jobs, progress)
-    except Interrupted as stop:
-        done, status = stop.results, 130
-    except KeyboardInterrupt:
-        done, status = [], 130
-    finally:
-        progress.close()
+    with contextlib.ExitStack() as stack:
+        cluster = _connect(address)
+        if cluster is not None:
+            stack.enter_context(cluster)
+        out = _output_dir(PROG, args.out or 'results')
+        if out is None:
+            return 1
+        if cluster is not None and not args.quiet:
+            print(f'{PROG}: {cluster.describe()}', file=sys.stderr, flush=True)
+        tasks = [Task(i, spec, out_dir=out,
+                      bag_path=out / f'{spec.run_id}_{spec.gating}.bag' if args.bag else None)
+                 for i, spec in enumerate(specs)]
+        progress = Progress(sum(s.trials for s in specs), len(specs), enabled=not args.quiet, label=f'{PROG}: ')
+        status, failed = 0, None
+        try:
+            done = run_many(tasks, jobs, progress, cluster=cluster)
+        except Interrupted as stop:
+            done, status = stop.results, 130
+        except RunFailed as failure:
+            done, status, failed = failure.results, 1, failure
+        except KeyboardInterrupt:
+            done, status = [], 130
+        finally:
+            progress.close()
+    if failed is not None:
+        print(f'{PROG}: {failed}', file=sys.stderr)
     if not args.quiet:
         for result in done:
             print(_summary_line(result), flush=True)
         print(f'{PROG}: outputs in {out}', flush=True)
-    if status:
-        print(f'{PROG}: interrupted; the CSVs of the completed trials are written in {out}', file=sys.stderr)
+    if status == 130:
+        where = '; the runs in flight on the cluster were cancelled' if cluster is not None else ''
+        print(f'{PROG}: interrupted; the CSVs of the completed trials are written in {out}{where}', file=sys.stderr)
     return status
 
 
 def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
-    from navigation_strategies.experiments.sweep import Interrupted, SweepError, SweepPlan, run_sweep, write_sweep_outputs  # noqa: PLC0415
+    from navigation_strategies.experiments.sweep import (  # noqa: PLC0415
+        Interrupted, RunFailed, SweepError, SweepPlan, run_sweep, write_sweep_outputs)
 
     args = _parser(prog, sweep=True).parse_args(argv)
     axes, seeds = _specs(args, sweep=True)
@@ -261,19 +318,30 @@ def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
     if not plan.specs:
         raise UsageError('the grid yields no runs')
     _validate(plan.specs)
+    address = _scheduler(args)
     jobs = _jobs(args, os.cpu_count() or 1)
-    out = _output_dir(prog, args.out or 'sweep')
-    if out is None:
-        return 1
-    if not args.quiet:
-        print(f'{prog}: {len(plan)} runs ({len(plan) // max(1, len(seeds))} combinations x {len(seeds)} seeds), '
-              f'{jobs} jobs, into {out}', flush=True)
-    try:
-        done = run_sweep(plan, out, jobs=jobs, progress=not args.quiet, run_csvs=args.run_csvs)
-    except (Interrupted, KeyboardInterrupt):
-        print(f'{prog}: interrupted; the finished runs are kept in {out / "runs"} (run the same command to resume)',
-              file=sys.stderr)
-        return 130
+    with contextlib.ExitStack() as stack:
+        cluster = _connect(address)
+        if cluster is not None:
+            stack.enter_context(cluster)
+        out = _output_dir(prog, args.out or 'sweep')
+        if out is None:
+            return 1
+        if not args.quiet:
+            where = f'on the Dask scheduler {address}' if cluster is not None else f'{jobs} jobs'
+            print(f'{prog}: {len(plan)} runs ({len(plan) // max(1, len(seeds))} combinations x {len(seeds)} seeds), '
+                  f'{where}, into {out}', flush=True)
+            if cluster is not None:
+                print(f'{prog}: {cluster.describe()}', file=sys.stderr, flush=True)
+        try:
+            done = run_sweep(plan, out, jobs=jobs, progress=not args.quiet, run_csvs=args.run_csvs, scheduler=cluster)
+        except (Interrupted, KeyboardInterrupt):
+            print(f'{prog}: interrupted; the finished runs are kept in {out / "runs"} (run the same command to resume)',
+                  file=sys.stderr)
+            return 130
+        except RunFailed as failure:
+            print(f'{prog}: {failure}; the finished runs are kept in {out / "runs"}', file=sys.stderr)
+            return 1
     try:
         written = write_sweep_outputs(out, done, plots_too=not args.no_plots)
     except OSError as err:

@@ -4,11 +4,18 @@ Pure. A :class:`RunSpec` names a run (``<gating>[-<variants>]-s<seed>``) and
 gives its :class:`~navigation_strategies.core.records.RunInfo`;
 :func:`run_spec` runs it with :mod:`.headless`; :func:`write_outputs` writes
 the tutorial's CSVs and the ``TrialDetails`` file.
+
+What a run's result depends on, besides its spec: the content of its world
+(:func:`world_digest`) and the code that runs it (:func:`sources_digest`, over
+:data:`RUN_SOURCES` and the numpy / pybullet versions). Stored sweep records
+are keyed on both, so an edit of the world or of the code never serves a stale run.
 """
 
 from __future__ import annotations
 
 import csv
+import functools
+import hashlib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
@@ -95,14 +102,67 @@ _SPEC_FIELDS = {f.name for f in fields(RunSpec)} - {'seed'}
 SPEC_DEFAULTS = {f.name: f.default for f in fields(RunSpec)}
 
 
-def check_world(world: str) -> None:
-    """Loads the world (and places the robot at its start) once; HeadlessError with the loader's message."""
+#: Every source file a headless run's result depends on (what :func:`run_spec` imports), per package, relative to
+#: the package's folder (tests/navigation_strategies/test_experiment_cli.py checks it against a run's imports).
+RUN_SOURCES = {
+    'navigation_strategies': ('__init__.py', 'core/__init__.py', 'core/contract.py', 'core/gating.py',
+                              'core/records.py', 'core/sensing.py', 'core/strategies.py', 'core/trials.py',
+                              'experiments/__init__.py', 'experiments/headless.py', 'experiments/specs.py',
+                              'io/__init__.py', 'io/results_csv.py'),
+    'navstrat_sim': ('__init__.py', 'contract.py', 'simulator.py', 'world.py'),
+}
+#: Libraries whose version can change a run's numbers (the generators' streams, the physics).
+RUN_LIBRARIES = ('numpy', 'pybullet')
+
+
+def package_folders() -> dict[str, Path]:
+    """The source folder of each package of :data:`RUN_SOURCES` (the same in devel, install and venv set-ups)."""
+    import navstrat_sim.contract  # noqa: PLC0415
+
+    return {'navigation_strategies': Path(__file__).resolve().parents[1],
+            'navstrat_sim': Path(navstrat_sim.contract.__file__).resolve().parent}
+
+
+@functools.lru_cache(maxsize=1)
+def sources_digest() -> str:
+    """A hash of the code a run depends on: :data:`RUN_SOURCES`' contents and :data:`RUN_LIBRARIES`' versions."""
+    from importlib.metadata import PackageNotFoundError, version  # noqa: PLC0415
+
+    digest = hashlib.sha256()
+    folders = package_folders()
+    for package, names in RUN_SOURCES.items():
+        for name in names:
+            digest.update(f'{package}/{name}\0'.encode())
+            digest.update((folders[package] / name).read_bytes())
+    for library in RUN_LIBRARIES:
+        try:
+            digest.update(f'{library}=={version(library)}\0'.encode())
+        except PackageNotFoundError:
+            digest.update(f'{library} (no metadata)\0'.encode())
+    return digest.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=64)
+def load_spec_world(world: str):
+    """The :class:`~navstrat_sim.world.World` of a spec's ``world`` ('' = the default); HeadlessError if it does
+    not load. Loaded where the plan is made, so a run elsewhere (a Dask worker) needs no copy of the file."""
     from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
 
     try:
-        loaded = load_world(world or DEFAULT_WORLD)
+        return load_world(world or DEFAULT_WORLD)
     except WorldError as err:
         raise HeadlessError(str(err)) from err
+
+
+def world_digest(world: str) -> str:
+    """A hash of what the world is (walls, goal, start, size), not of where its file lies."""
+    loaded = load_spec_world(world)
+    return hashlib.sha256(repr(replace(loaded, source='')).encode()).hexdigest()[:16]
+
+
+def check_world(world: str) -> None:
+    """Loads the world (and places the robot at its start) once; HeadlessError with the loader's message."""
+    loaded = load_spec_world(world)
     simulator = import_simulator()
     try:
         simulator.Simulator(loaded).close()
@@ -110,8 +170,11 @@ def check_world(world: str) -> None:
         raise HeadlessError(str(err)) from err
 
 
-def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None) -> RunResult:
-    """Runs one spec; with ``out_dir`` writes its section 6 CSVs (also when interrupted); ``bag_path``: a bag too."""
+def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None,
+             world=None) -> RunResult:
+    """Runs one spec; with ``out_dir`` writes its section 6 CSVs (also when interrupted); ``bag_path``: a bag too.
+
+    ``world``: the spec's loaded world (default: loaded from ``spec.world``)."""
     info = spec.run_info()
     bag = None
     if bag_path is not None:
@@ -119,7 +182,7 @@ def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, shoul
 
         bag = RunBagWriter(bag_path)
         bag.__enter__()
-    run = HeadlessRun(info, spec.timing, bag=bag, on_trial=on_trial, should_stop=should_stop)
+    run = HeadlessRun(info, spec.timing, bag=bag, on_trial=on_trial, should_stop=should_stop, world=world)
     try:
         result = run.run()
     finally:

@@ -1,20 +1,15 @@
-"""Many headless runs: a process pool, a text progress bar, and parameter sweeps that resume.
+"""Parameter sweeps that resume: plans, run records, the tidy CSV, per-combination summaries.
 
-Pure core (numpy, multiprocessing; matplotlib only inside :func:`write_sweep_boxplots`).
+Pure core (numpy; matplotlib only inside :func:`write_sweep_boxplots`). The runs
+themselves go through :func:`~navigation_strategies.experiments.pool.run_many`
+(this process, a local process pool, or a Dask cluster: the same results).
 
-* :func:`run_many` runs :class:`~navigation_strategies.experiments.specs.RunSpec` s in
-  the calling process (``jobs=1``) or in ``jobs`` worker processes (fork;
-  each worker builds its own Simulator per run). Results do not depend on
-  ``jobs``: a run depends on its spec only.
-* Ctrl-C: workers ignore SIGINT; the parent tells them to stop, each running
-  run ends within ``STOP_CHECK_TICKS`` ticks with the trials it completed
-  (its CSVs are still written when an output directory is given), runs not
-  yet started are skipped, and :class:`Interrupted` is raised after every
-  worker has returned.
 * A sweep (:class:`SweepPlan`, :func:`run_sweep`) stores each finished run as
-  ``<out>/runs/<key>.json`` the moment it finishes (written by the worker,
-  atomically), and skips runs whose record exists: an interrupted sweep
-  resumes where it stopped. Then it writes, from the records of the plan:
+  ``<out>/runs/<key>.json`` the moment its result reaches this process
+  (written here, atomically, never by a worker), and skips runs whose record
+  exists and was made by the same code (:func:`~navigation_strategies.experiments.specs.sources_digest`):
+  an interrupted sweep resumes where it stopped; an edit of the code reruns
+  everything. The key hashes the spec and the world's content. Then it writes, from the records of the plan:
   ``sweep.csv`` (tidy: one row per run and trial), ``summary.csv`` /
   ``summary.md`` (per combination: average duration and bumps, mean and
   spread over seeds; first-10 / last-10 medians pooled over seeds; timeouts,
@@ -23,26 +18,28 @@ Pure core (numpy, multiprocessing; matplotlib only inside :func:`write_sweep_box
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import itertools
 import json
 import math
-import multiprocessing
 import os
-import signal
 import sys
-import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.experiments.headless import MODEL_VERSION, RunResult
-from navigation_strategies.experiments.specs import RunSpec, run_spec
+from navigation_strategies.experiments.headless import RunResult
+from navigation_strategies.experiments.pool import Interrupted, Progress, RunFailed, Task, run_many
+from navigation_strategies.experiments.specs import RunSpec, sources_digest, world_digest
 from navigation_strategies.core.records import TrialRecord
+
+__all__ = ['Interrupted', 'RunFailed', 'SweepError', 'SweepPlan', 'load_record', 'run_key', 'run_sweep',
+           'save_record', 'write_sweep_outputs']
 
 RECORD_VERSION = 1
 SPEC_FIELDS = tuple(f.name for f in fields(RunSpec))
@@ -53,178 +50,6 @@ TIDY_HEADER = ('run_key', 'run_id', *SPEC_FIELDS, 'trial', 'duration', 'bumps', 
 
 class SweepError(ValueError):
     """A sweep that cannot run (e.g. a grid with no runs)."""
-
-
-class Interrupted(Exception):  # noqa: N818 - it is what happened
-    """Ctrl-C: the finished runs (and partial ones) are in ``results``."""
-
-    def __init__(self, results_so_far: list[RunResult]):
-        super().__init__('interrupted')
-        self.results = results_so_far
-
-
-# --------------------------------------------------------------------------- progress bar
-
-
-class Progress:
-    """A simple text progress bar on stderr: trials done over trials planned, runs, simulated time, speed."""
-
-    WIDTH = 24
-
-    def __init__(self, total_trials: int, total_runs: int, *, enabled: bool = True, stream=None, label: str = ''):
-        self.stream = stream or sys.stderr
-        self.enabled = enabled
-        self.tty = enabled and hasattr(self.stream, 'isatty') and self.stream.isatty()
-        self.total_trials = max(1, total_trials)
-        self.total_runs = total_runs
-        self.label = label
-        self.trials = 0
-        self.runs = 0
-        self.sim_time = 0.0
-        self.start = time.monotonic()
-        self._last_draw = 0.0
-
-    def _line(self) -> str:
-        fraction = min(1.0, self.trials / self.total_trials)
-        filled = round(fraction * self.WIDTH)
-        elapsed = time.monotonic() - self.start
-        speed = self.sim_time / elapsed if elapsed > 0 else 0.0
-        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float('nan')
-        eta_text = f'{int(eta // 60)}:{int(eta % 60):02d}' if math.isfinite(eta) else '?'
-        return (f'{self.label}[{"#" * filled}{"." * (self.WIDTH - filled)}] {self.trials}/{self.total_trials} trials, '
-                f'{self.runs}/{self.total_runs} runs, {self.sim_time:.0f} s simulated ({speed:.0f} s/s), ETA {eta_text}')
-
-    def draw(self, force: bool = False) -> None:
-        if not self.tty:
-            return
-        now = time.monotonic()
-        if force or now - self._last_draw >= 0.2:
-            self._last_draw = now
-            self.stream.write('\r' + self._line() + '\x1b[K')
-            self.stream.flush()
-
-    def trial(self, sim_time_delta: float = 0.0) -> None:
-        self.trials += 1
-        self.sim_time += sim_time_delta
-        self.draw()
-
-    def run_done(self, text: str = '') -> None:
-        self.runs += 1
-        if self.tty:
-            self.draw(force=True)
-        elif self.enabled:
-            self.stream.write(f'{self.label}{self.runs}/{self.total_runs} runs done{": " + text if text else ""}\n')
-            self.stream.flush()
-
-    def close(self) -> None:
-        if self.tty:
-            self.draw(force=True)
-            self.stream.write('\n')
-            self.stream.flush()
-
-
-# --------------------------------------------------------------------------- the pool
-
-
-class Task:
-    """One run to do: its spec, where to write its CSVs / bag / sweep record."""
-
-    def __init__(self, index: int, spec: RunSpec, out_dir=None, bag_path=None, record_path=None):
-        self.index = index
-        self.spec = spec
-        self.out_dir = out_dir
-        self.bag_path = bag_path
-        self.record_path = record_path
-
-
-_STOP = None
-_PROGRESS = None
-
-
-def _worker_init(stop_event, progress_queue) -> None:
-    global _STOP, _PROGRESS  # noqa: PLW0603 - the worker's own state
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides, through _STOP
-    _STOP, _PROGRESS = stop_event, progress_queue
-
-
-def _execute(task: Task, should_stop=None, on_trial=None) -> RunResult:
-    result = run_spec(task.spec, out_dir=task.out_dir, bag_path=task.bag_path, on_trial=on_trial,
-                      should_stop=should_stop)
-    if task.record_path is not None and result.complete:
-        save_record(task.record_path, result)
-    return result
-
-
-def _worker_run(task: Task):
-    if _STOP.is_set():
-        return task.index, None
-    def on_trial(trial: TrialRecord) -> None:
-        _PROGRESS.put((task.index, trial.duration))
-
-    return task.index, _execute(task, _STOP.is_set, on_trial)
-
-
-def run_many(tasks: Sequence[Task], jobs: int = 1, progress: Progress | None = None,
-             on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
-    """Runs the tasks (in ``jobs`` processes); results in task order. Ctrl-C: :class:`Interrupted`."""
-    jobs = max(1, min(int(jobs), len(tasks))) if tasks else 1
-    done: dict[int, RunResult] = {}
-
-    def finish(index: int, result: RunResult | None) -> None:
-        if result is None:
-            return
-        done[index] = result
-        if progress is not None:
-            progress.run_done(_run_line(result))
-        if on_result is not None:
-            on_result(result)
-
-    if jobs == 1:
-        for task in tasks:
-            result = _execute(task, on_trial=(lambda t: progress.trial(t.duration)) if progress else None)
-            finish(task.index, result)
-            if result.interrupted:
-                raise Interrupted([done[i] for i in sorted(done)])
-        return [done[t.index] for t in tasks]
-
-    context = multiprocessing.get_context('fork')
-    stop = context.Event()
-    queue = context.SimpleQueue()
-    interrupted = False
-    pool = context.Pool(jobs, initializer=_worker_init, initargs=(stop, queue))
-    try:
-        pending = pool.imap_unordered(_worker_run, tasks)
-        remaining = len(tasks)
-        while remaining:
-            try:
-                while not queue.empty():
-                    _, duration = queue.get()
-                    if progress is not None:
-                        progress.trial(duration)
-                try:
-                    index, result = pending.next(timeout=0.1)
-                except multiprocessing.TimeoutError:
-                    continue
-                remaining -= 1
-                finish(index, result)
-            except KeyboardInterrupt:
-                interrupted = True
-                stop.set()
-        pool.close()
-    finally:
-        if interrupted:
-            pool.close()
-        pool.join()
-    results_so_far = [done[i] for i in sorted(done)]
-    if interrupted or any(r.interrupted for r in results_so_far):
-        raise Interrupted(results_so_far)
-    return [done[t.index] for t in tasks]
-
-
-def _run_line(result: RunResult) -> str:
-    timeouts = sum(t.timed_out for t in result.trials)
-    return (f'{result.info.run_id} ({result.info.params_tag}): {len(result.trials)} trials, {timeouts} timed out, '
-            f'{result.sim_time:.0f} s simulated in {result.wall_time:.1f} s' + (' (interrupted)' if result.interrupted else ''))
 
 
 # --------------------------------------------------------------------------- records
@@ -239,8 +64,9 @@ def spec_from_dict(data: dict) -> RunSpec:
 
 
 def run_key(spec: RunSpec) -> str:
-    """A file-name-safe key unique to the spec: ``<run_id>-<params>-n<trials>-<hash>``."""
-    digest = hashlib.sha1(json.dumps(spec_dict(spec), sort_keys=True).encode()).hexdigest()[:10]
+    """A file-name-safe key unique to the spec and its world's content: ``<run_id>-<params>-n<trials>-<hash>``."""
+    keyed = {**spec_dict(spec), 'world_content': world_digest(spec.world)}
+    digest = hashlib.sha1(json.dumps(keyed, sort_keys=True).encode()).hexdigest()[:10]
     return f'{spec.run_id}-{results.params_tag(spec.alpha, spec.beta, spec.gamma)}-n{spec.trials}-{digest}'
 
 
@@ -248,7 +74,7 @@ def save_record(path, result: RunResult) -> None:
     spec = result_spec(result)
     record = {
         'version': RECORD_VERSION,
-        'model': MODEL_VERSION,
+        'model': sources_digest(),
         'spec': spec_dict(spec),
         'run_id': result.info.run_id,
         'trials': [[t.trial, t.duration, t.bumps, bool(t.timed_out), t.stalls] for t in result.trials],
@@ -276,7 +102,7 @@ def load_record(path) -> RunResult | None:
             q_values = {state: (float(v[0]), float(v[1])) for state, v in q_values.items()}
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    if record.get('version') != RECORD_VERSION or record.get('model', 1) != MODEL_VERSION or len(trials) != spec.trials:
+    if record.get('version') != RECORD_VERSION or record.get('model') != sources_digest() or len(trials) != spec.trials:
         return None
     return RunResult(spec.run_info(), spec.timing, trials, q_values, float(record['sim_time']),
                      float(record['wall_time']), int(record.get('ticks', 0)), int(record.get('scans', 0)))
@@ -325,8 +151,13 @@ class SweepPlan:
 
 
 def run_sweep(plan: SweepPlan, out_dir, *, jobs: int = 1, progress: bool = True, run_csvs: bool = False,
-              stream=None) -> list[RunResult]:
-    """Runs the plan's missing runs (resuming), then returns every run's result, in plan order."""
+              stream=None, scheduler=None) -> list[RunResult]:
+    """Runs the plan's missing runs (resuming), then returns every run's result, in plan order.
+
+    ``scheduler``: a Dask scheduler address or a connected
+    :class:`~navigation_strategies.experiments.cluster.Cluster` (then ``jobs`` is not used);
+    :class:`~navigation_strategies.experiments.cluster.ClusterError` if it cannot be used (nothing run).
+    """
     if not plan.specs:
         msg = 'the grid yields no runs'
         raise SweepError(msg)
@@ -340,17 +171,31 @@ def run_sweep(plan: SweepPlan, out_dir, *, jobs: int = 1, progress: bool = True,
         if record is not None:
             found[key] = record
         else:
-            tasks.append(Task(index, spec, out_dir=runs_dir if run_csvs else None,
-                              record_path=runs_dir / f'{key}.json'))
-    bar = Progress(sum(t.spec.trials for t in tasks), len(tasks), enabled=progress and bool(tasks), stream=stream,
-                   label='sweep: ')
-    if progress and found and (stream or sys.stderr):
+            tasks.append(Task(index, spec, out_dir=runs_dir if run_csvs else None))
+    if progress and found:
         (stream or sys.stderr).write(f'sweep: {len(found)} of {len(plan.specs)} runs already done in {runs_dir}; '
                                      f'{len(tasks)} to run\n')
-    try:
-        new = run_many(tasks, jobs, bar)
-    finally:
-        bar.close()
+
+    def store(task: Task, result: RunResult) -> None:
+        if result.complete:
+            save_record(runs_dir / f'{keys[task.index]}.json', result)
+
+    with contextlib.ExitStack() as stack:
+        cluster = scheduler
+        if isinstance(scheduler, str):
+            cluster = None
+            if tasks:  # connect only when there is something to run
+                from navigation_strategies.experiments.cluster import connect  # noqa: PLC0415
+
+                cluster = stack.enter_context(connect(scheduler))
+                if progress:
+                    (stream or sys.stderr).write(f'sweep: {cluster.describe()}\n')
+        bar = Progress(sum(t.spec.trials for t in tasks), len(tasks), enabled=progress and bool(tasks),
+                       stream=stream, label='sweep: ')
+        try:
+            new = run_many(tasks, jobs, bar, on_result=store, cluster=cluster)
+        finally:
+            bar.close()
     for task, result in zip(tasks, new):
         found[keys[task.index]] = result
     return [found[key] for key in keys]

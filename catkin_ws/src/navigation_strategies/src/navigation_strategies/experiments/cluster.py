@@ -1,0 +1,214 @@
+"""Runs on a Dask distributed cluster: connect to a scheduler, check its workers, run jobs as tasks.
+
+Pure core (dask.distributed, imported only here). Every run is one task
+(:func:`~navigation_strategies.experiments.pool.run_job` of a
+:class:`~navigation_strategies.experiments.pool.Job`: the spec and its loaded
+world); a task returns its :class:`~navigation_strategies.experiments.headless.RunResult`
+and this process writes every file, so the workers need no shared
+filesystem, no world file and no ROS: a checkout after ``make setup``
+(``.venv/bin/dask worker ADDRESS``). A worker that dies mid-run loses nothing:
+the scheduler runs its tasks again elsewhere, and as a run depends on its
+spec only, the results are the ones a local pool gives.
+
+Before any task is sent, :func:`connect` checks that every worker imports
+the project's packages and runs the same code (:func:`~navigation_strategies.experiments.specs.sources_digest`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import socket
+import uuid
+from collections.abc import Callable, Sequence
+
+from navigation_strategies.experiments.headless import RunResult
+from navigation_strategies.experiments.pool import Job, Progress, Task, TaskError, run_job
+from navigation_strategies.experiments.specs import sources_digest
+
+#: The environment variable that gives the scheduler when ``--scheduler`` is not given (Dask's own name for it).
+SCHEDULER_ENV = 'DASK_SCHEDULER_ADDRESS'
+#: Seconds to reach the scheduler before giving up.
+CONNECT_TIMEOUT = 5.0
+#: What a worker must import to run jobs (the cores and the simulator with pybullet).
+WORKER_IMPORTS = ('navigation_strategies.experiments.pool', 'navstrat_sim.simulator')
+SCHEMES = ('tcp', 'tls', 'ws', 'wss')
+_ADDRESS = re.compile(r'^(?:(?P<scheme>[a-z]+)://)?(?P<host>\[[0-9a-fA-F:]+\]|[^:/\[\]]+):(?P<port>[^:/]*)/?$')
+
+
+class ClusterError(Exception):
+    """The cluster cannot be used (address, connection, workers); the message is the one line shown."""
+
+
+def scheduler_address(option: str | None, environ=os.environ) -> str | None:
+    """The scheduler to use: ``option``, else ``$DASK_SCHEDULER_ADDRESS``, else None (the local pool).
+
+    Normalised to ``scheme://host:port`` (``host:port`` means tcp); ClusterError if malformed.
+    """
+    text = option if option is not None else environ.get(SCHEDULER_ENV)
+    if text is None or (option is None and not text.strip()):
+        return None
+    where = '--scheduler' if option is not None else SCHEDULER_ENV
+    match = _ADDRESS.match(text.strip())
+    if not match:
+        msg = f'{where}: not a scheduler address (tcp://HOST:PORT): {text!r}'
+        raise ClusterError(msg)
+    scheme = match['scheme'] or 'tcp'
+    if scheme not in SCHEMES:
+        msg = f'{where}: unknown scheme {scheme!r} in {text!r} (one of {", ".join(SCHEMES)})'
+        raise ClusterError(msg)
+    port = match['port']
+    if not port.isdigit() or not 0 < int(port) < 65536:
+        msg = f'{where}: bad port {port!r} in {text!r} (1 to 65535)'
+        raise ClusterError(msg)
+    return f'{scheme}://{match["host"]}:{int(port)}'
+
+
+def _host_port(address: str) -> tuple[str, int]:
+    host, port = address.split('://', 1)[1].rsplit(':', 1)
+    return host.strip('[]'), int(port)
+
+
+class Cluster:
+    """A connected Dask client (a context manager); :meth:`run_jobs` is what :func:`~.pool.run_many` calls."""
+
+    def __init__(self, client, address: str):
+        self.client = client
+        self.address = address
+
+    def __enter__(self) -> Cluster:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self.client.close(timeout=CONNECT_TIMEOUT)
+
+    @property
+    def workers(self) -> dict:
+        return self.client.scheduler_info(n_workers=-1).get('workers', {})
+
+    @property
+    def dashboard_link(self) -> str | None:
+        if 'dashboard' not in self.client.scheduler_info().get('services', {}):
+            return None
+        try:
+            return self.client.dashboard_link
+        except Exception:  # noqa: BLE001 - a template that does not format: no link
+            return None
+
+    def describe(self) -> str:
+        workers = self.workers
+        threads = sum(w.get('nthreads', 0) for w in workers.values())
+        text = f'Dask scheduler {self.address}: {len(workers)} workers, {threads} threads'
+        if not workers:
+            text += ' (the runs wait for workers to join)'
+        link = self.dashboard_link
+        return text + (f'; dashboard {link}' if link else '')
+
+    def check_workers(self) -> None:
+        """ClusterError naming the first worker that cannot run jobs (a missing import, other code)."""
+        answers = self.client.run(_check_importable, on_error='return')
+        for worker, answer in sorted(answers.items()):
+            if isinstance(answer, BaseException):
+                name = getattr(answer, 'name', None) or str(answer)
+                msg = (f'Dask worker {worker} cannot import {name} ({type(answer).__name__}: {answer}); '
+                       f'start workers from a checkout after `make setup`: .venv/bin/dask worker {self.address}')
+                raise ClusterError(msg)
+        mine = sources_digest()
+        for worker, digest in sorted(self.client.run(sources_digest, on_error='return').items()):
+            if digest != mine:
+                msg = (f'Dask worker {worker} runs other navstrat code than this checkout ({digest} vs {mine}); '
+                       f'update its checkout (same commit, `make setup`) and restart it')
+                raise ClusterError(msg)
+
+    def run_jobs(self, work: Sequence[tuple[Task, Job]], finish: Callable[[Task, RunResult], None],
+                 progress: Progress | None) -> bool:
+        """One task per job; ``finish`` each result as it arrives; True if interrupted (Ctrl-C).
+
+        A failed task cancels the others and raises :class:`~.pool.TaskError`.
+        """
+        from distributed import as_completed  # noqa: PLC0415
+
+        tag = uuid.uuid4().hex[:8]
+        futures = {self.client.submit(run_job, job, key=f'navstrat-{task.spec.run_id}-{task.index}-{tag}',
+                                      pure=False): task
+                   for task, job in work}
+        pending = set(futures)
+
+        def take(future) -> None:
+            pending.discard(future)
+            task = futures[future]
+            if future.status != 'finished':
+                error = future.exception() if future.status == 'error' else RuntimeError(f'task {future.status}')
+                raise TaskError(task, error)
+            try:
+                result = future.result()
+                if progress is not None:
+                    for trial in result.trials:
+                        progress.trial(trial.duration)
+                finish(task, result)
+            except Exception as err:
+                raise TaskError(task, err) from err
+
+        try:
+            for future in as_completed(list(futures), loop=self.client.loop):
+                take(future)
+        except KeyboardInterrupt:
+            for future in [f for f in pending if f.status == 'finished']:  # results already here: kept
+                with contextlib.suppress(TaskError):
+                    take(future)
+            self.client.cancel(list(pending))
+            return True
+        except TaskError:
+            self.client.cancel(list(pending))
+            raise
+        return False
+
+
+def _check_importable() -> str:
+    """Runs on each worker: the modules a job needs import there."""
+    import importlib  # noqa: PLC0415
+
+    for name in WORKER_IMPORTS:
+        if name == 'navstrat_sim.simulator':
+            from navigation_strategies.experiments.headless import import_simulator  # noqa: PLC0415
+
+            import_simulator()  # pybullet, with its build banner silenced
+        else:
+            importlib.import_module(name)
+    return 'ok'
+
+
+def connect(address: str) -> Cluster:
+    """A :class:`Cluster` on the scheduler at ``address`` (already normalised), its workers checked.
+
+    ClusterError within about :data:`CONNECT_TIMEOUT` s if nothing answers there.
+    """
+    import logging  # noqa: PLC0415
+
+    host, port = _host_port(address)
+    try:  # a quick, precise answer for the common mistakes (nothing listens, unknown host)
+        socket.create_connection((host, port), timeout=CONNECT_TIMEOUT).close()
+    except OSError as err:
+        reason = err.strerror or str(err) or type(err).__name__
+        msg = f'cannot reach the Dask scheduler at {address}: {reason}'
+        raise ClusterError(msg) from None
+    from distributed import Client  # noqa: PLC0415
+
+    logging.getLogger('distributed').setLevel(logging.ERROR)  # its retries and warnings are not the user's business
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as err:
+        msg = f'cannot connect to the Dask scheduler at {address} within {CONNECT_TIMEOUT:g} s: {err}'
+        raise ClusterError(msg) from None
+    cluster = Cluster(client, address)
+    try:
+        cluster.check_workers()
+    except BaseException:
+        cluster.close()
+        raise
+    return cluster

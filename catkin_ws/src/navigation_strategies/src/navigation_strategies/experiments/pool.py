@@ -1,0 +1,305 @@
+"""Many headless runs: in this process, in a local process pool, or on a Dask cluster; and a text progress bar.
+
+Pure core (concurrent.futures, multiprocessing; dask only inside :mod:`.cluster`, imported when a cluster is given).
+
+* :func:`run_many` runs :class:`Task` s in the calling process (``jobs=1``),
+  in ``jobs`` worker processes (:class:`concurrent.futures.ProcessPoolExecutor`,
+  fork; each worker builds its own Simulator per run), or as Dask tasks
+  (``cluster``: a :class:`~navigation_strategies.experiments.cluster.Cluster`).
+  Results do not depend on where they ran: a run depends on its spec only.
+* Workers only run: a worker gets a :class:`Job` (the spec, its loaded world,
+  a bag path) and returns its :class:`~navigation_strategies.experiments.headless.RunResult`;
+  this process writes each run's CSVs (``Task.out_dir``) and calls ``on_result``
+  (the sweeps store their records there), so a cluster needs no shared filesystem.
+* Ctrl-C: local workers ignore SIGINT; this process tells them to stop (one
+  shared event), each running run ends within ``STOP_CHECK_TICKS`` ticks with
+  the trials it completed (its CSVs are still written), runs not yet started
+  are skipped, and :class:`Interrupted` is raised after every worker has
+  returned. On a cluster the outstanding tasks are cancelled.
+* A run that fails (an exception in a worker, a worker process that dies)
+  stops the other workers the same way and raises :class:`RunFailed`, which
+  names the run and carries the worker's own error (also as ``__cause__``).
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import signal
+import sys
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+from navigation_strategies.core.records import TrialRecord
+from navigation_strategies.experiments.headless import RunResult
+from navigation_strategies.experiments.specs import RunSpec, load_spec_world, run_spec, write_outputs
+
+#: Seconds between two looks at the workers' progress messages.
+POLL_INTERVAL = 0.1
+
+
+class PoolError(Exception):
+    """Base of what :func:`run_many` raises; ``results``: the runs finished (or partly run) before it stopped."""
+
+    def __init__(self, message: str, results_so_far: list[RunResult]):
+        super().__init__(message)
+        self.results = results_so_far
+
+
+class Interrupted(PoolError):  # noqa: N818 - it is what happened
+    """Ctrl-C: the finished runs (and partial ones) are in ``results``."""
+
+    def __init__(self, results_so_far: list[RunResult]):
+        super().__init__('interrupted', results_so_far)
+
+
+class RunFailed(PoolError):
+    """A run raised (or its worker died); the message names the run and the worker's error."""
+
+    def __init__(self, spec: RunSpec, error: BaseException, results_so_far: list[RunResult]):
+        super().__init__(f'run {spec.run_id} failed: {type(error).__name__}: {error}', results_so_far)
+        self.spec = spec
+        self.error = error
+
+
+# --------------------------------------------------------------------------- progress bar
+
+
+class Progress:
+    """A simple text progress bar on stderr: trials done over trials planned, runs, simulated time, speed."""
+
+    WIDTH = 24
+
+    def __init__(self, total_trials: int, total_runs: int, *, enabled: bool = True, stream=None, label: str = ''):
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.tty = enabled and hasattr(self.stream, 'isatty') and self.stream.isatty()
+        self.total_trials = max(1, total_trials)
+        self.total_runs = total_runs
+        self.label = label
+        self.trials = 0
+        self.runs = 0
+        self.sim_time = 0.0
+        self.start = time.monotonic()
+        self._last_draw = 0.0
+
+    def _line(self) -> str:
+        fraction = min(1.0, self.trials / self.total_trials)
+        filled = round(fraction * self.WIDTH)
+        elapsed = time.monotonic() - self.start
+        speed = self.sim_time / elapsed if elapsed > 0 else 0.0
+        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float('nan')
+        eta_text = f'{int(eta // 60)}:{int(eta % 60):02d}' if math.isfinite(eta) else '?'
+        return (f'{self.label}[{"#" * filled}{"." * (self.WIDTH - filled)}] {self.trials}/{self.total_trials} trials, '
+                f'{self.runs}/{self.total_runs} runs, {self.sim_time:.0f} s simulated ({speed:.0f} s/s), ETA {eta_text}')
+
+    def draw(self, force: bool = False) -> None:
+        if not self.tty:
+            return
+        now = time.monotonic()
+        if force or now - self._last_draw >= 0.2:
+            self._last_draw = now
+            self.stream.write('\r' + self._line() + '\x1b[K')
+            self.stream.flush()
+
+    def trial(self, sim_time_delta: float = 0.0) -> None:
+        self.trials += 1
+        self.sim_time += sim_time_delta
+        self.draw()
+
+    def run_done(self, text: str = '') -> None:
+        self.runs += 1
+        if self.tty:
+            self.draw(force=True)
+        elif self.enabled:
+            self.stream.write(f'{self.label}{self.runs}/{self.total_runs} runs done{": " + text if text else ""}\n')
+            self.stream.flush()
+
+    def message(self, text: str) -> None:
+        """A line of its own (above the bar on a terminal)."""
+        if not self.enabled:
+            return
+        self.stream.write(('\r\x1b[K' if self.tty else '') + f'{self.label}{text}\n')
+        self.stream.flush()
+        self.draw(force=True)
+
+    def close(self) -> None:
+        if self.tty:
+            self.draw(force=True)
+            self.stream.write('\n')
+            self.stream.flush()
+
+
+# --------------------------------------------------------------------------- tasks and jobs
+
+
+@dataclass(frozen=True)
+class Job:
+    """What a worker needs to do a run: the spec, its loaded world (no file needed there), a bag to write."""
+
+    spec: RunSpec
+    world: object
+    bag_path: Path | None = None
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run to do: its place in the results, its spec, where this process writes its CSVs; its bag's path."""
+
+    index: int
+    spec: RunSpec
+    out_dir: Path | None = None
+    bag_path: Path | None = None
+
+    def job(self) -> Job:
+        return Job(self.spec, load_spec_world(self.spec.world), self.bag_path)
+
+
+def run_job(job: Job, should_stop: Callable[[], bool] | None = None,
+            on_trial: Callable[[TrialRecord], None] | None = None) -> RunResult:
+    """Does one run where it is called (this process, a pool worker, a Dask worker)."""
+    return run_spec(job.spec, bag_path=job.bag_path, on_trial=on_trial, should_stop=should_stop, world=job.world)
+
+
+_STOP = None
+_PROGRESS = None
+
+
+def _worker_init(stop_event, progress_queue) -> None:
+    global _STOP, _PROGRESS  # noqa: PLW0603 - the worker's own state
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides, through _STOP
+    _STOP, _PROGRESS = stop_event, progress_queue
+
+
+def _worker_run(index: int, job: Job) -> RunResult | None:
+    if _STOP.is_set():
+        return None
+
+    def on_trial(trial: TrialRecord) -> None:
+        _PROGRESS.put((index, trial.duration))
+
+    return run_job(job, _STOP.is_set, on_trial)
+
+
+# --------------------------------------------------------------------------- run_many
+
+
+class TaskError(Exception):
+    """Internal to the runners: which task failed, with what (run_many turns it into :class:`RunFailed`)."""
+
+    def __init__(self, task: Task, error: BaseException):
+        super().__init__(str(error))
+        self.task, self.error = task, error
+
+
+def run_many(tasks: Sequence[Task], jobs: int = 1, progress: Progress | None = None,
+             on_result: Callable[[Task, RunResult], None] | None = None, cluster=None) -> list[RunResult]:
+    """Runs the tasks (here, in ``jobs`` processes, or on ``cluster``); results in task order.
+
+    Each result, as it arrives: its CSVs into ``task.out_dir`` (also for a partial run), the progress bar, then
+    ``on_result(task, result)``. Ctrl-C: :class:`Interrupted`; a failed run: :class:`RunFailed`.
+    """
+    done: dict[int, RunResult] = {}
+
+    def finish(task: Task, result: RunResult | None) -> None:
+        if result is None:
+            return
+        if task.out_dir is not None:
+            write_outputs(task.out_dir, result)
+        done[task.index] = result
+        if progress is not None:
+            progress.run_done(_run_line(result))
+        if on_result is not None:
+            on_result(task, result)
+
+    def so_far() -> list[RunResult]:
+        return [done[i] for i in sorted(done)]
+
+    try:
+        work = [(task, _job_of(task)) for task in tasks]
+        if not work:
+            interrupted = False
+        elif cluster is not None:
+            interrupted = cluster.run_jobs(work, finish, progress)
+        elif max(1, min(int(jobs), len(work))) == 1:
+            interrupted = _run_here(work, finish, progress)
+        else:
+            interrupted = _run_in_processes(work, min(int(jobs), len(work)), finish, progress)
+    except TaskError as failure:
+        raise RunFailed(failure.task.spec, failure.error, so_far()) from failure.error
+    if interrupted or any(r.interrupted for r in done.values()):
+        raise Interrupted(so_far())
+    return [done[t.index] for t in tasks]
+
+
+def _job_of(task: Task) -> Job:
+    try:
+        return task.job()
+    except Exception as err:  # the world does not load
+        raise TaskError(task, err) from err
+
+
+def _run_here(work: Sequence[tuple[Task, Job]], finish, progress: Progress | None) -> bool:
+    on_trial = (lambda t: progress.trial(t.duration)) if progress is not None else None
+    for task, job in work:
+        try:
+            result = run_job(job, on_trial=on_trial)  # Ctrl-C ends the run, trials so far kept
+            finish(task, result)
+        except Exception as err:
+            raise TaskError(task, err) from err
+        if result.interrupted:
+            return True
+    return False
+
+
+def _run_in_processes(work: Sequence[tuple[Task, Job]], jobs: int, finish, progress: Progress | None) -> bool:
+    """The local pool; True if interrupted. The first failure stops every worker, then raises :class:`TaskError`."""
+    context = multiprocessing.get_context('fork')
+    stop = context.Event()
+    queue = context.SimpleQueue()
+    interrupted = False
+    failure: TaskError | None = None
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_worker_init, initargs=(stop, queue)) as pool:
+        futures = {pool.submit(_worker_run, task.index, job): task for task, job in work}
+        pending = set(futures)
+
+        def stop_all() -> None:
+            stop.set()  # running runs end soon with their trials so far; queued ones return None
+            for future in pending:
+                future.cancel()
+
+        while pending:
+            try:
+                finished, pending = wait(pending, timeout=POLL_INTERVAL, return_when=FIRST_COMPLETED)
+                while not queue.empty():
+                    _, duration = queue.get()
+                    if progress is not None:
+                        progress.trial(duration)
+                for future in finished:
+                    if future.cancelled():
+                        continue
+                    task = futures[future]
+                    error = future.exception()
+                    if error is None:
+                        try:
+                            finish(task, future.result())
+                        except Exception as err:  # e.g. its CSVs cannot be written
+                            error = err
+                    if error is not None and failure is None:
+                        failure = TaskError(task, error)
+                        stop_all()
+            except KeyboardInterrupt:
+                interrupted = True
+                stop_all()
+    if failure is not None:
+        raise failure
+    return interrupted
+
+
+def _run_line(result: RunResult) -> str:
+    timeouts = sum(t.timed_out for t in result.trials)
+    return (f'{result.info.run_id} ({result.info.params_tag}): {len(result.trials)} trials, {timeouts} timed out, '
+            f'{result.sim_time:.0f} s simulated in {result.wall_time:.1f} s' + (' (interrupted)' if result.interrupted else ''))
