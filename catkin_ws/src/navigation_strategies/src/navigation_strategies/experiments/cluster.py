@@ -16,6 +16,7 @@ the project's packages and runs the same code (:func:`~navigation_strategies.exp
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import os
 import re
@@ -114,9 +115,13 @@ class Cluster:
         answers = self.client.run(_check_importable, on_error='return')
         for worker, answer in sorted(answers.items()):
             if isinstance(answer, BaseException):
-                name = getattr(answer, 'name', None) or str(answer)
-                msg = (f'Dask worker {worker} cannot import {name} ({type(answer).__name__}: {answer}); '
-                       f'start workers from a checkout after `make setup`: .venv/bin/dask worker {self.address}')
+                # a worker without the packages fails to load the check itself: the import error comes as text
+                missing = re.search(r"No module named '([^']+)'", str(answer))
+                if missing is None:
+                    msg = f'Dask worker {worker} cannot run the project\'s code: {type(answer).__name__}: {answer}'
+                else:
+                    msg = (f'Dask worker {worker} cannot import {missing[1]}; start workers from a checkout after '
+                           f'`make setup`: .venv/bin/dask worker {self.address}')
                 raise ClusterError(msg)
         mine = sources_digest()
         for worker, digest in sorted(self.client.run(sources_digest, on_error='return').items()):
@@ -183,6 +188,13 @@ def _check_importable() -> str:
     return 'ok'
 
 
+async def _handshake(address: str) -> None:
+    from distributed.comm import connect as comm_connect  # noqa: PLC0415
+
+    comm = await comm_connect(address, timeout=CONNECT_TIMEOUT)
+    await comm.close()
+
+
 def connect(address: str) -> Cluster:
     """A :class:`Cluster` on the scheduler at ``address`` (already normalised), its workers checked.
 
@@ -200,9 +212,15 @@ def connect(address: str) -> Cluster:
     from distributed import Client  # noqa: PLC0415
 
     logging.getLogger('distributed').setLevel(logging.ERROR)  # its retries and warnings are not the user's business
+    try:  # Dask's handshake first: a Client that fails to start lingers and stalls the exit
+        asyncio.run(asyncio.wait_for(_handshake(address), CONNECT_TIMEOUT + 1))
+    except Exception as err:  # noqa: BLE001 - whatever answers there, it is not a usable scheduler
+        reason = f'{type(err).__name__}: {err}' if str(err) else type(err).__name__
+        msg = f'no Dask scheduler answers at {address} within {CONNECT_TIMEOUT:g} s ({reason})'
+        raise ClusterError(msg) from None
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as err:
+    except Exception as err:  # noqa: BLE001
         msg = f'cannot connect to the Dask scheduler at {address} within {CONNECT_TIMEOUT:g} s: {err}'
         raise ClusterError(msg) from None
     cluster = Cluster(client, address)

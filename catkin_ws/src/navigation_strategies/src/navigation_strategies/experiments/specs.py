@@ -142,10 +142,10 @@ def sources_digest() -> str:
     return digest.hexdigest()[:16]
 
 
-@functools.lru_cache(maxsize=64)
 def load_spec_world(world: str):
     """The :class:`~navstrat_sim.world.World` of a spec's ``world`` ('' = the default); HeadlessError if it does
-    not load. Loaded where the plan is made, so a run elsewhere (a Dask worker) needs no copy of the file."""
+    not load. Loaded where the plan is made, so a run elsewhere (a Dask worker) needs no copy of the file.
+    Not cached: an edited world file is read again."""
     from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
 
     try:
