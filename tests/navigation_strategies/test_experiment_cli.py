@@ -19,11 +19,13 @@ from navigation_strategies.experiments.sweep import SweepError, SweepPlan, load_
 REPO = Path(__file__).resolve().parents[2]
 PYTHON = str(REPO / '.venv' / 'bin' / 'python') if (REPO / '.venv' / 'bin' / 'python').exists() else sys.executable
 TINY = ['--trials', '2', '--max-trial-duration', '8']
+#: The local pool whatever the user's shell exports.
+ENV = {k: v for k, v in os.environ.items() if k != 'DASK_SCHEDULER_ADDRESS'}
 
 
 def cli(*args, cwd, timeout=120):
     return subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=timeout)
+                          capture_output=True, text=True, timeout=timeout, env=ENV)
 
 
 def test_experiment_writes_the_csvs_of_every_seed(tmp_path):
@@ -75,7 +77,7 @@ def test_bad_world_file_is_named(tmp_path):
 def test_ctrl_c_writes_the_completed_trials(tmp_path):
     proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.cli.experiment', '--trials', '500',
                              '--max-trial-duration', '5', '--out', 'out'], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     trials = tmp_path / 'out'
     deadline = time.monotonic() + 60
     time.sleep(2.5)
@@ -134,22 +136,25 @@ def test_empty_grid_is_refused():
 
 
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--gating', 'randomPersist',
-            '--trials', '2', '--max-trial-duration', '6', '--seeds', '20', '--jobs', '2', '--out', 'sw', '--no-plots']
-    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # 8 runs of 3 trials of up to 60 s on 2 processes: when the first record appears, at least 3 runs' worth of
+    # work is left, so the interrupt always lands mid-sweep (the test never takes the "already finished" way out).
+    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '3',
+            '--max-trial-duration', '60', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     runs = tmp_path / 'sw' / 'runs'
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(list(runs.glob('*.json'))) < 1:
-        time.sleep(0.05)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(runs.glob('*.json')) and proc.poll() is None:
+        time.sleep(0.01)
     os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    kept = len(list(runs.glob('*.json')))
-    if proc.returncode == 0:  # it finished before the signal arrived
-        assert kept == 20
-        return
-    assert proc.returncode == 130 and 'resume' in err and 'Traceback' not in err
-    assert 1 <= kept < 20
-    done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 130, err
+    assert 'resume' in err and 'Traceback' not in err
+    finished = {p.name: p.stat().st_mtime_ns for p in runs.glob('*.json')}
+    assert 1 <= len(finished) < 8
+    assert not (tmp_path / 'sw' / 'sweep.csv').exists()
+    done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=ENV)
     assert done.returncode == 0, done.stderr
-    assert f'{kept} of 20 runs already done' in done.stderr
-    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 40
+    assert f'{len(finished)} of 8 runs already done' in done.stderr
+    assert f'{8 - len(finished)}/{8 - len(finished)} runs done' in done.stderr  # only the missing runs ran
+    assert all((runs / name).stat().st_mtime_ns == stamp for name, stamp in finished.items())
+    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 3
