@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m navigation_strategies.experiments.study [--out study] [--cache results/study-cache] [--jobs N]
+    python -m navigation_strategies.experiments.study [--out study] [--cache results/study-cache] [--jobs N | --scheduler ADDRESS]
                                           [--seeds 20] [--grid-seeds 6] [--max-trial-duration 300]
 
 Every run is a headless run (:mod:`navigation_strategies.experiments.headless`, ``ros``
@@ -26,6 +26,7 @@ runs give, beside what the tutorial reports.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -39,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from navigation_strategies.io import results_csv as results
+from navigation_strategies.experiments.cluster import ClusterError, connect, scheduler_address
 from navigation_strategies.experiments.headless import P_LATE, P_OLD, RunResult
 from navigation_strategies.experiments.specs import RunSpec
 from navigation_strategies.core.contract import PINNED_STATES
@@ -258,7 +260,7 @@ class Search:
     held_out: list[int]
 
 
-def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: int) -> Search:
+def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: int, scheduler=None) -> Search:
     """Greedy forward selection among ROBOT_VARIANTS on the grid seeds, then the winner on held-out seeds.
 
     Start from the best single variant; add the remaining variant that lowers the score most; stop when none lowers
@@ -272,7 +274,8 @@ def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: 
     remaining = [label for label in ROBOT_VARIANTS if label != chosen]
     while remaining:
         candidates = {label_of({**changes_of(chosen), **changes_of(extra)}): extra for extra in remaining}
-        new = run_groups({f'qlearning {c}': plan.grid_specs(changes_of(c)) for c in candidates}, cache, jobs, known)
+        new = run_groups({f'qlearning {c}': plan.grid_specs(changes_of(c)) for c in candidates}, cache, jobs, known,
+                         scheduler=scheduler)
         groups.update(new)
         known.update({result_spec(r): r for grp in new.values() for r in grp.runs})
         scored = sorted((score(groups[f'qlearning {c}']), c) for c in candidates)
@@ -292,7 +295,7 @@ def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: 
     }
     if task:
         checks[f'held-out randomPersist {label_of(task)}'] = plan.grid_specs(task, held, 'randomPersist')
-    groups.update(run_groups(checks, cache, jobs, known))
+    groups.update(run_groups(checks, cache, jobs, known, scheduler=scheduler))
     return Search(steps, chosen, held)
 
 
@@ -310,7 +313,8 @@ def truncated(result: RunResult, trials: int) -> RunResult:
     return RunResult(info, result.timing, result.trials[:trials], None, math.nan, math.nan, 0, 0)
 
 
-def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: dict | None = None) -> dict[str, Group]:
+def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: dict | None = None,
+               scheduler=None) -> dict[str, Group]:
     """Runs (or reads from the cache) every spec of the groups; a spec whose trials are the first ones of a longer
     run of the plan (or of ``known``, spec -> result) is taken from that run."""
     known = dict(known or {})
@@ -318,7 +322,7 @@ def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: 
     derived = {s: _longer(s, list(specs) + list(known)) for s in specs}
     to_run = [s for s in specs if derived[s] is None and s not in known]
     if to_run:
-        done = run_sweep(SweepPlan(to_run), cache, jobs=jobs, progress=True)
+        done = run_sweep(SweepPlan(to_run), cache, jobs=jobs, progress=True, scheduler=scheduler)
         known.update(zip(SweepPlan(to_run).specs, done))
     for s in specs:
         if derived[s] is not None and s not in known:
@@ -932,7 +936,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='study', description=__doc__.splitlines()[0])
     parser.add_argument('--out', default='study')
     parser.add_argument('--cache', default='results/study-cache')
-    parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1)
+    parser.add_argument('--jobs', type=int, default=None, help='local processes (default: the number of cores)')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='run on the Dask scheduler at ADDRESS (default $DASK_SCHEDULER_ADDRESS if set)')
     parser.add_argument('--seeds', type=int, default=20)
     parser.add_argument('--grid-seeds', type=int, default=6)
     parser.add_argument('--max-trial-duration', type=float, default=300.0)
@@ -942,15 +948,30 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='a Markdown fragment to include (default: <out>/graph_vs_headless.md if it exists, as '
                              'bench/bench_graph_vs_headless.py --record --markdown writes it)')
     args = parser.parse_args(argv)
+    try:
+        scheduler = scheduler_address(args.scheduler)
+        if scheduler is not None and args.jobs is not None:
+            raise ClusterError('--jobs and a Dask scheduler exclude each other')
+        cluster = connect(scheduler) if scheduler is not None else None
+    except ClusterError as err:
+        print(f'study: error: {err}', file=sys.stderr)
+        return 2
+    args.jobs = args.jobs or os.cpu_count() or 1
+    with cluster or contextlib.nullcontext():
+        return _study(args, cluster)
+
+
+def _study(args, cluster) -> int:
     out, cache = Path(args.out), Path(args.cache)
     plan = Plan(args.seeds, args.grid_seeds, args.max_trial_duration, args.main_trials, args.grid_trials)
     start = time.monotonic()
     before = len(list((cache / 'runs').glob('*.json'))) if (cache / 'runs').exists() else 0
     total = sum(len(s) for s in plan.groups.values())
-    print(f'study: {total} runs (+ the combination search) into {cache}; {args.jobs} jobs', flush=True)
+    where = f'{args.jobs} jobs' if cluster is None else cluster.describe()
+    print(f'study: {total} runs (+ the combination search) into {cache}; {where}', flush=True)
     try:
-        groups = run_groups(plan.groups, cache, args.jobs)
-        search = search_combination(plan, groups, cache, args.jobs)
+        groups = run_groups(plan.groups, cache, args.jobs, scheduler=cluster)
+        search = search_combination(plan, groups, cache, args.jobs, scheduler=cluster)
     except KeyboardInterrupt:
         print('study: interrupted; finished runs are kept in the cache, run again to resume', file=sys.stderr)
         return 130
