@@ -28,7 +28,8 @@ variants, goal radius 30, max trial duration 600 s.
 
 ``sweep`` runs the product of the value lists and the seeds into DIR (default
 ``sweep``): ``runs/<key>.json`` per finished run (an interrupted sweep
-resumes: runs already done are skipped), ``sweep.csv`` (one row per run and
+resumes: runs already done by the same code on the same world content are
+skipped), ``sweep.csv`` (one row per run and
 trial), ``summary.csv`` / ``summary.md`` (per combination: average duration
 and bumps, mean and spread across seeds) and ``boxplots.png``. ``--jobs``
 defaults to the number of cores there.

@@ -118,14 +118,6 @@ class Progress:
             self.stream.write(f'{self.label}{self.runs}/{self.total_runs} runs done{": " + text if text else ""}\n')
             self.stream.flush()
 
-    def message(self, text: str) -> None:
-        """A line of its own (above the bar on a terminal)."""
-        if not self.enabled:
-            return
-        self.stream.write(('\r\x1b[K' if self.tty else '') + f'{self.label}{text}\n')
-        self.stream.flush()
-        self.draw(force=True)
-
     def close(self) -> None:
         if self.tty:
             self.draw(force=True)
