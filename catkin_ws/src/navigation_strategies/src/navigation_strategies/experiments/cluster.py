@@ -102,6 +102,12 @@ class Cluster:
             return None
 
     def describe(self) -> str:
+        try:
+            return self._describe()
+        except Exception:  # noqa: BLE001 - the scheduler went away: the runs will say so
+            return f'Dask scheduler {self.address}'
+
+    def _describe(self) -> str:
         workers = self.workers
         threads = sum(w.get('nthreads', 0) for w in workers.values())
         text = f'Dask scheduler {self.address}: {len(workers)} workers, {threads} threads'
@@ -147,8 +153,12 @@ class Cluster:
         def take(future) -> None:
             pending.discard(future)
             task = futures[future]
+            if future.status == 'error':
+                raise TaskError(task, future.exception())
             if future.status != 'finished':
-                error = future.exception() if future.status == 'error' else RuntimeError(f'task {future.status}')
+                lost = self.client.status != 'running'
+                error = ClusterError(f'lost the connection to the Dask scheduler at {self.address}' if lost
+                                     else f'its task was {future.status} on the cluster')
                 raise TaskError(task, error)
             try:
                 result = future.result()
@@ -211,7 +221,10 @@ def connect(address: str) -> Cluster:
         raise ClusterError(msg) from None
     from distributed import Client  # noqa: PLC0415
 
-    logging.getLogger('distributed').setLevel(logging.ERROR)  # its retries and warnings are not the user's business
+    # its retries, warnings and reconnection tracebacks are not the user's business: what fails is one line of ours
+    for name in ['distributed', *logging.root.manager.loggerDict]:
+        if name.split('.')[0] == 'distributed':
+            logging.getLogger(name).setLevel(logging.CRITICAL)
     try:  # Dask's handshake first: a Client that fails to start lingers and stalls the exit
         asyncio.run(asyncio.wait_for(_handshake(address), CONNECT_TIMEOUT + 1))
     except Exception as err:  # noqa: BLE001 - whatever answers there, it is not a usable scheduler
@@ -226,6 +239,13 @@ def connect(address: str) -> Cluster:
     cluster = Cluster(client, address)
     try:
         cluster.check_workers()
+    except ClusterError:
+        cluster.close()
+        raise
+    except Exception as err:  # noqa: BLE001 - the scheduler went away meanwhile
+        cluster.close()
+        msg = f'lost the Dask scheduler at {address} while checking its workers ({type(err).__name__})'
+        raise ClusterError(msg) from None
     except BaseException:
         cluster.close()
         raise

@@ -265,12 +265,13 @@ def _run_in_processes(work: Sequence[tuple[Task, Job]], jobs: int, finish, progr
 
         while pending:
             try:
-                finished, pending = wait(pending, timeout=POLL_INTERVAL, return_when=FIRST_COMPLETED)
+                finished, _ = wait(pending, timeout=POLL_INTERVAL, return_when=FIRST_COMPLETED)
                 while not queue.empty():
                     _, duration = queue.get()
                     if progress is not None:
                         progress.trial(duration)
                 for future in finished:
+                    pending.discard(future)  # one at a time: a Ctrl-C here leaves the others for the next round
                     if future.cancelled():
                         continue
                     task = futures[future]
