@@ -41,8 +41,8 @@ run: setup
 test: setup
 	@$(ROS) && cd $(ROOT) && $(PY) -m pytest $(PYTEST_ARGS)
 
-# The quick benchmarks (a few minutes): simulator step, headless runner, bag analysis.
-BENCH_QUICK := bench/bench_sim.py bench/bench_headless.py bench/bench_bag_analysis.py
+# The quick benchmarks (a few minutes): simulator step, headless runner, bag analysis, local pool vs Dask.
+BENCH_QUICK := bench/bench_sim.py bench/bench_headless.py bench/bench_bag_analysis.py bench/bench_dask.py
 # The ROS graph at real-time factors 1 / 10 / 20 and against the headless model (tens of minutes).
 BENCH_GRAPH := bench/bench_real_time_factor.py bench/bench_graph_vs_headless.py
 bench: setup
