@@ -4,6 +4,7 @@ ended here by PID): the same tables as the local pool, a killed worker loses not
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -214,18 +215,42 @@ def test_a_worker_without_the_projects_packages_is_named(tmp_path):
                           "sys.path[:] = [p for p in sys.path if 'catkin_ws' not in p]\n"
                           'from distributed.cli.dask_worker import main\n'
                           'main()\n')
-        env_python = [PYTHON, str(script)]
-        worker = bare.add_worker(env_python)
+        worker = bare.add_worker([PYTHON, str(script)])
         bare.connect(1)
-        done = subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', *PLAN,
-                               '--scheduler', bare.address, '--out', 'out'], cwd=tmp_path, capture_output=True,
-                              text=True, timeout=120, env={**environment(), 'PYTHONPATH': ''})
+        done = sweep(*PLAN, '--scheduler', bare.address, '--out', 'out', cwd=tmp_path, timeout=120)
         lines = done.stderr.strip().splitlines()
         assert done.returncode == 2 and len(lines) == 1, done.stderr
         assert f'Dask worker {worker} cannot import navigation_strategies' in lines[0]
         assert not (tmp_path / 'out').exists()
     finally:
         bare.close()
+
+
+def test_a_worker_on_other_code_is_refused(tmp_path):
+    """A worker importing an edited copy of the sources would give other results: refused before any run."""
+    from navigation_strategies.experiments.specs import package_folders  # noqa: PLC0415
+
+    copies = tmp_path / 'src'
+    for package, folder in package_folders().items():
+        shutil.copytree(folder, copies / package, ignore=shutil.ignore_patterns('__pycache__'))
+    trials = copies / 'navigation_strategies' / 'core' / 'trials.py'
+    trials.write_text(trials.read_text() + '\n# an edit\n')
+    other = DaskCluster(tmp_path)
+    try:
+        script = tmp_path / 'other_worker.py'
+        script.write_text('import sys\n'
+                          f"sys.path[:] = [{str(copies)!r}] + [p for p in sys.path if 'catkin_ws' not in p]\n"
+                          'from distributed.cli.dask_worker import main\n'
+                          'main()\n')
+        worker = other.add_worker([PYTHON, str(script)])
+        other.connect(1)
+        done = sweep(*PLAN, '--scheduler', other.address, '--out', 'out', cwd=tmp_path, timeout=120)
+        lines = done.stderr.strip().splitlines()
+        assert done.returncode == 2 and len(lines) == 1, done.stderr
+        assert f'Dask worker {worker} runs other navstrat code than this checkout' in lines[0]
+        assert not (tmp_path / 'out').exists()
+    finally:
+        other.close()
 
 
 def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluster, tmp_path):
