@@ -45,7 +45,7 @@ def test_experiment_writes_the_csvs_of_every_seed(tmp_path):
     (['--alpha', '0'], 'alpha must be in (0, 1]'),
     (['--alpha', '1.2'], 'alpha must be in (0, 1]'),
     (['--gamma', '1'], 'gamma must be in [0, 1)'),
-    (['--trials', '0'], '--trials must be >= 1'),
+    (['--trials', '0'], 'argument --trials: nb_trials must be >= 1'),
     (['--world', 'no_such_world'], 'cannot read world file'),
     (['--timing', 'fast'], 'unknown timing model'),
     (['--bump-reward', 'always'], 'unknown bump_reward'),

@@ -218,7 +218,7 @@ def test_reset_restores_the_initial_side():
 
 
 def test_bad_inputs_raise_strategy_error():
-    with pytest.raises(StrategyError, match="valid variants: original, fixed"):
+    with pytest.raises(StrategyError, match="unknown wall_follower .*; valid: original, fixed"):
         WallFollower("improved")
     with pytest.raises(StrategyError, match="200 ranges"):
         WallFollower().command(Perception(np.full(199, FAR), 0))

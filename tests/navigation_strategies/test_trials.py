@@ -21,7 +21,7 @@ OPEN = np.full(200, 100.0)  # no wall near: state '000k'
 
 def runner(**kwargs) -> TrialRunner:
     info = RunInfo(run_id='t', **{'gating_type': 'qlearning', 'nb_trials': 3, **kwargs})
-    return TrialRunner(info, GOAL, START, np.random.default_rng(0))
+    return TrialRunner(info, GOAL, START, np.random.default_rng(0), world_goal_radius=30.0)
 
 
 def see(radar=2, left=False, right=False):
@@ -124,7 +124,8 @@ def test_original_start_heading_is_zero_or_pi():
     ('wall_follower', 'clever', "unknown wall_follower 'clever'"),
     ('start_heading', 'north', "unknown start_heading 'north'"),
     ('reward', 'money', "unknown reward 'money'"),
-    ('goal_radius', -3.0, 'goal_radius must be a number > 0'),
+    ('goal_radius', -3.0, "goal_radius must be a number > 0 (or 0: the world file's), got -3.0"),
+    ('seed', -1, 'seed must be an integer >= 0, got -1'),
 ])
 def test_bad_settings_are_refused_with_a_clear_message(field, value, words):
     info = RunInfo(run_id='t', gating_type='qlearning', nb_trials=3)

@@ -98,6 +98,16 @@ def parse_trial_list(text: str | None) -> list[int] | str:
     return list(dict.fromkeys(numbers))
 
 
+def _trial_list_type(text: str) -> list[int] | str:
+    """argparse ``type=`` of ``--trajectories`` (its default, ``'default'``, is kept as the word)."""
+    if text == 'default':
+        return text
+    try:
+        return parse_trial_list(text)
+    except CliError as err:
+        raise argparse.ArgumentTypeError(str(err).removeprefix('--trajectories: ')) from None
+
+
 def _trials_to_draw(run: RunRecording, request: list[int] | str) -> list[int]:
     numbers = run.trial_numbers
     if request == 'none' or not numbers:
@@ -110,7 +120,7 @@ def _trials_to_draw(run: RunRecording, request: list[int] | str) -> list[int]:
 
 
 def _output_stem(run: RunRecording, kind: str) -> str:
-    return f'{run.info.run_id}_{kind}_{run.info.gating_type}_{run.info.params_tag}'
+    return results.output_name(run.info, kind, suffix='')
 
 
 def _field_for(run: RunRecording, world: str | None, reporter: _Reporter):
@@ -213,17 +223,14 @@ def analyze_main(argv: Sequence[str], reporter: _Reporter) -> int:
     parser.add_argument('bags', nargs='+', type=Path, metavar='BAG', help='ROS1 bag(s), in recording order')
     parser.add_argument('--out', type=Path, default=DEFAULT_OUT, help='output directory (default: ./analysis)')
     parser.add_argument(
-        '--trajectories', metavar='TRIALS', default=None,
+        '--trajectories', metavar='TRIALS', default='default', type=_trial_list_type,
         help='trials to draw: e.g. 1,96,101 or 1-5, all, none (default: the first and the last)',
     )
     parser.add_argument('--gif', action='store_true', help='also an animated GIF of each drawn trajectory')
     parser.add_argument('--world', default=None, help='world file (or name) for the field picture (default: the run\'s)')
     parser.add_argument('--no-plots', action='store_true', help='CSVs only')
     args = parser.parse_args(argv)
-    try:
-        trajectories = parse_trial_list(args.trajectories)
-    except CliError as err:
-        parser.error(str(err))
+    trajectories = args.trajectories
 
     reporter.say(f'reading {len(args.bags)} bag(s)...')
     analysis = analyse_bags(args.bags)

@@ -24,7 +24,7 @@ stamped with sim time: odometry and bumpers at every step, laser scan and
 radar at the steps the nodes read (10 Hz), the channels, speeds, choices,
 Q updates, trials and run_info; no /tf, no /clock). Defaults: qlearning, 50 trials, seed 0, alpha 0.4,
 beta 8, gamma 0.9, the entonnoir world, ``ros`` timing, the tutorial's
-variants, goal radius 30, max trial duration 600 s.
+variants, the world file's goal radius, max trial duration 600 s.
 
 ``sweep`` runs the product of the value lists and the seeds into DIR (default
 ``sweep``): ``runs/<key>.json`` per finished run (an interrupted sweep
@@ -48,12 +48,13 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
-from navigation_strategies.io import results_csv as results
-from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
-from navigation_strategies.core.contract import TIMING_MODELS, TRIAL_BLOCK
+from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, TRIAL_BLOCK, VARIANTS
+from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.experiments.headless import HeadlessError, RunResult
-from navigation_strategies.core.trials import RunConfigError
+from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
+from navigation_strategies.io import results_csv as results
 
 PROG = 'experiment'
 SWEEP_PROG = 'sweep'
@@ -70,46 +71,106 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-#: (flag, RunSpec field, type, help)
+class RunOption(NamedTuple):
+    """A run setting's option: its flag, its RunSpec field, the run setting it is, its value type, its help."""
+
+    flag: str
+    field: str
+    setting: str
+    kind: type
+    help: str
+
+
+def _choices(setting: str) -> str:
+    valid = _VALID[setting]
+    return f'{", ".join(valid[:-1])} or {valid[-1]}' if len(valid) > 1 else valid[0]
+
+
+_VALID = {'gating_type': GATING_TYPES, 'timing': TIMING_MODELS, **VARIANTS}
+D = RUN_DEFAULTS
+#: Every run setting the CLIs take; defaults and allowed values from the contract.
 RUN_OPTIONS = (
-    ('--gating', 'gating', str, 'random, randomPersist, wallFollower, guidance or qlearning (default qlearning)'),
-    ('--alpha', 'alpha', float, 'learning rate in (0, 1] (default 0.4)'),
-    ('--beta', 'beta', float, 'softmax inverse temperature >= 0 (default 8)'),
-    ('--gamma', 'gamma', float, 'discount factor in [0, 1) (default 0.9)'),
-    ('--timing', 'timing', str, f'timing model: {" or ".join(TIMING_MODELS)} (default ros)'),
-    ('--bump-reward', 'bump_reward', str, 'tick (default) or onset'),
-    ('--wall-follower', 'wall_follower', str, 'original (default) or fixed'),
-    ('--start-heading', 'start_heading', str, 'uniform (default) or original'),
-    ('--terminal', 'terminal', str, 'tutorial (default) or textbook'),
-    ('--reward', 'reward', str, 'tutorial (default) or distance'),
-    ('--goal-radius', 'goal_radius', float, 'goal reward radius (default 30)'),
-    ('--max-trial-duration', 'max_trial_duration', float, 's of sim time before a trial times out (default 600)'),
-    ('--trials', 'trials', int, 'number of trials per run (default 50)'),
+    RunOption('--gating', 'gating', 'gating_type', str, f'{_choices("gating_type")} (default {D.gating_type})'),
+    RunOption('--alpha', 'alpha', 'alpha', float, f'learning rate in (0, 1] (default {D.alpha:g})'),
+    RunOption('--beta', 'beta', 'beta', float, f'softmax inverse temperature >= 0 (default {D.beta:g})'),
+    RunOption('--gamma', 'gamma', 'gamma', float, f'discount factor in [0, 1) (default {D.gamma:g})'),
+    RunOption('--timing', 'timing', 'timing', str, f'timing model: {_choices("timing")} (default {D.timing})'),
+    *(RunOption(f'--{name.replace("_", "-")}', name, name, str,
+                f'{_choices(name)} (default {getattr(D, name)})') for name in VARIANTS),
+    RunOption('--goal-radius', 'goal_radius', 'goal_radius', float,
+              "goal reward radius, world units (default: the world file's goal.radius)"),
+    RunOption('--max-trial-duration', 'max_trial_duration', 'max_trial_duration', float,
+              f's of sim time before a trial times out (default {D.max_trial_duration:g})'),
+    RunOption('--trials', 'trials', 'nb_trials', int, f'number of trials per run (default {D.nb_trials})'),
 )
 
 
-def _number(kind: type, flag: str, text: str):
+def _number(kind: type, text: str):
+    """``text`` as an int or a finite float; ArgumentTypeError (argparse names the flag) otherwise."""
     try:
         value = kind(text)
     except ValueError:
-        msg = f'{flag}: not {"an integer" if kind is int else "a number"}: {text!r}'
-        raise UsageError(msg) from None
+        msg = f'not {"an integer" if kind is int else "a number"}: {text!r}'
+        raise argparse.ArgumentTypeError(msg) from None
     if kind is float and not math.isfinite(value):
-        msg = f'{flag}: not a finite number: {text!r}'
-        raise UsageError(msg)
+        msg = f'not a finite number: {text!r}'
+        raise argparse.ArgumentTypeError(msg)
     return value
+
+
+def _setting_type(option: RunOption, sweep: bool):
+    """The argparse ``type=`` of a run option: parsed, then checked as the node and the launch files check it.
+
+    In a sweep the value is a comma-separated list (empty items dropped); it gives a list.
+    """
+    def convert(text: str):
+        parts = [p.strip() for p in text.split(',')] if sweep else [text.strip()]
+        values = []
+        for part in parts:
+            if sweep and not part:
+                continue
+            value = part if option.kind is str else _number(option.kind, part)
+            try:
+                values.append(check_setting(option.setting, value))
+            except RunConfigError as err:
+                raise argparse.ArgumentTypeError(str(err)) from None
+        return values if sweep else values[0]
+
+    convert.__name__ = option.setting  # argparse's "invalid <name> value" fallback
+    return convert
+
+
+def _count_type(flag: str, minimum: int):
+    def convert(text: str) -> int:
+        value = _number(int, text)
+        if value < minimum:
+            msg = f'{flag} must be >= {minimum}, got {value}'
+            raise argparse.ArgumentTypeError(msg)
+        return value
+
+    convert.__name__ = 'integer'
+    return convert
+
+
+def _metavar(option: RunOption) -> str:
+    valid = _VALID.get(option.setting)
+    return '{' + ','.join(valid) + '}' if valid else option.field.upper()
 
 
 def _parser(prog: str, sweep: bool) -> _Parser:
     parser = _Parser(prog=prog, description=__doc__.split('\n\n')[0], add_help=True)
-    for flag, name, _, text in RUN_OPTIONS:
-        parser.add_argument(flag, dest=name, default=None, metavar='LIST' if sweep else None,
-                            help=f'{text}{"; comma-separated values" if sweep else ""}')
-    parser.add_argument('--seed', default='0', help='first seed (default 0)')
-    parser.add_argument('--seeds', default='1', help='number of seeds: S .. S+K-1 (default 1)')
+    for option in RUN_OPTIONS:
+        parser.add_argument(option.flag, dest=option.field, default=None, type=_setting_type(option, sweep),
+                            metavar='LIST' if sweep else _metavar(option),
+                            help=f'{option.help}{"; comma-separated values" if sweep else ""}')
+    parser.add_argument('--seed', default=RUN_DEFAULTS.seed, type=_count_type('--seed', 0),
+                        help=f'first seed (default {RUN_DEFAULTS.seed})')
+    parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
+                        help='number of seeds: S .. S+K-1 (default 1)')
     parser.add_argument('--world', default='', help='world file or name (default entonnoir)')
     parser.add_argument('--out', default=None, help=f'output directory (default {"sweep" if sweep else "results"})')
-    parser.add_argument('--jobs', default=None, help=f'parallel processes (default {"the number of cores" if sweep else 1})')
+    parser.add_argument('--jobs', default=None, type=_count_type('--jobs', 1),
+                        help=f'parallel processes (default {"the number of cores" if sweep else 1})')
     parser.add_argument('--quiet', action='store_true', help='no progress bar, no summary')
     if sweep:
         parser.add_argument('--no-plots', action='store_true', help='no boxplots.png')
@@ -119,38 +180,17 @@ def _parser(prog: str, sweep: bool) -> _Parser:
     return parser
 
 
-def _values(args, name: str, kind: type, flag: str, sweep: bool) -> list:
-    text = getattr(args, name)
-    if text is None:
-        return [SPEC_DEFAULTS[name]]
-    parts = [p.strip() for p in text.split(',')] if sweep else [text.strip()]
-    parts = [p for p in parts if p] if sweep else parts
-    if kind is str:
-        return parts
-    return [_number(kind, flag, p) for p in parts]
-
-
-def _int_option(text: str, flag: str, minimum: int) -> int:
-    value = _number(int, flag, text)
-    if value < minimum:
-        msg = f'{flag} must be >= {minimum}, got {value}'
-        raise UsageError(msg)
-    return value
+def _values(args, option: RunOption, sweep: bool) -> list:
+    value = getattr(args, option.field)
+    if value is None:
+        return [SPEC_DEFAULTS[option.field]]
+    return value if sweep else [value]
 
 
 def _specs(args, sweep: bool) -> tuple[dict, list[int]]:
-    axes = {}
-    for flag, name, kind, _ in RUN_OPTIONS:
-        axes[name] = _values(args, name, kind, flag, sweep)
-        if name == 'trials':
-            for value in axes[name]:
-                if value < 1:
-                    msg = f'--trials must be >= 1, got {value}'
-                    raise UsageError(msg)
+    axes = {option.field: _values(args, option, sweep) for option in RUN_OPTIONS}
     axes['world'] = [args.world]
-    seed = _int_option(args.seed, '--seed', 0)
-    seeds = _int_option(args.seeds, '--seeds', 0 if sweep else 1)
-    return axes, list(range(seed, seed + seeds))
+    return axes, list(range(args.seed, args.seed + args.seeds))
 
 
 def _validate(specs: Sequence[RunSpec]) -> None:
@@ -172,7 +212,7 @@ def _validate(specs: Sequence[RunSpec]) -> None:
 
 
 def _jobs(args, default: int) -> int:
-    return default if args.jobs is None else _int_option(args.jobs, '--jobs', 1)
+    return default if args.jobs is None else args.jobs
 
 
 def _summary_line(result: RunResult) -> str:
@@ -227,8 +267,7 @@ def experiment_main(argv: Sequence[str]) -> int:
     out = _output_dir(PROG, args.out or 'results')
     if out is None:
         return 1
-    tasks = [Task(i, spec, out_dir=out,
-                  bag_path=out / f'{spec.run_id}_{spec.gating}.bag' if args.bag else None)
+    tasks = [Task(i, spec, out_dir=out, bag_path=results.bag_path(out, spec.run_id, spec.gating) if args.bag else None)
              for i, spec in enumerate(specs)]
     progress = Progress(sum(s.trials for s in specs), len(specs), enabled=not args.quiet, label=f'{PROG}: ')
     status = 0

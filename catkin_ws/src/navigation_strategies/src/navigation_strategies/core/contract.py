@@ -93,6 +93,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
 }
 #: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep``.
 TIMING_MODELS = ('ros', 'lockstep')
+#: ``goal_radius`` 0 (the default) means: the world file's ``goal.radius``; another value overrides it.
+WORLD_GOAL_RADIUS = 0.0
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,7 @@ class RunDefaults:
     gamma: float = 0.9
     seed: int = 0
     max_trial_duration: float = 600.0  # s of sim time
-    goal_radius: float = 30.0  # world units (the default world's goal radius)
+    goal_radius: float = WORLD_GOAL_RADIUS  # world units; 0: the world file's goal.radius
     bump_reward: str = VARIANTS['bump_reward'][0]
     wall_follower: str = VARIANTS['wall_follower'][0]
     start_heading: str = VARIANTS['start_heading'][0]

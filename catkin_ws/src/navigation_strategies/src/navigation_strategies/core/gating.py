@@ -25,8 +25,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
-from numbers import Real
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
@@ -37,16 +36,17 @@ from navigation_strategies.core.contract import (
     GUIDANCE,
     N_STRATEGIES,
     PINNED_STATES,
+    RUN_DEFAULTS,
     STATE_FRONT_SECTOR,
     STATE_LEFT_SECTOR,
     STATE_RIGHT_SECTOR,
     STATE_WALL_THRESHOLD,
     STRATEGY_NAMES,
     TICK_HZ,
-    VARIANTS,
     WALL_FOLLOWER,
 )
 
+from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.core.strategies import SectorMinima, checked_laser, checked_radar
 
 __all__ = [
@@ -57,7 +57,6 @@ __all__ = [
     "PINNED_STATES",
     "STATE_WALL_THRESHOLD",
     "STRATEGY_NAMES",
-    "TERMINAL_VARIANTS",
     "TICK_HZ",
     "WALL_FOLLOWER",
     "Choice",
@@ -77,8 +76,6 @@ __all__ = [
     "softmax_probabilities",
     "state_string",
 ]
-
-TERMINAL_VARIANTS = VARIANTS['terminal']
 
 _STATE_MINIMA = SectorMinima(STATE_RIGHT_SECTOR, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR)
 
@@ -217,16 +214,30 @@ class QTable:
         """
         return list(PINNED_STATES) + [s for s in self._visited if s not in PINNED_STATES]
 
-    def replay(self, record: QUpdateRecord) -> None:
-        """Re-apply a recorded update (e.g. from a bag's QUpdate messages).
+    def record_update(self, state: str, action: int, next_state: str, value: float) -> None:
+        """Re-apply a recorded update (a QUpdate message, or a `q_update` result as it is published).
 
         Visits S(t-dt) then S(t) and stores the recorded value, as `q_update`
-        did; replaying the updates and the choices (`visit` of their states)
-        in their order rebuilds the same values and the same state order.
+        did; recording the updates and the choices (`record_choice`) in the
+        order they happened rebuilds the same values and the same state order
+        (what the node, the headless runner and the bag analyser write the
+        Q-values CSV from).
         """
-        self.visit(record.state)
-        self.visit(record.next_state)
-        self[(record.state, record.action)] = record.value
+        self.visit(state)
+        self.visit(next_state)
+        self[(state, action)] = value
+
+    def replay(self, record: QUpdateRecord) -> None:
+        """`record_update` from a :class:`QUpdateRecord`."""
+        self.record_update(record.state, record.action, record.next_state, record.value)
+
+    def record_choice(self, state: str) -> None:
+        """A choice was made in `state` (it visits the state)."""
+        self.visit(state)
+
+    def q_values(self) -> dict[str, tuple[float, ...]]:
+        """state -> (Q wall follower, Q guidance), for every visited state in first-visit order."""
+        return {state: tuple(self.action_value_list(state)) for state in self._visited}
 
     def best_value(self, state: str) -> float:
         """max_a Q(state, a)."""
@@ -281,14 +292,13 @@ def q_update(
 # --- configuration --------------------------------------------------------
 
 
-def _is_real(value: object) -> bool:
-    # bool is a Real for Python but never a meaningful rate.
-    return isinstance(value, Real) and not isinstance(value, bool)
-
-
 @dataclass(frozen=True)
 class GatingConfig:
     """Gating settings, validated at construction (GatingError on a bad value).
+
+    Every default is the tutorial's choice, from :data:`RUN_DEFAULTS`; each
+    value is checked by :func:`~navigation_strategies.core.settings.check_setting`
+    (the messages every entry point shows).
 
     Attributes:
         gating_type: one of `GATING_TYPES`.
@@ -302,43 +312,19 @@ class GatingConfig:
             not count trials; validated here so a run fails at start).
     """
 
-    gating_type: str
-    alpha: float = 0.4
-    beta: float = 8.0
-    gamma: float = 0.9
-    terminal: str = "tutorial"
-    nb_trials: int = 30
+    gating_type: str = RUN_DEFAULTS.gating_type
+    alpha: float = RUN_DEFAULTS.alpha
+    beta: float = RUN_DEFAULTS.beta
+    gamma: float = RUN_DEFAULTS.gamma
+    terminal: str = RUN_DEFAULTS.terminal
+    nb_trials: int = RUN_DEFAULTS.nb_trials
 
     def __post_init__(self) -> None:
-        if self.gating_type not in GATING_TYPES:
-            msg = f"unknown gating type {self.gating_type!r}; valid types: {', '.join(GATING_TYPES)}"
-            raise GatingError(msg)
-        for name in ("alpha", "beta", "gamma"):
-            value = getattr(self, name)
-            if not _is_real(value) or not math.isfinite(value):
-                msg = f"{name} must be a finite number, got {value!r}"
-                raise GatingError(msg)
-            object.__setattr__(self, name, float(value))
-        if not 0.0 < self.alpha <= 1.0:
-            msg = f"alpha must be in (0, 1], got {self.alpha}"
-            raise GatingError(msg)
-        if not self.beta >= 0.0:
-            msg = f"beta must be >= 0, got {self.beta}"
-            raise GatingError(msg)
-        if not 0.0 <= self.gamma < 1.0:
-            msg = f"gamma must be in [0, 1), got {self.gamma}"
-            raise GatingError(msg)
-        if self.terminal not in TERMINAL_VARIANTS:
-            valid = ", ".join(TERMINAL_VARIANTS)
-            msg = f"unknown terminal variant {self.terminal!r}; valid variants: {valid}"
-            raise GatingError(msg)
-        if not isinstance(self.nb_trials, (int, np.integer)) or isinstance(self.nb_trials, bool):
-            msg = f"nb_trials must be an integer, got {self.nb_trials!r}"
-            raise GatingError(msg)
-        if self.nb_trials < 1:
-            msg = f"nb_trials must be >= 1, got {self.nb_trials}"
-            raise GatingError(msg)
-        object.__setattr__(self, "nb_trials", int(self.nb_trials))
+        for f in fields(self):
+            try:
+                object.__setattr__(self, f.name, check_setting(f.name, getattr(self, f.name)))
+            except RunConfigError as err:
+                raise GatingError(str(err)) from err
 
 
 # --- gating policies ------------------------------------------------------

@@ -28,7 +28,14 @@ from typing import NamedTuple
 import numpy as np
 
 from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE, RADAR_SLICES
-from navigation_strategies.core.contract import VARIANTS, BeamSector
+from navigation_strategies.core.contract import (
+    STATE_FRONT_SECTOR,
+    STATE_LEFT_SECTOR,
+    STATE_RIGHT_SECTOR,
+    VARIANTS,
+    BeamSector,
+)
+from navigation_strategies.core.settings import RunConfigError, check_setting
 
 __all__ = [
     "LASER_BEAM_COUNT",
@@ -80,8 +87,9 @@ WF_FRONT_SECTOR = BeamSector(81, 117)
 # The `fixed` variant widens the front up to the side sectors, so that an
 # obstacle at 45-55 deg off the heading is no longer invisible to it.
 WF_FIXED_FRONT_SECTOR = BeamSector(56, 143)
-WF_RIGHT_SECTOR = BeamSector(0, 54)
-WF_LEFT_SECTOR = BeamSector(144, 198)
+# The side sectors are the gating state's (the tutorial's code used the same beams for both).
+WF_RIGHT_SECTOR = STATE_RIGHT_SECTOR
+WF_LEFT_SECTOR = STATE_LEFT_SECTOR
 # Side ranges are projected on the side's normal: beam 10 is -90 deg (right),
 # beam 190 is +90 deg (left). The original used 189 on one side; we use the
 # true normal on both.
@@ -108,7 +116,7 @@ GUIDANCE_OBSTACLE_DISTANCE = 13.0
 # The three sectors tile the whole scan (beam 199 included) so that no close
 # obstacle goes unseen; front is +/-44 deg around the heading.
 GUIDANCE_RIGHT_SECTOR = BeamSector(0, 55)
-GUIDANCE_FRONT_SECTOR = BeamSector(56, 142)
+GUIDANCE_FRONT_SECTOR = STATE_FRONT_SECTOR
 GUIDANCE_LEFT_SECTOR = BeamSector(143, 199)
 
 
@@ -248,12 +256,10 @@ class WallFollower:
     """
 
     def __init__(self, variant: str = "original", initial_side: Side = Side.LEFT) -> None:
-        if variant not in WALL_FOLLOWER_VARIANTS:
-            msg = (
-                f"unknown wall follower variant {variant!r}; "
-                f"valid variants: {', '.join(WALL_FOLLOWER_VARIANTS)}"
-            )
-            raise StrategyError(msg)
+        try:
+            check_setting("wall_follower", variant)
+        except RunConfigError as err:
+            raise StrategyError(str(err)) from err
         self.variant = variant
         self.front_sector = WF_FIXED_FRONT_SECTOR if variant == "fixed" else WF_FRONT_SECTOR
         self._minima = SectorMinima(WF_RIGHT_SECTOR, self.front_sector, WF_LEFT_SECTOR)

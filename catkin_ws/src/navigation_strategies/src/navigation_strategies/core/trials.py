@@ -35,34 +35,24 @@ contact; each such episode counts once.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.core.contract import VARIANTS, WALL_FOLLOWER
-
-from navigation_strategies.core.gating import Choice, GatingConfig, GatingError, QUpdateRecord, make_gating, state_string
+from navstrat_sim.contract import Pose
+from navigation_strategies.core.contract import WALL_FOLLOWER, WORLD_GOAL_RADIUS
+from navigation_strategies.core.gating import Choice, GatingConfig, QUpdateRecord, make_gating, state_string
 from navigation_strategies.core.records import RunInfo, TrialRecord
-from navigation_strategies.core.strategies import WALL_FOLLOWER_VARIANTS, Perception
+from navigation_strategies.core.settings import CHECKS, RunConfigError, check_setting
+from navigation_strategies.core.strategies import Perception
+
+__all__ = ['RunConfigError', 'TrialRunner', 'TickOutcome', 'validate_run', 'with_goal_radius', 'draw_start_heading']
 
 BUMP_REWARD = -1.0
 GOAL_REWARD = 1.0
-BUMP_REWARD_VARIANTS = VARIANTS['bump_reward']
-START_HEADING_VARIANTS = VARIANTS['start_heading']
-REWARD_VARIANTS = VARIANTS['reward']
 STALL_SECONDS = 5.0
 STALL_DISTANCE = 5.0  # world units the robot must move within STALL_SECONDS
-
-
-class RunConfigError(ValueError):
-    """A run setting out of range or unknown."""
-
-
-class Pose2D(NamedTuple):
-    x: float
-    y: float
-    theta: float
 
 
 class TickOutcome(NamedTuple):
@@ -72,39 +62,24 @@ class TickOutcome(NamedTuple):
     choice: Choice | None
     updates: list[QUpdateRecord]
     trial_end: TrialRecord | None  # the trial that ended at this tick
-    reset_pose: Pose2D | None  # where to teleport the robot (a new trial starts)
+    reset_pose: Pose | None  # where to teleport the robot (a new trial starts)
     done: bool  # nb_trials are complete
 
 
-def _choice(name: str, value: str, valid: tuple[str, ...]) -> None:
-    if value not in valid:
-        msg = f'unknown {name} {value!r}; valid: {", ".join(valid)}'
-        raise RunConfigError(msg)
-
-
 def validate_run(info: RunInfo) -> GatingConfig:
-    """Checks every setting of a run; returns the gating's configuration."""
-    try:
-        config = GatingConfig(
-            gating_type=info.gating_type,
-            alpha=info.alpha,
-            beta=info.beta,
-            gamma=info.gamma,
-            terminal=info.terminal,
-            nb_trials=info.nb_trials,
-        )
-    except GatingError as err:
-        raise RunConfigError(str(err)) from err
-    _choice('bump_reward', info.bump_reward, BUMP_REWARD_VARIANTS)
-    _choice('wall_follower', info.wall_follower, WALL_FOLLOWER_VARIANTS)
-    _choice('start_heading', info.start_heading, START_HEADING_VARIANTS)
-    _choice('reward', info.reward, REWARD_VARIANTS)
-    for name in ('goal_radius', 'max_trial_duration'):
-        value = getattr(info, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            msg = f'{name} must be a number > 0, got {value!r}'
-            raise RunConfigError(msg)
-    return config
+    """Checks every setting of a run (RunConfigError with the shared message); returns the gating's configuration."""
+    for f in fields(RunInfo):
+        if f.name in CHECKS:
+            check_setting(f.name, getattr(info, f.name))
+    return GatingConfig(gating_type=info.gating_type, alpha=info.alpha, beta=info.beta, gamma=info.gamma,
+                        terminal=info.terminal, nb_trials=info.nb_trials)
+
+
+def with_goal_radius(info: RunInfo, world_goal_radius: float) -> RunInfo:
+    """``info`` with the goal radius the run uses: its own, or the world's when it says ``WORLD_GOAL_RADIUS``."""
+    if info.goal_radius != WORLD_GOAL_RADIUS:
+        return info
+    return replace(info, goal_radius=check_setting('goal_radius', world_goal_radius))
 
 
 def draw_start_heading(rng: np.random.Generator, variant: str) -> float:
@@ -125,16 +100,26 @@ class _TrialCounters:
 
 @dataclass
 class TrialRunner:
-    """The run logic of one run: gating, trials, rewards (see the module docstring)."""
+    """The run logic of one run: gating, trials, rewards (see the module docstring).
+
+    ``world_goal_radius``: the world file's ``goal.radius``, used when ``info.goal_radius`` is
+    ``WORLD_GOAL_RADIUS`` (unset); ``info`` then becomes the run's settings with the radius used.
+    """
 
     info: RunInfo
     goal: tuple[float, float]
     start: tuple[float, float]
     rng: np.random.Generator
+    world_goal_radius: float | None = None
     trials: list[TrialRecord] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.gating_config = validate_run(self.info)
+        if self.info.goal_radius == WORLD_GOAL_RADIUS:
+            if self.world_goal_radius is None:
+                msg = "goal_radius is unset (the world's) but no world goal radius was given"
+                raise RunConfigError(msg)
+            self.info = with_goal_radius(self.info, self.world_goal_radius)
         self.gating = make_gating(self.gating_config, self.rng)
         self._counters: _TrialCounters | None = None
         self._pending_reward = 0.0
@@ -152,15 +137,15 @@ class TrialRunner:
     def done(self) -> bool:
         return len(self.trials) >= self.info.nb_trials
 
-    def begin(self, now: float) -> Pose2D:
+    def begin(self, now: float) -> Pose:
         """Starts the first trial; returns the start pose to teleport to."""
         return self._new_trial(now)
 
-    def _new_trial(self, now: float) -> Pose2D:
+    def _new_trial(self, now: float) -> Pose:
         self._counters = _TrialCounters(start_time=now)
         self._last_distance = None
         self._bumping = False
-        return Pose2D(*self.start, draw_start_heading(self.rng, self.info.start_heading))
+        return Pose(*self.start, draw_start_heading(self.rng, self.info.start_heading))
 
     def _end_trial(self, now: float, timed_out: bool) -> TrialRecord:
         c = self._counters

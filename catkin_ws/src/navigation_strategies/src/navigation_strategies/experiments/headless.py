@@ -97,7 +97,8 @@ import numpy as np
 
 from navstrat_sim import STEP_DT
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.core.contract import GUIDANCE, TIMING_MODELS, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
+from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import RadarGuidance, WallFollower
@@ -166,10 +167,11 @@ class TickSlot(NamedTuple):
 
 
 def check_timing(name: str, error: type[ValueError]) -> None:
-    """Raises ``error`` unless ``name`` is one of TIMING_MODELS."""
-    if name not in TIMING_MODELS:
-        msg = f'unknown timing model {name!r}; valid: {", ".join(TIMING_MODELS)}'
-        raise error(msg)
+    """Raises ``error`` (with the shared message) unless ``name`` is one of TIMING_MODELS."""
+    try:
+        check_setting('timing', name)
+    except RunConfigError as err:
+        raise error(str(err)) from None
 
 
 class TimingModel:
@@ -248,7 +250,11 @@ class TickTrace(NamedTuple):
 
 @dataclass
 class RunResult:
-    """What a headless run produced."""
+    """What a headless run produced.
+
+    ``info``: the run's settings as asked (what names it and keys its sweep record); ``used_info``: as run,
+    with the goal radius actually used (the world file's when ``info`` left it unset).
+    """
 
     info: RunInfo
     timing: str
@@ -259,6 +265,11 @@ class RunResult:
     ticks: int
     scans: int
     interrupted: bool = False
+    used_info: RunInfo | None = None
+
+    def __post_init__(self) -> None:
+        if self.used_info is None:
+            self.used_info = self.info
 
     @property
     def complete(self) -> bool:
@@ -306,7 +317,8 @@ class HeadlessRun:
             except WorldError as err:
                 raise HeadlessError(str(err)) from err
         seed = int(self.info.seed)
-        self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed))
+        self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed),
+                                  world_goal_radius=self.world.goal_radius)
         self.model = TimingModel(self.timing, np.random.default_rng([seed, 1]) if self.timing == 'ros' else None,
                                  self.p_late, self.p_old)
         try:
@@ -453,7 +465,7 @@ class HeadlessRun:
         wall_start = time.perf_counter()
         interrupted = False
         if self.bag is not None:
-            self.bag.run_info(0.0, self.info)
+            self.bag.run_info(0.0, self.runner.info)  # the settings used (the world's goal radius if unset)
         try:
             self._teleport(self.runner.begin(0.0))
             slot = self.model.first()
@@ -473,4 +485,4 @@ class HeadlessRun:
             interrupted = True
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
-                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted)
+                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted, self.runner.info)

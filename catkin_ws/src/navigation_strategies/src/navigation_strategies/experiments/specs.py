@@ -8,16 +8,14 @@ the tutorial's CSVs and the ``TrialDetails`` file.
 
 from __future__ import annotations
 
-import csv
+from contextlib import ExitStack
 from dataclasses import dataclass, fields, replace
-from pathlib import Path
-
-import numpy as np
 
 from navigation_strategies.core.contract import RUN_DEFAULTS
 from navigation_strategies.core.records import RunInfo
-from navigation_strategies.core.trials import RunConfigError, validate_run
-from navigation_strategies.experiments.headless import HeadlessError, HeadlessRun, RunResult, check_timing, import_simulator
+from navigation_strategies.core.settings import RunConfigError, check_setting  # noqa: F401 - RunConfigError: raised
+from navigation_strategies.core.trials import validate_run
+from navigation_strategies.experiments.headless import HeadlessError, HeadlessRun, RunResult, import_simulator
 from navigation_strategies.io import results_csv as results
 
 D = RUN_DEFAULTS
@@ -79,11 +77,8 @@ class RunSpec:
                        nb_trials=int(self.trials), seed=int(self.seed))
 
     def validate(self) -> None:
-        """Raises RunConfigError / HeadlessError for a bad setting (not the world: see :func:`check_world`)."""
-        check_timing(self.timing, RunConfigError)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            msg = f'seed must be an integer >= 0, got {self.seed!r}'
-            raise RunConfigError(msg)
+        """Raises RunConfigError for a bad setting (not the world: see :func:`check_world`)."""
+        check_setting('timing', self.timing)
         validate_run(self.run_info())
 
     def with_(self, **changes) -> RunSpec:
@@ -111,42 +106,27 @@ def check_world(world: str) -> None:
 
 
 def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None) -> RunResult:
-    """Runs one spec; with ``out_dir`` writes its section 6 CSVs (also when interrupted); ``bag_path``: a bag too."""
-    info = spec.run_info()
-    bag = None
-    if bag_path is not None:
-        from navigation_strategies.io.bag_writer import RunBagWriter  # noqa: PLC0415
+    """Runs one spec; with ``out_dir`` writes its section 6 CSVs (also when interrupted); ``bag_path``: a bag too.
 
-        bag = RunBagWriter(bag_path)
-        bag.__enter__()
-    run = HeadlessRun(info, spec.timing, bag=bag, on_trial=on_trial, should_stop=should_stop)
+    A run refused at start (a bad setting, world or start pose) raises before anything is written.
+    """
+    run = HeadlessRun(spec.run_info(), spec.timing, on_trial=on_trial, should_stop=should_stop)
     try:
-        result = run.run()
+        with ExitStack() as bag:
+            if bag_path is not None:
+                from navigation_strategies.io.bag_writer import RunBagWriter  # noqa: PLC0415
+
+                # Closed with its index when the run ends, also after an interrupt (the run catches Ctrl-C).
+                run.bag = bag.enter_context(RunBagWriter(bag_path))
+            result = run.run()
     finally:
         run.close()
-        if bag is not None:
-            bag.writer.close()  # a properly closed (indexed) bag, also after an interrupt
     if out_dir is not None:
         write_outputs(out_dir, result)
     return result
 
 
-TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls')
-
-
-def trial_details_path(out_dir, info: RunInfo):
-    return Path(out_dir) / f'{info.run_id}_TrialDetails_{info.gating_type}_{info.params_tag}.csv'
-
-
 def write_outputs(out_dir, result: RunResult) -> list:
     """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
     paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
-    details = trial_details_path(out_dir, result.info)
-    with details.open('w', newline='') as f:
-        writer = csv.writer(f)
-        writer.writerow(TRIAL_DETAILS_HEADER)
-        for t in result.trials:
-            writer.writerow([t.trial, results.truncate(t.duration), t.bumps, int(t.timed_out), t.stalls])
-    return [*paths, details]
-
-
+    return [*paths, results.write_trial_details(out_dir, result.info, result.trials)]

@@ -32,7 +32,7 @@ Files written by :func:`write_run_outputs`, with ``<p>`` = :func:`params_tag`:
 Use from the gating node, at the end of a run::
 
     from navigation_strategies.io import results_csv as results
-    q_table = results.QTable()              # feed it as the run goes:
+    q_table = results.QTable()              # core.gating.QTable; feed it as the run goes:
     q_table.record_update(state, action, next_state, value)   # each QUpdate
     q_table.record_choice(state)                               # each Choice
     ...
@@ -50,19 +50,20 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, TRIAL_BLOCK, WALL_FOLLOWER
+from navigation_strategies.core.contract import PINNED_STATES, TRIAL_BLOCK
+from navigation_strategies.core.gating import QTable  # noqa: F401 - part of this API: what the Q-values are kept in
 from navigation_strategies.core.records import RunInfo, TrialRecord, params_tag  # noqa: F401 - part of this API
 
 TRIALS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls')
 STATS_HEADER = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
 BUMPS_HEADER = ('Trials', 'Average', 'Median', '1st Quartile', '3rd Quartile')
 Q_VALUES_HEADER = ('State', 'Wall follower', 'Guidance')
+TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls')
 
 
 class ResultsError(ValueError):
@@ -158,34 +159,6 @@ def average_duration_and_bumps(trials: Sequence[TrialRecord]) -> tuple[str, str]
     )
 
 
-@dataclass
-class QTable:
-    """Q-values in visited-state order, built from the QUpdate and Choice events in the order they happen.
-
-    A state is visited when it first appears as ``state`` or ``next_state`` of
-    an update (in that order) or as the state of a choice. The value of an
-    update is Q(state, action) after it; pairs never updated stay 0.0.
-    """
-
-    values: dict[str, list[float]] = field(default_factory=dict)
-
-    def visit(self, state: str) -> None:
-        if state not in self.values:
-            self.values[state] = [0.0, 0.0]
-
-    def record_update(self, state: str, action: int, next_state: str, value: float) -> None:
-        self.visit(state)
-        self.visit(next_state)
-        self.values[state][int(action)] = float(value)
-
-    def record_choice(self, state: str) -> None:
-        self.visit(state)
-
-    def q_values(self) -> dict[str, tuple[float, float]]:
-        """state -> (Q wall follower, Q guidance), in visited order."""
-        return {state: (q[WALL_FOLLOWER], q[GUIDANCE]) for state, q in self.values.items()}
-
-
 def q_value_rows(q_values: Mapping[str, Sequence[float]] | None) -> list[tuple[str, str, str]]:
     """Rows of the Q-values file: the tutorial's 4 states first, then the others in the mapping's order.
 
@@ -209,17 +182,31 @@ class OutputPaths(NamedTuple):
     q_values: Path | None  # qlearning only
 
 
+def output_name(info: RunInfo, kind: str, suffix: str = '.csv') -> str:
+    """``<id>_<kind>_<gating>_<p><suffix>``: the name of every per-run output but the Q-values and the bag."""
+    return f'{info.run_id}_{kind}_{info.gating_type}_{info.params_tag}{suffix}'
+
+
+def bag_path(out_dir: str | Path, run_id: str, gating_type: str) -> Path:
+    """``<out_dir>/<id>_<gating>.bag``: where a run's bag is recorded (the recorder node, ``experiment --bag``)."""
+    return Path(out_dir) / f'{run_id}_{gating_type}.bag'
+
+
+def trial_details_path(out_dir: str | Path, info: RunInfo) -> Path:
+    """``<out_dir>/<id>_TrialDetails_<gating>_<p>.csv`` (headless runs: timeouts and stalls per trial)."""
+    return Path(out_dir) / output_name(info, 'TrialDetails')
+
+
 def output_paths(out_dir: str | Path, info: RunInfo, nb_trials_completed: int) -> OutputPaths:
     """The section 6 file names of a run with that many completed trials."""
     out_dir = Path(out_dir)
-    stem = f'{info.gating_type}_{info.params_tag}'
     q_values = None
     if info.gating_type == 'qlearning':
         q_values = out_dir / f'{info.run_id}_Q-values_nbTrials_{nb_trials_completed}_{info.params_tag}.csv'
     return OutputPaths(
-        trials=out_dir / f'{info.run_id}_Trials_{stem}.csv',
-        stats=out_dir / f'{info.run_id}_Stats_{stem}.csv',
-        bumps=out_dir / f'{info.run_id}_Bumps_{stem}.csv',
+        trials=out_dir / output_name(info, 'Trials'),
+        stats=out_dir / output_name(info, 'Stats'),
+        bumps=out_dir / output_name(info, 'Bumps'),
         q_values=q_values,
     )
 
@@ -260,6 +247,17 @@ def write_run_outputs(
     if paths.q_values is not None:
         written.append(_write_csv(paths.q_values, [Q_VALUES_HEADER, *q_value_rows(q_values)]))
     return written
+
+
+def trial_details_rows(trials: Sequence[TrialRecord]) -> list[tuple[str, str, str, str, str]]:
+    """Rows of the TrialDetails file (without header): the Trials row, then timed out (0 / 1) and stalls."""
+    return [(*row, str(int(t.timed_out)), str(int(t.stalls))) for row, t in zip(trial_rows(trials), trials)]
+
+
+def write_trial_details(out_dir: str | Path, info: RunInfo, trials: Sequence[TrialRecord]) -> Path:
+    """Writes ``<id>_TrialDetails_<gating>_<p>.csv`` into ``out_dir`` (created if needed); returns its path."""
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    return _write_csv(trial_details_path(out_dir, info), [TRIAL_DETAILS_HEADER, *trial_details_rows(list(trials))])
 
 
 def read_trials_csv(path: str | Path) -> list[TrialRecord]:

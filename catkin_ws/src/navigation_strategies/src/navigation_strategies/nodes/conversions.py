@@ -6,6 +6,7 @@ The nodes never import each other: what two of them convert the same way lives h
 from __future__ import annotations
 
 import time
+from dataclasses import fields
 
 from navstrat_sim import contract as sim
 from navstrat_sim.rosutil import param
@@ -27,12 +28,8 @@ def subscribe_sensors(latch: SensorLatch) -> None:
     rospy.Subscriber(sim.RIGHT_BUMPER_TOPIC, Bool, lambda m: latch.on_bumpers(right=m.data), queue_size=10)
 
 
-#: The run settings a gating node reads from its private parameters, with their types.
-RUN_PARAMS = {
-    'gating_type': str, 'alpha': float, 'beta': float, 'gamma': float, 'nb_trials': int, 'seed': int,
-    'bump_reward': str, 'wall_follower': str, 'start_heading': str, 'terminal': str, 'reward': str,
-    'goal_radius': float, 'max_trial_duration': float,
-}
+#: The run settings a gating node reads from its private parameters, with their types (those of the defaults).
+RUN_PARAMS = {f.name: type(getattr(RUN_DEFAULTS, f.name)) for f in fields(RunInfo) if hasattr(RUN_DEFAULTS, f.name)}
 
 
 def run_info_from_params(world: str) -> RunInfo:

@@ -1,29 +1,40 @@
 """strategy_gating: gates the two strategies' channels at 10 Hz, learns, runs the trials and writes the CSVs.
 
 Thin node around :class:`navigation_strategies.core.trials.TrialRunner` (the same
-run logic the headless runner uses). Private params (DESIGN.md section 5):
-``~gating_type`` (qlearning), ``~nb_trials`` (50), ``~alpha`` (0.4),
-``~beta`` (8), ``~gamma`` (0.9), ``~seed`` (0), ``~output_dir`` (results),
-``~max_trial_duration`` (600 s), ``~goal_radius`` (30), ``~world``, the
-variants ``~bump_reward ~wall_follower ~start_heading ~terminal ~reward``,
+run logic the headless runner uses). Private params: the run settings
+(``~gating_type ~nb_trials ~alpha ~beta ~gamma ~seed ~max_trial_duration
+~goal_radius`` and the variants ``~bump_reward ~wall_follower ~start_heading
+~terminal ~reward``, defaults the run defaults; ``~goal_radius`` 0: the world
+file's), ``~world`` (the default world), ``~output_dir`` (results),
 ``~sim_timeout`` (30 s of wall time to wait for the simulator) and
 ``~wait_for_recorder`` (false; true: start only once a bag recorder listens).
+
+:class:`GatingNode` is the node's logic (what arrives, what one tick does, what
+the run writes) without rospy: :func:`main` wires it to the topics, the
+teleport service and the tick rate.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
-from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
-from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
-from navigation_strategies.io import results_csv as results
+import numpy as np
+
 from navstrat_sim import contract as sim
-from navigation_strategies.core.contract import GATING_NODE, STRATEGY_NAMES, TICK_HZ
+from navstrat_sim.contract import Pose
+from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
+from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world
+from navigation_strategies.core.contract import GATING_NODE, N_STRATEGIES, STRATEGY_NAMES, TICK_HZ
+from navigation_strategies.core.gating import Choice, QTable, QUpdateRecord
+from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner
+from navigation_strategies.io import results_csv as results
 from navigation_strategies.nodes.conversions import run_info_from_params, run_info_message, subscribe_sensors
-from navigation_strategies.core.trials import RunConfigError, TrialRunner
 
 NODE_NAME = GATING_NODE
 CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy is treated as stopped
@@ -32,59 +43,176 @@ TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
 
 
+class Outputs(NamedTuple):
+    """Where the node's results go: its publishers and its log (rospy in :func:`main`, recorders in tests)."""
+
+    speeds: Callable[[float, float], None]
+    q_update: Callable[[QUpdateRecord], None]
+    choice: Callable[[Choice], None]
+    trial: Callable[[TrialRecord], None]
+    info: Callable[[str], None]
+    warn: Callable[[str], None]
+
+
+class ChannelMessage(NamedTuple):
+    """What a Channel message says (the fields the gating reads)."""
+
+    activated: bool
+    speed_left: float
+    speed_right: float
+
+
 class GatingNode:
-    def __init__(self):
-        import numpy as np  # noqa: PLC0415
+    """The gating node's logic: sensor and channel inputs, the 10 Hz tick, the run's CSVs.
+
+    Construct it with the run settings and the loaded world (raises RunConfigError for a bad setting);
+    feed it what the subscribers receive (:attr:`latch`, :meth:`on_odom`, :meth:`on_channel`); call
+    :meth:`begin` once, then :meth:`tick` at every tick; :meth:`write_outputs` at the end.
+    """
+
+    def __init__(self, info: RunInfo, world: World, outputs: Outputs) -> None:
+        self.runner = TrialRunner(info, world.goal, world.start, np.random.default_rng(info.seed),
+                                  world_goal_radius=world.goal_radius)
+        self.info = self.runner.info  # the settings used: the world's goal radius if unset
+        self.outputs = outputs
+        self.q_record = QTable()  # what the q_update / choice messages say, as the analyser replays them
+        self.latch = SensorLatch()
+        self.pose: tuple[float, float] | None = None
+        self.odom_time = 0.0
+        self.channels: list[tuple[ChannelMessage, float] | None] = [None] * N_STRATEGIES  # (message, receive time)
+        self._stale_warned = [False] * N_STRATEGIES
+        self.started = False  # a trial began: from then on the run has results to write
+
+    # -- inputs -------------------------------------------------------------------------
+
+    def on_odom(self, x: float, y: float, stamp: float) -> None:
+        self.pose = (x, y)
+        self.odom_time = stamp
+
+    def on_channel(self, index: int, message: ChannelMessage, received: float) -> None:
+        self.channels[index] = (message, received)
+
+    # -- the run ------------------------------------------------------------------------
+
+    def begin(self, now: float) -> Pose:
+        """Starts the first trial; returns the pose to teleport the robot to."""
+        self.started = True
+        self.outputs.info(f'{NODE_NAME}: run {self.info.run_id}: {self.info.gating_type}, {self.info.nb_trials} '
+                          f'trials, alpha {self.info.alpha:g} beta {self.info.beta:g} gamma {self.info.gamma:g}, '
+                          f'seed {self.info.seed}')
+        return self.runner.begin(now)
+
+    def channel_speeds(self, action: int, now: float) -> tuple[float, float]:
+        entry = self.channels[action]
+        if entry is None or now - entry[1] > CHANNEL_TIMEOUT:
+            if not self._stale_warned[action]:
+                self.outputs.warn(f'{NODE_NAME}: no recent speeds from the {STRATEGY_NAMES[action]} '
+                                  f'(channel{action}); using 0')
+                self._stale_warned[action] = True
+            return 0.0, 0.0
+        self._stale_warned[action] = False
+        msg = entry[0]
+        return (msg.speed_left, msg.speed_right) if msg.activated else (0.0, 0.0)
+
+    def tick(self, now: float) -> TickOutcome:
+        """One tick at sim time ``now``: the run logic on the latched sensors, its messages, the wheel speeds.
+
+        After a trial end the speeds are 0 and the caller teleports the robot to ``reset_pose`` (then ticks
+        again at once, on the sensors after the teleport); after the last trial (``done``) nothing is sent.
+        """
+        out = self.outputs
+        outcome = self.runner.tick(now, *self.pose, self.latch.read())
+        for update in outcome.updates:
+            out.q_update(update)
+            self.q_record.replay(update)
+        if outcome.choice is not None:
+            out.choice(outcome.choice)
+            self.q_record.record_choice(outcome.choice.state)
+        if outcome.trial_end is not None:
+            t = outcome.trial_end
+            out.trial(t)
+            out.info(f'{NODE_NAME}: trial {t.trial}/{self.info.nb_trials} '
+                     f'{"timed out" if t.timed_out else "reached the goal"} in {t.duration:.2f} s, {t.bumps} bumps')
+        if outcome.done:
+            return outcome
+        if outcome.reset_pose is not None:
+            out.speeds(0.0, 0.0)
+        else:
+            out.speeds(*self.channel_speeds(outcome.action, now))
+        return outcome
+
+    def write_outputs(self, output_dir: Path) -> list[Path]:
+        """The CSVs of the trials completed so far (also after Ctrl-C); nothing for a run that never began."""
+        if not self.started:
+            return []
+        q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
+        return results.write_run_outputs(output_dir, self.info, self.runner.trials, q_values)
+
+
+# --------------------------------------------------------------------------- the ROS wiring
+
+
+class _RosGating:
+    """:class:`GatingNode` on the graph: params, subscribers, publishers, the teleport service, the tick rate."""
+
+    def __init__(self) -> None:
         import rospy  # noqa: PLC0415
         from nav_msgs.msg import Odometry  # noqa: PLC0415
         from std_msgs.msg import Float32  # noqa: PLC0415
 
-        from navigation_strategies.msg import Channel, Choice, QUpdate, RunInfo, Trial  # noqa: PLC0415
+        from navigation_strategies.msg import Channel  # noqa: PLC0415
+        from navigation_strategies.msg import Choice as ChoiceMsg  # noqa: PLC0415
+        from navigation_strategies.msg import QUpdate, Trial  # noqa: PLC0415
+        from navigation_strategies.msg import RunInfo as RunInfoMsg  # noqa: PLC0415
 
         self.rospy = rospy
-        self.Float32, self.Choice, self.QUpdate, self.Trial = Float32, Choice, QUpdate, Trial
-        self.info = run_info_from_params(str(DEFAULT_WORLD))
+        info = run_info_from_params(str(DEFAULT_WORLD))
         self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
         self.sim_timeout = param('~sim_timeout', 30.0, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
-        try:
-            world = load_world(self.info.world)
-            self.runner = TrialRunner(self.info, world.goal, world.start, np.random.default_rng(self.info.seed))
-        except (RunConfigError, WorldError) as err:
-            exit_with(f'{NODE_NAME}: {err}', 2)
-        self.q_record = results.QTable()  # what the q_update / choice messages say, as the analyser replays them
 
-        self.latch = SensorLatch()
-        subscribe_sensors(self.latch)
-        self.pose = None
-        self.odom_time = 0.0
-        rospy.Subscriber(sim.ODOM_TOPIC, Odometry, self._on_odom, queue_size=1)
-        self.channels = [None, None]  # (Channel, receive time) per strategy
-        for index in range(2):
-            rospy.Subscriber(f'channel{index}', Channel, self._on_channel, callback_args=index, queue_size=1)
         # Written at once (no queue thread), so they leave before the tick report (TickRate).
         self.speed_topics = (sim.SPEED_LEFT_TOPIC, sim.SPEED_RIGHT_TOPIC)
-        self.pub_left, self.pub_right = (sync_publisher(topic, Float32) for topic in self.speed_topics)
+        pub_left, pub_right = (sync_publisher(topic, Float32) for topic in self.speed_topics)
         self.pub_trial = rospy.Publisher('trial', Trial, queue_size=10)
-        self.pub_q_update = rospy.Publisher('q_update', QUpdate, queue_size=100)
-        self.pub_choice = rospy.Publisher('choice', Choice, queue_size=100)
-        self.pub_run_info = rospy.Publisher('run_info', RunInfo, queue_size=1, latch=True)
-        self._run_info_msg = run_info_message(self.info)
-        self._stale_warned = [False, False]
+        pub_q_update = rospy.Publisher('q_update', QUpdate, queue_size=100)
+        pub_choice = rospy.Publisher('choice', ChoiceMsg, queue_size=100)
+        self.pub_run_info = rospy.Publisher('run_info', RunInfoMsg, queue_size=1, latch=True)
 
-    # -- callbacks ----------------------------------------------------------------
+        def speeds(left: float, right: float) -> None:
+            pub_left.publish(Float32(left))
+            pub_right.publish(Float32(right))
 
-    def _on_odom(self, msg) -> None:
-        self.pose = (msg.pose.pose.position.x, msg.pose.pose.position.y)
-        self.odom_time = msg.header.stamp.to_sec()
+        outputs = Outputs(
+            speeds=speeds,
+            q_update=lambda update: pub_q_update.publish(QUpdate(*update)),
+            choice=lambda choice: pub_choice.publish(ChoiceMsg(strategy=choice.strategy, state=choice.state)),
+            trial=lambda t: self.pub_trial.publish(Trial(trial=t.trial, duration=t.duration, bumps=t.bumps,
+                                                         timed_out=t.timed_out, stalls=t.stalls)),
+            info=rospy.loginfo,
+            warn=rospy.logwarn,
+        )
+        try:
+            self.node = GatingNode(info, load_world(info.world), outputs)
+        except (RunConfigError, WorldError) as err:
+            exit_with(f'{NODE_NAME}: {err}', 2)
+        node = self.node
+        self._run_info_msg = run_info_message(node.info)  # the settings used (the world's goal radius if unset)
+
+        subscribe_sensors(node.latch)
+        rospy.Subscriber(sim.ODOM_TOPIC, Odometry, lambda m: node.on_odom(
+            m.pose.pose.position.x, m.pose.pose.position.y, m.header.stamp.to_sec()), queue_size=1)
+        for index in range(N_STRATEGIES):
+            rospy.Subscriber(f'channel{index}', Channel, self._on_channel, callback_args=index, queue_size=1)
 
     def _on_channel(self, msg, index: int) -> None:
-        self.channels[index] = (msg, self.rospy.get_time())
+        self.node.on_channel(index, ChannelMessage(msg.activated, msg.speed_left, msg.speed_right),
+                             self.rospy.get_time())
 
     # -- start-up ----------------------------------------------------------------------
 
-    def wait_for_sim(self):
-        rospy = self.rospy
+    def wait_for_sim(self) -> None:
+        rospy, node = self.rospy, self.node
         from navstrat_sim.srv import Teleport  # noqa: PLC0415
 
         rospy.loginfo(f'{NODE_NAME}: waiting for the simulator ({sim.TELEPORT_SERVICE}) ...')
@@ -95,7 +223,7 @@ class GatingNode:
                       '(is simu_fastsim running? roslaunch navstrat_sim sim.launch)')
         self.teleport = rospy.ServiceProxy(sim.TELEPORT_SERVICE, Teleport)
         deadline = time.monotonic() + self.sim_timeout
-        while not (self.latch.ready() and self.pose is not None):
+        while not (node.latch.ready() and node.pose is not None):
             if rospy.is_shutdown():
                 raise rospy.ROSInterruptException('shutdown')
             if time.monotonic() > deadline:
@@ -109,8 +237,8 @@ class GatingNode:
             if self.pub_trial.get_num_connections() == 0:
                 rospy.logwarn(f'{NODE_NAME}: no bag recorder subscribed after {RECORDER_WAIT:g} s; starting anyway')
 
-    def do_teleport(self, pose) -> None:
-        rospy = self.rospy
+    def do_teleport(self, pose: Pose) -> None:
+        rospy, node = self.rospy, self.node
         try:
             ok = self.teleport(pose.x, pose.y, pose.theta).ack
         except rospy.ServiceException as err:
@@ -124,84 +252,52 @@ class GatingNode:
         deadline = time.monotonic() + 5.0
         arrived = None
         while time.monotonic() < deadline and not rospy.is_shutdown():
-            if arrived is None and math.dist(self.pose, (pose.x, pose.y)) < TELEPORT_TOLERANCE:
-                arrived = self.odom_time
-            if arrived is not None and (self.latch.laser_time or 0.0) >= arrived:
+            if arrived is None and math.dist(node.pose, (pose.x, pose.y)) < TELEPORT_TOLERANCE:
+                arrived = node.odom_time
+            if arrived is not None and (node.latch.laser_time or 0.0) >= arrived:
                 break
             time.sleep(0.002)
         else:
             rospy.logwarn(f'{NODE_NAME}: no odometry at the teleported pose yet; going on')
-        self.latch.read()  # bumpers from before the reset belong to the old trial
+        node.latch.read()  # bumpers from before the reset belong to the old trial
 
     # -- the loop ---------------------------------------------------------------------------
 
-    def channel_speeds(self, action: int, now: float) -> tuple[float, float]:
-        entry = self.channels[action]
-        if entry is None or now - entry[1] > CHANNEL_TIMEOUT:
-            if not self._stale_warned[action]:
-                self.rospy.logwarn(f'{NODE_NAME}: no recent speeds from the {STRATEGY_NAMES[action]} '
-                                   f'(channel{action}); using 0')
-                self._stale_warned[action] = True
-            return 0.0, 0.0
-        self._stale_warned[action] = False
-        msg = entry[0]
-        return (msg.speed_left, msg.speed_right) if msg.activated else (0.0, 0.0)
-
-    def publish_speeds(self, left: float, right: float) -> None:
-        self.pub_left.publish(self.Float32(left))
-        self.pub_right.publish(self.Float32(right))
-
     def run(self) -> None:
-        rospy = self.rospy
-        info = self.info
-        rospy.loginfo(f'{NODE_NAME}: run {info.run_id}: {info.gating_type}, {info.nb_trials} trials, '
-                      f'alpha {info.alpha:g} beta {info.beta:g} gamma {info.gamma:g}, seed {info.seed}')
-        self.do_teleport(self.runner.begin(rospy.get_time()))
+        rospy, node = self.rospy, self.node
+        self.do_teleport(node.begin(rospy.get_time()))
         # The simulator waits for its ticks; each tick acts on a scan and an odometry of the previous step or newer.
-        rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: self.latch.laser_time,
-                                                                       lambda: self.odom_time])
+        rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: node.latch.laser_time,
+                                                                       lambda: node.odom_time])
         while not rospy.is_shutdown():
             now = rospy.get_time()
-            if self.latch.stale(now):
+            if node.latch.stale(now):
                 rospy.logwarn_throttle(5.0, f'{NODE_NAME}: no fresh laser scan from the simulator')
-            outcome = self.runner.tick(now, *self.pose, self.latch.read())
-            for update in outcome.updates:
-                self.pub_q_update.publish(self.QUpdate(*update))
-                self.q_record.record_update(update.state, update.action, update.next_state, update.value)
-            if outcome.choice is not None:
-                self.pub_choice.publish(self.Choice(strategy=outcome.choice.strategy, state=outcome.choice.state))
-                self.q_record.record_choice(outcome.choice.state)
-            if outcome.trial_end is not None:
-                t = outcome.trial_end
-                self.pub_trial.publish(self.Trial(trial=t.trial, duration=t.duration, bumps=t.bumps,
-                                                  timed_out=t.timed_out, stalls=t.stalls))
-                rospy.loginfo(f'{NODE_NAME}: trial {t.trial}/{info.nb_trials} {"timed out" if t.timed_out else "reached the goal"} '
-                              f'in {t.duration:.2f} s, {t.bumps} bumps')
+            outcome = node.tick(now)
             if outcome.done:
                 rate.detach()
                 break
             if outcome.reset_pose is not None:
-                self.publish_speeds(0.0, 0.0)
                 rate.detach()  # the teleport shows only once the simulator steps on
                 self.do_teleport(outcome.reset_pose)
                 continue
-            self.publish_speeds(*self.channel_speeds(outcome.action, now))
             rate.sleep()
 
     def finish(self) -> None:
-        """Writes the CSVs of the trials completed so far (also after Ctrl-C)."""
+        """Writes the CSVs of the trials completed so far (also after Ctrl-C); nothing if the run never began."""
+        node = self.node
+        if not node.started:
+            return
         try:
-            self.publish_speeds(0.0, 0.0)
+            node.outputs.speeds(0.0, 0.0)
         except Exception:  # noqa: BLE001 - publishers may be gone at shutdown; the CSVs matter more
             pass
-        trials = self.runner.trials
-        q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         try:
-            paths = results.write_run_outputs(self.output_dir, self.info, trials, q_values)
+            paths = node.write_outputs(self.output_dir)
         except OSError as err:
             exit_with(f'{NODE_NAME}: cannot write the results in {self.output_dir}: {err}')
-        print(f'{NODE_NAME}: {len(trials)}/{self.info.nb_trials} trials; wrote ' + ', '.join(str(p) for p in paths),
-              flush=True)
+        print(f'{NODE_NAME}: {len(node.runner.trials)}/{node.info.nb_trials} trials; wrote '
+              + ', '.join(str(p) for p in paths), flush=True)
         time.sleep(FLUSH_DELAY)
 
 
@@ -209,11 +305,11 @@ def main() -> None:
     init_node_or_exit(NODE_NAME)
     import rospy  # noqa: PLC0415
 
-    node = GatingNode()
+    graph = _RosGating()
     try:
-        node.wait_for_sim()
-        node.run()
+        graph.wait_for_sim()
+        graph.run()
     except (rospy.ROSInterruptException, KeyboardInterrupt):
         pass
     finally:
-        node.finish()
+        graph.finish()

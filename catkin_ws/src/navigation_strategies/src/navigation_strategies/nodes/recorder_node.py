@@ -16,14 +16,11 @@ import time
 from pathlib import Path
 
 from navstrat_sim.rosutil import init_node_or_exit, param
+from navigation_strategies.io import results_csv as results
 
 NODE_NAME = 'bag_recorder'
 DEFAULT_TOPICS = '/navigation_strategies/.*|/simu_fastsim/.*|/tf'
 CLOSE_TIMEOUT = 30.0  # s to let rosbag close a large bag
-
-
-def bag_path(output_dir: str | Path, run_id: str, gating_type: str) -> Path:
-    return Path(output_dir) / f'{run_id}_{gating_type}.bag'
 
 
 def main() -> None:
@@ -42,7 +39,7 @@ def main() -> None:
         return
     info = got[0]
     output_dir.mkdir(parents=True, exist_ok=True)
-    path = bag_path(output_dir, info.run_id, info.gating_type)
+    path = results.bag_path(output_dir, info.run_id, info.gating_type)
     rosbag = subprocess.Popen(
         # rosrun execs the recorder itself, so the SIGINT below reaches the process that closes the bag.
         ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '--lz4', '__name:=rosbag_record'],

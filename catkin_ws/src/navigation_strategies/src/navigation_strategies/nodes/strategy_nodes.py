@@ -14,6 +14,14 @@ from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.nodes.conversions import subscribe_sensors
 from navigation_strategies.core.strategies import RadarGuidance, StrategyError, WallFollower
 
+def strategy_tick(latch: SensorLatch, strategy, now: float) -> tuple[bool, float, float]:
+    """One tick of a strategy node: (activated, speed_left, speed_right) of its Channel message."""
+    if latch.ready() and not latch.stale(now):
+        speed_left, speed_right = strategy.command(latch.read())
+        return True, speed_left, speed_right
+    return False, 0.0, 0.0
+
+
 def run_strategy(channel: str, strategy) -> None:
     """Publishes ``strategy``'s speeds on ``channel`` at 10 Hz until shutdown (node already initialised)."""
     import rospy  # noqa: PLC0415
@@ -26,12 +34,8 @@ def run_strategy(channel: str, strategy) -> None:
     rate = TickRate(TICK_HZ, inputs=[lambda: latch.laser_time])  # the simulator waits for its ticks
     try:
         while not rospy.is_shutdown():
-            now = rospy.get_time()
-            if latch.ready() and not latch.stale(now):
-                speed_left, speed_right = strategy.command(latch.read())
-                pub.publish(Channel(activated=True, speed_left=speed_left, speed_right=speed_right))
-            else:
-                pub.publish(Channel(activated=False, speed_left=0.0, speed_right=0.0))
+            activated, speed_left, speed_right = strategy_tick(latch, strategy, rospy.get_time())
+            pub.publish(Channel(activated=activated, speed_left=speed_left, speed_right=speed_right))
             rate.sleep()
     except (rospy.ROSInterruptException, KeyboardInterrupt):
         pass
