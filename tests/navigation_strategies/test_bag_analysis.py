@@ -12,7 +12,7 @@ from navigation_strategies.io import bag_reader as bag_analysis
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.io.bag_reader import BagAnalysisError, BagFile
 from navigation_strategies.io.run_assembly import analyse_bags
-from navigation_strategies.core.contract import GUIDANCE, NO_STRATEGY, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, NO_STRATEGY, WALL_FOLLOWER, WORLD_GOAL_RADIUS
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.io.bag_writer import RunBagWriter
 
@@ -115,7 +115,7 @@ def test_legacy_definitions_without_variant_fields_and_stalls(tmp_path):
     assert 'bump_reward' not in run_info_def and 'seed' in run_info_def
     (run,) = analyse_bags([path]).runs
     assert run.info == info  # the variant fields take the tutorial's defaults
-    assert run.info.bump_reward == 'tick' and run.info.goal_radius == 30.0
+    assert run.info.bump_reward == 'tick' and run.info.goal_radius == WORLD_GOAL_RADIUS  # unset: the world's
     assert [t.stalls for t in run.trials] == [0, 0]
     assert run.info.params_tag == 'a_0.6_b_1.0_g_0.5'
 

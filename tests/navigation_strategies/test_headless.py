@@ -4,18 +4,17 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.nodes.gating_node import GatingNode
+from navigation_strategies.nodes.gating_node import ChannelMessage, GatingNode, Outputs
+from navigation_strategies.nodes.strategy_nodes import strategy_tick
 from navigation_strategies.experiments.headless import P_LATE, P_OLD, STEPS_PER_TICK, HeadlessError, HeadlessRun, TimingModel, import_simulator
 from navigation_strategies.experiments.specs import RunSpec, run_spec
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import RadarGuidance, WallFollower
-from navigation_strategies.core.trials import TrialRunner
 
 TINY = dict(trials=3, max_trial_duration=20.0)
 
@@ -43,91 +42,85 @@ def test_run_ids_name_the_variants():
                    goal_radius=50).run_id == 'randomPersist-lockstep-fixed-r50-s0'
 
 
-# --------------------------------------------------------------------------- the node wiring, under lockstep
+# --------------------------------------------------------------------------- the real nodes, under lockstep
 
 
-class NodeWiring:
-    """The three nodes as gating_node / strategy_nodes wire them, on one Simulator, ticking in lockstep.
+class LockstepGraph:
+    """The ROS graph around the real nodes' logic, on one Simulator, every node ticking in lockstep.
 
-    Every simulation step "publishes" to the subscribers of each node (one
-    SensorLatch each, fed as ``subscribe_sensors`` feeds it); every 3 steps
-    the two strategy nodes run their loop body and publish a channel, then the
-    gating node runs ``GatingNode.run``'s loop body (``channel_speeds`` is the
-    node's own method). A trial end teleports and ticks again at once on the
-    post-teleport sensors (``do_teleport`` then ``continue``); in lockstep every
-    node acts on that fresh data.
+    What is faked is the transport only: every simulation step "publishes" the
+    sensors to each node's subscribers (the gating node's latch and odometry
+    callback, one latch per strategy node, fed as ``subscribe_sensors`` feeds
+    them); every 3 steps the two strategy nodes do their tick
+    (``strategy_nodes.strategy_tick``) and their Channel reaches the gating
+    node (``GatingNode.on_channel``, float32 fields), then the gating node does
+    its own tick (``GatingNode.tick``, the code the ROS node runs) and what it
+    publishes is recorded. A trial end teleports and ticks again at once on the
+    post-teleport sensors, as the node's loop does; in lockstep every node acts
+    on that fresh data.
     """
 
-    def __init__(self, info):
+    def __init__(self, info, world=None):
         from navstrat_sim.world import load_world
 
         simulator = import_simulator()
-        world = load_world()
+        world = world or load_world()
         self.sim = simulator.Simulator(world, laser_threads=1)
-        self.info = info
-        self.runner = TrialRunner(info, world.goal, world.start, np.random.default_rng(info.seed))
-        self.latches = {'gating': SensorLatch(), 'wall_follower': SensorLatch(), 'radar_guidance': SensorLatch()}
-        self.strategies = {'wall_follower': WallFollower(info.wall_follower), 'radar_guidance': RadarGuidance()}
-        self.pose = None
+        self.sent = {'speeds': [], 'q_update': [], 'choice': [], 'trial': [], 'warn': []}
+        outputs = Outputs(speeds=lambda left, right: self.sent['speeds'].append((left, right)),
+                          q_update=self.sent['q_update'].append, choice=self.sent['choice'].append,
+                          trial=self.sent['trial'].append, info=lambda text: None, warn=self.sent['warn'].append)
+        self.gating = GatingNode(info, world, outputs)
+        self.strategy_latches = (SensorLatch(), SensorLatch())  # wall_follower, radar_guidance
+        self.strategies = (WallFollower(info.wall_follower), RadarGuidance())
         self.last_step = (False, False)
         self.speeds = (0.0, 0.0)
         self.decisions = []
-        self.q_record = results.QTable()
-        # the bits of GatingNode that channel_speeds uses
-        self.gating = SimpleNamespace(channels=[None, None], _stale_warned=[False, False],
-                                      rospy=SimpleNamespace(logwarn=lambda *a: None))
 
     def publish(self):
-        laser, radar = self.sim.laser(), self.sim.radar()
-        for latch in self.latches.values():
-            latch.on_laser(np.asarray(laser, dtype=np.float32), self.sim.time)
+        laser = np.asarray(self.sim.laser(), dtype=np.float32)  # LaserScan.ranges is float32[]
+        radar = self.sim.radar()
+        for latch in (self.gating.latch, *self.strategy_latches):
+            latch.on_laser(laser, self.sim.time)
             latch.on_radar(radar)
             latch.on_bumpers(left=self.last_step[0])
             latch.on_bumpers(right=self.last_step[1])
-        self.pose = self.sim.pose[:2]
+        x, y, _ = self.sim.pose
+        self.gating.on_odom(x, y, self.sim.time)
 
     def step(self):
         result = self.sim.step(*self.speeds)
         self.last_step = (result.left_bumper, result.right_bumper)
         self.publish()
 
-    def strategy_tick(self, now):
-        for index, name in enumerate(('wall_follower', 'radar_guidance')):
-            latch = self.latches[name]
-            if latch.ready() and not latch.stale(now):
-                left, right = self.strategies[name].command(latch.read())
-                msg = SimpleNamespace(activated=True, speed_left=float(np.float32(left)),
-                                      speed_right=float(np.float32(right)))  # Channel's float32 fields
-            else:
-                msg = SimpleNamespace(activated=False, speed_left=0.0, speed_right=0.0)
-            self.gating.channels[index] = (msg, now)
+    def strategy_ticks(self, now):
+        for index, (latch, strategy) in enumerate(zip(self.strategy_latches, self.strategies)):
+            activated, left, right = strategy_tick(latch, strategy, now)
+            message = ChannelMessage(activated, float(np.float32(left)), float(np.float32(right)))
+            self.gating.on_channel(index, message, now)
 
     def teleport(self, pose):
         assert self.sim.teleport(pose.x, pose.y, pose.theta)
         self.last_step = (False, False)
         self.publish()
-        self.latches['gating'].read()
+        self.gating.latch.read()  # as the node's teleport does: bumpers before the reset belong to the old trial
 
     def run(self):
-        self.teleport(self.runner.begin(0.0))
+        self.teleport(self.gating.begin(0.0))
         while True:
             now = self.sim.time
-            self.strategy_tick(now)
-            outcome = self.runner.tick(now, *self.pose, self.latches['gating'].read())
-            for update in outcome.updates:
-                self.q_record.record_update(update.state, update.action, update.next_state, update.value)
-            if outcome.choice is not None:
-                self.q_record.record_choice(outcome.choice.state)
+            self.strategy_ticks(now)
+            published = len(self.sent['speeds'])
+            outcome = self.gating.tick(now)
+            sent = self.sent['speeds'][published:]
+            assert len(sent) == (0 if outcome.done else 1)
+            self.decisions.append((round(now, 9), outcome, sent[0] if sent else None))
             if outcome.done:
-                self.decisions.append((round(now, 9), outcome, None))
                 break
+            self.speeds = sent[0]
             if outcome.reset_pose is not None:
-                self.speeds = (0.0, 0.0)
-                self.decisions.append((round(now, 9), outcome, self.speeds))
                 self.teleport(outcome.reset_pose)
                 continue
-            self.speeds = GatingNode.channel_speeds(self.gating, outcome.action, now)
-            self.decisions.append((round(now, 9), outcome, self.speeds))
             for _ in range(STEPS_PER_TICK):
                 self.step()
         self.sim.close()
@@ -135,11 +128,11 @@ class NodeWiring:
 
 
 @pytest.mark.parametrize('gating', ['qlearning', 'randomPersist'])
-def test_headless_lockstep_takes_the_node_wirings_decisions(gating):
+def test_headless_lockstep_takes_the_gating_nodes_decisions(gating, tmp_path):
     # A large goal radius so that goals, resets and the goal reward happen in a few seconds.
     spec = RunSpec(gating=gating, seed=2, timing='lockstep', trials=4, max_trial_duration=12.0, goal_radius=280.0)
     info = spec.run_info()
-    nodes = NodeWiring(info).run()
+    graph = LockstepGraph(info).run()
 
     traces = []
     run = HeadlessRun(info, 'lockstep', trace=traces.append)
@@ -147,12 +140,41 @@ def test_headless_lockstep_takes_the_node_wirings_decisions(gating):
     run.close()
     headless = [(round(t.now, 9), t.outcome, None if t.outcome.done else t.speeds) for t in traces]
 
-    assert len(headless) == len(nodes.decisions) > 100
-    for mine, theirs in zip(headless, nodes.decisions):
+    assert len(headless) == len(graph.decisions) > 100
+    for mine, theirs in zip(headless, graph.decisions):
         assert mine == theirs
-    assert result.trials == nodes.runner.trials
+    assert result.trials == graph.gating.runner.trials == graph.sent['trial']
     assert any(not t.timed_out for t in result.trials) and any(t.timed_out for t in result.trials)
-    assert result.q_values == (nodes.q_record.q_values() if gating == 'qlearning' else None)
+    assert graph.sent['q_update'] == [u for t in traces for u in t.outcome.updates]
+    assert graph.sent['choice'] == [t.outcome.choice for t in traces if t.outcome.choice is not None]
+    # The node's CSVs (what it writes at the end of a run) are the headless runner's.
+    node_files = graph.gating.write_outputs(tmp_path / 'node')
+    results.write_run_outputs(tmp_path / 'headless', result.info, result.trials, result.q_values)
+    assert len(node_files) == (4 if gating == 'qlearning' else 3)
+    assert csv_files(tmp_path / 'node') == csv_files(tmp_path / 'headless')
+
+
+def test_the_gating_node_writes_nothing_before_its_run_began(tmp_path):
+    info = RunSpec(gating='qlearning', trials=2).run_info()
+    graph = LockstepGraph(info)
+    graph.sim.close()
+    assert graph.gating.write_outputs(tmp_path / 'out') == []
+    assert not (tmp_path / 'out').exists()
+
+
+def test_the_gating_node_reports_a_silent_strategy_once_and_drives_with_zero():
+    info = RunSpec(gating='guidance', trials=1, max_trial_duration=5.0).run_info()
+    graph = LockstepGraph(info)
+    graph.teleport(graph.gating.begin(0.0))
+    graph.gating.on_channel(1, ChannelMessage(True, 1.0, 1.0), 0.0)
+    graph.gating.tick(0.5)
+    graph.gating.tick(1.0)
+    assert graph.sent['speeds'] == [(1.0, 1.0), (1.0, 1.0)] and graph.sent['warn'] == []
+    graph.gating.tick(1.6)  # the last channel message is more than 1 s old
+    graph.gating.tick(1.7)
+    graph.sim.close()
+    assert graph.sent['speeds'][2:] == [(0.0, 0.0), (0.0, 0.0)]
+    assert graph.sent['warn'] == ['strategy_gating: no recent speeds from the guidance (channel1); using 0']
 
 
 # --------------------------------------------------------------------------- the ros timing model

@@ -17,7 +17,7 @@
   <arg name="start_heading" default="uniform"/>                            <!-- uniform | original -->
   <arg name="terminal" default="tutorial"/>                                <!-- tutorial | textbook -->
   <arg name="reward" default="tutorial"/>                                  <!-- tutorial | distance -->
-  <arg name="goal_radius" default="30"/>                                   <!-- reward radius around the goal (world units) -->
+  <arg name="goal_radius" default="0"/>                                    <!-- reward radius around the goal (world units); 0: the world file's goal.radius -->
   <include file="$(find navigation_strategies)/launch/navstrat.launch.xml" pass_all_args="true">
     <arg name="gating_type" value="qlearning"/>
   </include>

@@ -41,7 +41,7 @@ from navigation_strategies.io import results_csv as results
 from navigation_strategies.io.bag_reader import BagAnalysisError, Problem
 from navigation_strategies.io.run_assembly import RunRecording, analyse_bags
 from navigation_strategies.io.results_csv import ResultsError
-from navigation_strategies.core.contract import PINNED_STATES
+from navigation_strategies.core.contract import PINNED_STATES, WORLD_GOAL_RADIUS
 from navigation_strategies.core.records import TrialRecord
 
 PROG = 'analyze_bag'
@@ -137,7 +137,7 @@ def _field_for(run: RunRecording, world: str | None, reporter: _Reporter):
                 reporter.warning(f'run {run.info.run_id}: {err}; drawing the default field')
         if field is None:
             field = plots.load_field()
-    if run.info_recorded:
+    if run.info_recorded and run.info.goal_radius != WORLD_GOAL_RADIUS:  # (old bags: unset, the world's)
         field = field.with_goal_radius(run.info.goal_radius)
     return field
 

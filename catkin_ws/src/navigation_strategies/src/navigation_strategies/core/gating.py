@@ -202,6 +202,9 @@ class QTable:
         """Record that `state` was seen (only its first visit counts)."""
         self._visited.setdefault(state, None)
 
+    def has_visited(self, state: str) -> bool:
+        return state in self._visited
+
     def visited_states(self) -> list[str]:
         """The visited states, in first-visit order."""
         return list(self._visited)

@@ -255,7 +255,7 @@ class _RunBuilder:
             if event.action is None:
                 q_table.record_choice(event.state)
             else:
-                update_before_its_choice = update_before_its_choice or event.state not in q_table.values
+                update_before_its_choice = update_before_its_choice or not q_table.has_visited(event.state)
                 q_table.record_update(event.state, event.action, event.next_state, event.value)
         odom_times = np.asarray(self.odom_times, dtype=np.int64)
         odom_order = np.argsort(odom_times, kind='stable')
