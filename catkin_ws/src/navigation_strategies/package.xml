@@ -11,6 +11,7 @@
   <depend>rospy</depend>
   <depend>std_msgs</depend>
   <depend>sensor_msgs</depend>
+  <depend>nav_msgs</depend>
   <depend>navstrat_sim</depend>
   <exec_depend>rosbag</exec_depend>
 </package>
