@@ -153,3 +153,16 @@ def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     assert done.returncode == 0, done.stderr
     assert f'{kept} of 20 runs already done' in done.stderr
     assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 40
+
+
+def test_experiment_takes_the_world_files_goal_radius_unless_given_one(tmp_path):
+    from navstrat_sim.world import DEFAULT_WORLD
+
+    (tmp_path / 'wide.yaml').write_text(Path(DEFAULT_WORLD).read_text().replace('radius: 30}', 'radius: 280}'))
+    args = ['--gating', 'guidance', '--timing', 'lockstep', '--trials', '2', '--max-trial-duration', '12',
+            '--world', 'wide.yaml', '--quiet']
+    for extra, out, timed_out in (([], 'wide', ['0', '0']), (['--goal-radius', '30'], 'narrow', ['1', '1'])):
+        done = cli(*args, *extra, '--out', out, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        (details,) = (tmp_path / out).glob('*_TrialDetails_*.csv')
+        assert [row[3] for row in list(csv.reader(details.open()))[1:]] == timed_out, out

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from pathlib import Path
 from collections import Counter
 
 import numpy as np
@@ -276,3 +278,56 @@ def test_bag_of_a_headless_run_analyses_to_the_same_csvs(tmp_path):
     mine = csv_files(tmp_path / 'run')
     theirs = csv_files(tmp_path / 'bag')
     assert theirs == {name: data for name, data in mine.items() if 'TrialDetails' not in name}
+
+
+# --------------------------------------------------------------------------- the world's goal radius
+
+
+@pytest.fixture
+def wide_goal_world(tmp_path):
+    """The default world with a goal radius of 280 (the start is 440 from the goal)."""
+    from navstrat_sim.world import DEFAULT_WORLD
+
+    text = Path(DEFAULT_WORLD).read_text()
+    assert 'radius: 30}' in text
+    path = tmp_path / 'wide_goal.yaml'
+    path.write_text(text.replace('radius: 30}', 'radius: 280}'))
+    return path
+
+
+def test_the_world_files_goal_radius_is_the_default_and_an_explicit_one_overrides_it(wide_goal_world, tmp_path):
+    from navigation_strategies.io.run_assembly import analyse_bags
+
+    spec = RunSpec(gating='guidance', seed=1, timing='lockstep', trials=2, max_trial_duration=12.0,
+                   world=str(wide_goal_world))
+    bag = tmp_path / 'wide.bag'
+    wide = run_spec(spec, bag_path=bag)
+    assert [t.timed_out for t in wide.trials] == [False, False]  # guidance reaches a 280 radius within 12 s
+    assert wide.used_info.goal_radius == 280.0 and wide.info.goal_radius == 0.0
+    (recorded,) = analyse_bags([bag]).runs
+    assert recorded.info.goal_radius == 280.0  # the bag's run_info: the radius used
+
+    narrow = run_spec(spec.with_(goal_radius=30.0))
+    assert [t.timed_out for t in narrow.trials] == [True, True]
+    assert narrow.used_info.goal_radius == 30.0
+
+
+def test_the_gating_node_takes_the_world_files_goal_radius_unless_given_one(wide_goal_world):
+    from navstrat_sim.world import load_world
+
+    world = load_world(wide_goal_world)
+    info = RunSpec(gating='qlearning', trials=2).run_info()
+    outputs = Outputs(*(lambda *a: None,) * 6)
+    assert GatingNode(info, world, outputs).info.goal_radius == 280.0
+    assert GatingNode(dataclasses.replace(info, goal_radius=45.0), world, outputs).info.goal_radius == 45.0
+
+
+# --------------------------------------------------------------------------- a run refused at start writes nothing
+
+
+@pytest.mark.parametrize('problem', [dict(world='/nonexistent.yaml'), dict(alpha=3.0), dict(timing='fast')])
+def test_a_run_refused_at_start_writes_no_file(tmp_path, problem):
+    spec = RunSpec(gating='qlearning', **TINY).with_(**problem)
+    with pytest.raises(ValueError):
+        run_spec(spec, out_dir=tmp_path / 'out', bag_path=tmp_path / 'run.bag')
+    assert list(tmp_path.iterdir()) == []
