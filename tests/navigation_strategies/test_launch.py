@@ -84,12 +84,16 @@ def test_unknown_gating_type_stops_the_node_with_the_valid_ones(roscore):
 
 @pytest.mark.parametrize('param, message', [
     ('_alpha:=1.5', 'alpha must be in (0, 1], got 1.5'),
-    ('_nb_trials:=0', 'nb_trials must be >= 1'),
+    ('_nb_trials:=0', 'nb_trials must be >= 1, got 0'),
+    ('_seed:=-1', 'seed must be an integer >= 0, got -1'),
+    ('_goal_radius:=-5', "goal_radius must be a number > 0 (or 0: the world file's), got -5.0"),
 ])
-def test_out_of_range_params_stop_the_node_with_exit_2(roscore, param, message):
-    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', param, timeout=60)
+def test_out_of_range_params_stop_the_node_with_exit_2(roscore, tmp_path, param, message):
+    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', param, f'_output_dir:={tmp_path}/r',
+                         timeout=60)
     assert result.returncode == 2
     assert message in result.stderr and 'Traceback' not in result.stderr
+    assert not (tmp_path / 'r').exists()
 
 
 def test_no_simulator_gives_up_with_a_clear_message(roscore, tmp_path):
@@ -98,6 +102,7 @@ def test_no_simulator_gives_up_with_a_clear_message(roscore, tmp_path):
     assert result.returncode == 1
     assert 'no simulator answered on /simu_fastsim/teleport within 2 s' in result.stderr
     assert 'Traceback' not in result.stderr
+    assert not (tmp_path / 'r').exists()  # a run refused at start writes nothing (no header-only CSVs)
 
 
 def test_silent_strategy_is_treated_as_stopped_and_the_trial_times_out(roslaunch, tmp_path):
@@ -109,4 +114,6 @@ def test_silent_strategy_is_treated_as_stopped_and_the_trial_times_out(roslaunch
     text = result.stdout + result.stderr
     assert 'no recent speeds from the guidance (channel1); using 0' in text
     rows = outputs(results)['Trials'].read_text().splitlines()
-    assert len(rows) == 2 and rows[1].startswith('1,3')  # timed out after 3 s of sim time
+    assert len(rows) == 2, rows
+    number, duration, _bumps = rows[1].split(',')
+    assert (number, duration) == ('1', '3'), rows  # timed out after exactly max_trial_duration of sim time

@@ -74,8 +74,10 @@ def test_timeout_ends_the_trial_without_goal_reward():
     r = runner(max_trial_duration=5.0)
     r.begin(0.0)
     r.tick(0.1, 300, 100, see())
-    out = r.tick(5.0, 300, 100, see())
-    assert out.trial_end.timed_out and out.trial_end.duration == pytest.approx(5.0)
+    out = r.tick(4.95, 300, 100, see())
+    assert out.trial_end is None  # not yet
+    out = r.tick(5.0333, 300, 100, see())  # the first tick at or after the limit ends it ...
+    assert out.trial_end.timed_out and out.trial_end.duration == 5.0  # ... and the trial lasted the limit
     assert r.tick(5.1, 300, 40, see(radar=3)).reward == 0
 
 

@@ -17,7 +17,8 @@ reward                      -1 at a tick a bumper reads true (``bump_reward``
                             the goal; with ``reward`` ``distance`` also
                             ``DISTANCE_REWARD_SCALE`` x the decrease of the
                             distance to the goal
-goal / timeout tick         the trial ends (:class:`TrialRecord`), the robot
+goal / timeout tick         the trial ends (:class:`TrialRecord`; a timed-out
+                            trial's duration is ``max_trial_duration``), the robot
                             is sent back to the start with a new heading
                             (``TickOutcome.reset_pose``); the gating is not
                             run at this tick, and the goal reward reaches it
@@ -149,7 +150,9 @@ class TrialRunner:
 
     def _end_trial(self, now: float, timed_out: bool) -> TrialRecord:
         c = self._counters
-        record = TrialRecord(len(self.trials) + 1, now - c.start_time, c.bumps, timed_out, c.stalls)
+        # A timed-out trial lasted the limit: not the limit plus where the tick grid happened to fall.
+        duration = self.info.max_trial_duration if timed_out else now - c.start_time
+        record = TrialRecord(len(self.trials) + 1, duration, c.bumps, timed_out, c.stalls)
         self.trials.append(record)
         return record
 

@@ -106,7 +106,7 @@ from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate
 
 #: Bump when a change of this module (or of the cores it runs) changes what a run gives: stored sweep records of an
 #: older model are then recomputed instead of reused.
-MODEL_VERSION = 1
+MODEL_VERSION = 2  # 2: a timed-out trial lasts max_trial_duration exactly
 STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
 # this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks

@@ -32,7 +32,7 @@ from navigation_strategies.core.contract import GATING_NODE, N_STRATEGIES, STRAT
 from navigation_strategies.core.gating import Choice, QTable, QUpdateRecord
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
-from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner
+from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.nodes.conversions import run_info_from_params, run_info_message, subscribe_sensors
 
@@ -71,6 +71,7 @@ class GatingNode:
     """
 
     def __init__(self, info: RunInfo, world: World, outputs: Outputs) -> None:
+        validate_run(info)  # before the generator is seeded from it
         self.runner = TrialRunner(info, world.goal, world.start, np.random.default_rng(info.seed),
                                   world_goal_radius=world.goal_radius)
         self.info = self.runner.info  # the settings used: the world's goal radius if unset
