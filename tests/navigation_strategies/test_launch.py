@@ -60,17 +60,26 @@ def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(rosla
         assert mine.read_bytes() == found[kind].read_bytes(), kind
 
 
+FINISHED_TRIAL = re.compile(r'strategy_gating: trial (\d+)/(\d+) (?:reached the goal|timed out) in ([\d.]+) s')
+
+
 def test_ctrl_c_keeps_the_finished_trials_and_closes_the_bag(roslaunch, tmp_path):
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'nb_trials:=50', 'real_time_factor:=20',
                        f'output_dir:={results}', 'max_trial_duration:=60')
-    assert wait_for(launch, r'trial 1/50', 240), launch.log()
+    assert wait_for(launch, FINISHED_TRIAL.pattern, 240), launch.log()  # a trial has finished: Ctrl-C now
     launch.interrupt()
     assert launch.wait(60) is not None, 'roslaunch did not end on Ctrl-C'
+    log = launch.log()
+    logged = [(int(m[1]), m[3]) for m in FINISHED_TRIAL.finditer(log)]  # every trial the node said was finished
+    assert logged and [n for n, _ in logged] == list(range(1, len(logged) + 1)) and len(logged) < 50
+    assert f'strategy_gating: {len(logged)}/50 trials; wrote' in log
     found = outputs(results)
     assert found['bag'].name.endswith('.bag'), 'bag left active'
     rows = found['Trials'].read_text().splitlines()
-    assert 2 <= len(rows) < 51  # the finished trials, not all 50
+    assert rows[0] == 'Trial,Duration,Number of bumps into walls'
+    assert [row.split(',')[0] for row in rows[1:]] == [str(n) for n, _ in logged]  # exactly the finished trials
+    assert [float(row.split(',')[1]) for row in rows[1:]] == pytest.approx([float(d) for _, d in logged], abs=0.01)
     assert 'Q-values' not in found  # randomPersist learns nothing
 
 
