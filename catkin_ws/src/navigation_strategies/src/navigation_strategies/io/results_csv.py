@@ -55,14 +55,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.core.contract import PINNED_STATES, TRIAL_BLOCK
+from navigation_strategies.core.contract import PINNED_STATES, STRATEGY_NAMES, TRIAL_BLOCK
 from navigation_strategies.core.gating import QTable  # noqa: F401 - part of this API: what the Q-values are kept in
 from navigation_strategies.core.records import RunInfo, TrialRecord, params_tag  # noqa: F401 - part of this API
 
 TRIALS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls')
 STATS_HEADER = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
 BUMPS_HEADER = ('Trials', 'Average', 'Median', '1st Quartile', '3rd Quartile')
-Q_VALUES_HEADER = ('State', 'Wall follower', 'Guidance')
+Q_VALUES_HEADER = ('State', *(name.capitalize() for name in STRATEGY_NAMES))  # State,Wall follower,Guidance
 TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls')
 
 
