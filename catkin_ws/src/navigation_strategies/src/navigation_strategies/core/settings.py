@@ -37,63 +37,17 @@ def _integer(name: str, value: object) -> int:
     return int(value)
 
 
-def _alpha(value: object) -> float:
-    alpha = _finite('alpha', value)
-    if not 0.0 < alpha <= 1.0:
-        msg = f'alpha must be in (0, 1], got {alpha}'
-        raise RunConfigError(msg)
-    return alpha
-
-
-def _beta(value: object) -> float:
-    beta = _finite('beta', value)
-    if beta < 0.0:
-        msg = f'beta must be >= 0, got {beta}'
-        raise RunConfigError(msg)
-    return beta
-
-
-def _gamma(value: object) -> float:
-    gamma = _finite('gamma', value)
-    if not 0.0 <= gamma < 1.0:
-        msg = f'gamma must be in [0, 1), got {gamma}'
-        raise RunConfigError(msg)
-    return gamma
-
-
-def _nb_trials(value: object) -> int:
-    nb_trials = _integer('nb_trials', value)
-    if nb_trials < 1:
-        msg = f'nb_trials must be >= 1, got {nb_trials}'
-        raise RunConfigError(msg)
-    return nb_trials
-
-
-def _seed(value: object) -> int:
-    seed = _integer('seed', value)
-    if seed < 0:
-        msg = f'seed must be an integer >= 0, got {seed}'
-        raise RunConfigError(msg)
-    return seed
-
-
-def _positive(name: str) -> Callable[[object], float]:
-    def check(value: object) -> float:
-        number = _finite(name, value)
-        if number <= 0:
-            msg = f'{name} must be a number > 0, got {value!r}'
+def _bounded(name: str, kind: Callable[[str, object], float | int], within: Callable[[float], bool],
+             bounds: str) -> Callable[[object], float | int]:
+    """The check of a number setting: of ``kind`` (``_finite`` / ``_integer``), ``within`` its ``bounds``."""
+    def check(value: object) -> float | int:
+        number = kind(name, value)
+        if not within(number):
+            msg = f'{name} must be {bounds}, got {number}'
             raise RunConfigError(msg)
         return number
 
     return check
-
-
-def _goal_radius(value: object) -> float:
-    radius = _finite('goal_radius', value)
-    if radius < 0:
-        msg = f"goal_radius must be a number > 0 (or {WORLD_GOAL_RADIUS:g}: the world file's), got {value!r}"
-        raise RunConfigError(msg)
-    return radius
 
 
 def _one_of(name: str, valid: tuple[str, ...], what: str | None = None, valid_word: str = 'valid') -> Callable:
@@ -109,13 +63,15 @@ def _one_of(name: str, valid: tuple[str, ...], what: str | None = None, valid_wo
 #: Every run setting's check: the value in, the value normalised out (floats as float, counts as int).
 CHECKS: dict[str, Callable[[object], object]] = {
     'gating_type': _one_of('gating_type', GATING_TYPES, 'gating type', 'valid types'),
-    'alpha': _alpha,
-    'beta': _beta,
-    'gamma': _gamma,
-    'nb_trials': _nb_trials,
-    'seed': _seed,
-    'max_trial_duration': _positive('max_trial_duration'),
-    'goal_radius': _goal_radius,
+    'alpha': _bounded('alpha', _finite, lambda a: 0.0 < a <= 1.0, 'in (0, 1]'),
+    'beta': _bounded('beta', _finite, lambda b: b >= 0.0, '>= 0'),
+    'gamma': _bounded('gamma', _finite, lambda g: 0.0 <= g < 1.0, 'in [0, 1)'),
+    'nb_trials': _bounded('nb_trials', _integer, lambda n: n >= 1, '>= 1'),
+    'seed': _bounded('seed', _integer, lambda n: n >= 0, 'an integer >= 0'),
+    'max_trial_duration': _bounded('max_trial_duration', _finite, lambda t: t > 0, 'a number > 0'),
+    # 0 (WORLD_GOAL_RADIUS) is "the world file's goal.radius"
+    'goal_radius': _bounded('goal_radius', _finite, lambda r: r >= 0,
+                            f"a number > 0 (or {WORLD_GOAL_RADIUS:g}: the world file's)"),
     'terminal': _one_of('terminal', VARIANTS['terminal'], 'terminal variant', 'valid variants'),
     **{name: _one_of(name, values) for name, values in VARIANTS.items() if name != 'terminal'},
     'timing': _one_of('timing', TIMING_MODELS, 'timing model'),
