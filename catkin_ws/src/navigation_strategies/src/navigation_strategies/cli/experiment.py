@@ -22,9 +22,9 @@ and with ``--bag`` the bag ``<id>_<gating>.bag`` of the live topics, which
 ``analyze_bag`` reads (same topics and types as a recording of the graph,
 stamped with sim time: odometry and bumpers at every step, laser scan and
 radar at the steps the nodes read (10 Hz), the channels, speeds, choices,
-Q updates, trials and run_info; no /tf, no /clock). Defaults: qlearning, 50 trials, seed 0, alpha 0.4,
-beta 8, gamma 0.9, the entonnoir world, ``ros`` timing, the tutorial's
-variants, the world file's goal radius, max trial duration 600 s.
+Q updates, trials and run_info; no /tf, no /clock). Defaults: the run
+defaults (``core.contract.RUN_DEFAULTS``, shown by ``--help``), the entonnoir
+world, and its goal radius.
 
 ``sweep`` runs the product of the value lists and the seeds into DIR (default
 ``sweep``): ``runs/<key>.json`` per finished run (an interrupted sweep

@@ -18,7 +18,7 @@ From the messages of all bags, bag after bag in the order given
   ``end - duration``, not before the run's first message) to its Trial
   message; the Q-table is the replay of QUpdate messages (value = Q after
   the update), with states in first-visit order (as state or next_state of
-  an update, or state of a choice: :class:`results_csv.QTable`); the active
+  an update, or state of a choice: :class:`~navigation_strategies.core.gating.QTable`); the active
   strategy at a time is the one of the latest Choice message.
 """
 
@@ -51,7 +51,7 @@ from navigation_strategies.io.bag_reader import (
     iter_bag_messages,
     warning_problem,
 )
-from navigation_strategies.io.results_csv import QTable
+from navigation_strategies.core.gating import QTable
 
 @dataclass(frozen=True)
 class StrategyTrack:

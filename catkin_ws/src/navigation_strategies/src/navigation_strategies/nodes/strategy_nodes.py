@@ -46,7 +46,7 @@ def main_wall_follower() -> None:
     try:
         strategy = WallFollower(param('~wall_follower', RUN_DEFAULTS.wall_follower, str))
     except StrategyError as err:
-        exit_with(f'wall_follower: {err}')
+        exit_with(f'wall_follower: {err}', 2)
     run_strategy('channel0', strategy)
 
 
