@@ -130,10 +130,7 @@ def _setting_type(option: RunOption, sweep: bool):
             if sweep and not part:
                 continue
             value = part if option.kind is str else _number(option.kind, part)
-            try:
-                values.append(check_setting(option.setting, value))
-            except RunConfigError as err:
-                raise argparse.ArgumentTypeError(str(err)) from None
+            values.append(check_setting(option.setting, value, argparse.ArgumentTypeError))
         return values if sweep else values[0]
 
     convert.__name__ = option.setting  # argparse's "invalid <name> value" fallback

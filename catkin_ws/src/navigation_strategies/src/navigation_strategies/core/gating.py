@@ -46,7 +46,7 @@ from navigation_strategies.core.contract import (
     WALL_FOLLOWER,
 )
 
-from navigation_strategies.core.settings import RunConfigError, check_setting
+from navigation_strategies.core.settings import check_setting
 from navigation_strategies.core.strategies import SectorMinima, checked_laser, checked_radar
 
 __all__ = [
@@ -324,10 +324,7 @@ class GatingConfig:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            try:
-                object.__setattr__(self, f.name, check_setting(f.name, getattr(self, f.name)))
-            except RunConfigError as err:
-                raise GatingError(str(err)) from err
+            object.__setattr__(self, f.name, check_setting(f.name, getattr(self, f.name), GatingError))
 
 
 # --- gating policies ------------------------------------------------------

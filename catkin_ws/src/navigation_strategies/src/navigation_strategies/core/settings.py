@@ -78,6 +78,11 @@ CHECKS: dict[str, Callable[[object], object]] = {
 }
 
 
-def check_setting(name: str, value: object) -> object:
-    """``value`` checked (and normalised) as the run setting ``name``; RunConfigError with the shared message."""
-    return CHECKS[name](value)
+def check_setting(name: str, value: object, error: type[Exception] = RunConfigError) -> object:
+    """``value`` checked (and normalised) as the run setting ``name``; ``error`` with the shared message."""
+    try:
+        return CHECKS[name](value)
+    except RunConfigError as err:
+        if error is RunConfigError:
+            raise
+        raise error(str(err)) from None

@@ -35,7 +35,7 @@ from navigation_strategies.core.contract import (
     VARIANTS,
     BeamSector,
 )
-from navigation_strategies.core.settings import RunConfigError, check_setting
+from navigation_strategies.core.settings import check_setting
 
 __all__ = [
     "LASER_BEAM_COUNT",
@@ -256,10 +256,7 @@ class WallFollower:
     """
 
     def __init__(self, variant: str = "original", initial_side: Side = Side.LEFT) -> None:
-        try:
-            check_setting("wall_follower", variant)
-        except RunConfigError as err:
-            raise StrategyError(str(err)) from err
+        check_setting("wall_follower", variant, StrategyError)
         self.variant = variant
         self.front_sector = WF_FIXED_FRONT_SECTOR if variant == "fixed" else WF_FRONT_SECTOR
         self._minima = SectorMinima(WF_RIGHT_SECTOR, self.front_sector, WF_LEFT_SECTOR)

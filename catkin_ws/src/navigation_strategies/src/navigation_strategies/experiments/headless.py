@@ -98,7 +98,7 @@ import numpy as np
 from navstrat_sim import STEP_DT
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
-from navigation_strategies.core.settings import RunConfigError, check_setting
+from navigation_strategies.core.settings import check_setting
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import RadarGuidance, WallFollower
@@ -168,10 +168,7 @@ class TickSlot(NamedTuple):
 
 def check_timing(name: str, error: type[ValueError]) -> None:
     """Raises ``error`` (with the shared message) unless ``name`` is one of TIMING_MODELS."""
-    try:
-        check_setting('timing', name)
-    except RunConfigError as err:
-        raise error(str(err)) from None
+    check_setting('timing', name, error)
 
 
 class TimingModel:
