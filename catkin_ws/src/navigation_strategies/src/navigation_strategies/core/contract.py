@@ -38,7 +38,9 @@ CHOICE_PERIOD_TICKS = 2 * TICK_HZ  # 2 s between timed choices
 
 PACKAGE = 'navigation_strategies'
 NAMESPACE = f'/{PACKAGE}'
-CHANNEL_TOPICS = (f'{NAMESPACE}/channel0', f'{NAMESPACE}/channel1')  # by strategy id
+#: The strategies' channels by strategy id, relative to the package's namespace (where the launch files put the nodes).
+CHANNELS = tuple(f'channel{strategy}' for strategy in range(N_STRATEGIES))
+CHANNEL_TOPICS = tuple(f'{NAMESPACE}/{channel}' for channel in CHANNELS)
 TRIAL_TOPIC = f'{NAMESPACE}/trial'
 Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
 CHOICE_TOPIC = f'{NAMESPACE}/choice'

@@ -28,7 +28,7 @@ from navstrat_sim import contract as sim
 from navstrat_sim.contract import Pose
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
 from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world
-from navigation_strategies.core.contract import GATING_NODE, N_STRATEGIES, STRATEGY_NAMES, TICK_HZ
+from navigation_strategies.core.contract import CHANNELS, GATING_NODE, N_STRATEGIES, STRATEGY_NAMES, TICK_HZ
 from navigation_strategies.core.gating import Choice, QTable, QUpdateRecord
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
@@ -108,7 +108,7 @@ class GatingNode:
         if entry is None or now - entry[1] > CHANNEL_TIMEOUT:
             if not self._stale_warned[action]:
                 self.outputs.warn(f'{NODE_NAME}: no recent speeds from the {STRATEGY_NAMES[action]} '
-                                  f'(channel{action}); using 0')
+                                  f'({CHANNELS[action]}); using 0')
                 self._stale_warned[action] = True
             return 0.0, 0.0
         self._stale_warned[action] = False
@@ -203,8 +203,8 @@ class _RosGating:
         subscribe_sensors(node.latch)
         rospy.Subscriber(sim.ODOM_TOPIC, Odometry, lambda m: node.on_odom(
             m.pose.pose.position.x, m.pose.pose.position.y, m.header.stamp.to_sec()), queue_size=1)
-        for index in range(N_STRATEGIES):
-            rospy.Subscriber(f'channel{index}', Channel, self._on_channel, callback_args=index, queue_size=1)
+        for index, channel in enumerate(CHANNELS):
+            rospy.Subscriber(channel, Channel, self._on_channel, callback_args=index, queue_size=1)
 
     def _on_channel(self, msg, index: int) -> None:
         self.node.on_channel(index, ChannelMessage(msg.activated, msg.speed_left, msg.speed_right),

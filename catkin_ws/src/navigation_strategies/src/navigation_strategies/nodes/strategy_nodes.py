@@ -9,7 +9,7 @@ old, the channel says ``activated: false`` with zero speeds.
 from __future__ import annotations
 
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param
-from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ
+from navigation_strategies.core.contract import CHANNELS, GUIDANCE, RUN_DEFAULTS, TICK_HZ, WALL_FOLLOWER
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.nodes.conversions import subscribe_sensors
 from navigation_strategies.core.strategies import RadarGuidance, StrategyError, WallFollower
@@ -47,9 +47,9 @@ def main_wall_follower() -> None:
         strategy = WallFollower(param('~wall_follower', RUN_DEFAULTS.wall_follower, str))
     except StrategyError as err:
         exit_with(f'wall_follower: {err}', 2)
-    run_strategy('channel0', strategy)
+    run_strategy(CHANNELS[WALL_FOLLOWER], strategy)
 
 
 def main_radar_guidance() -> None:
     init_node_or_exit('radar_guidance')
-    run_strategy('channel1', RadarGuidance())
+    run_strategy(CHANNELS[GUIDANCE], RadarGuidance())
