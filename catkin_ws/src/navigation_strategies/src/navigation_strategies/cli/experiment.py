@@ -50,7 +50,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, TRIAL_BLOCK, VARIANTS
+from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.experiments.headless import HeadlessError, RunResult
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
@@ -221,9 +221,9 @@ def _summary_line(result: RunResult) -> str:
         rows = {r.trials: r for r in results.duration_stats_rows(durations)}
         bumps = {r.trials: r for r in results.bump_stats_rows([t.bumps for t in trials])}
         text = f'median {rows["All"].median} s'
-        if len(trials) > TRIAL_BLOCK:
-            last = f'{len(trials) - TRIAL_BLOCK + 1} to {len(trials)}'
-            text += f' (1 to 10: {rows["1 to 10"].median}, {last}: {rows[last].median})'
+        blocks = [block.label for block in results.trial_blocks(len(trials))[1:]]  # first and last TRIAL_BLOCK
+        if blocks:
+            text += ' (' + ', '.join(f'{label}: {rows[label].median}' for label in blocks) + ')'
         parts.append(text)
         parts.append(f'bumps avg {bumps["All"].average}')
         timeouts = [t.trial for t in trials if t.timed_out]
