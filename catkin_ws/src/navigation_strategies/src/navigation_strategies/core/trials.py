@@ -45,10 +45,8 @@ from navstrat_sim.contract import Pose
 from navigation_strategies.core.contract import WALL_FOLLOWER, WORLD_GOAL_RADIUS
 from navigation_strategies.core.gating import Choice, GatingConfig, QUpdateRecord, make_gating, state_string
 from navigation_strategies.core.records import RunInfo, TrialRecord
-from navigation_strategies.core.settings import CHECKS, RunConfigError, check_setting
+from navigation_strategies.core.settings import CHECKS, RunConfigError, check_setting  # noqa: F401 - RunConfigError: raised here
 from navigation_strategies.core.strategies import Perception
-
-__all__ = ['RunConfigError', 'TrialRunner', 'TickOutcome', 'validate_run', 'with_goal_radius', 'draw_start_heading']
 
 BUMP_REWARD = -1.0
 GOAL_REWARD = 1.0
