@@ -226,9 +226,10 @@ class QTable:
         (what the node, the headless runner and the bag analyser write the
         Q-values CSV from).
         """
-        self.visit(state)
-        self.visit(next_state)
-        self[(state, action)] = value
+        visited = self._visited
+        visited.setdefault(state, None)
+        visited.setdefault(next_state, None)
+        self._values[self._check_key((state, action))] = float(value)
 
     def replay(self, record: QUpdateRecord) -> None:
         """`record_update` from a :class:`QUpdateRecord`."""
