@@ -101,6 +101,8 @@ class SimNode:
             self.sim = Simulator(world, gui=gui, laser_threads=laser_threads)
         except (WorldError, SimulatorError) as err:
             exit_with(f'{NODE_NAME}: {err}')
+        for warning in world.warnings:  # e.g. a fastsim file's laser that differs from ours
+            rospy.logwarn(f'{NODE_NAME}: {warning}')
         rospy.loginfo(f'{NODE_NAME}: world {world.name} ({world.source}), real_time_factor {self.real_time_factor:g}, '
                       f'sim time {"on" if self.use_sim_time else "off"}')
 
