@@ -47,7 +47,7 @@ def test_experiment_writes_the_csvs_of_every_seed(tmp_path):
     (['--alpha', '0'], 'alpha must be in (0, 1]'),
     (['--alpha', '1.2'], 'alpha must be in (0, 1]'),
     (['--gamma', '1'], 'gamma must be in [0, 1)'),
-    (['--trials', '0'], '--trials must be >= 1'),
+    (['--trials', '0'], 'argument --trials: nb_trials must be >= 1'),
     (['--world', 'no_such_world'], 'cannot read world file'),
     (['--timing', 'fast'], 'unknown timing model'),
     (['--bump-reward', 'always'], 'unknown bump_reward'),
@@ -158,3 +158,16 @@ def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     assert f'{8 - len(finished)}/{8 - len(finished)} runs done' in done.stderr  # only the missing runs ran
     assert all((runs / name).stat().st_mtime_ns == stamp for name, stamp in finished.items())
     assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 3
+
+
+def test_experiment_takes_the_world_files_goal_radius_unless_given_one(tmp_path):
+    from navstrat_sim.world import DEFAULT_WORLD
+
+    (tmp_path / 'wide.yaml').write_text(Path(DEFAULT_WORLD).read_text().replace('radius: 30}', 'radius: 280}'))
+    args = ['--gating', 'guidance', '--timing', 'lockstep', '--trials', '2', '--max-trial-duration', '12',
+            '--world', 'wide.yaml', '--quiet']
+    for extra, out, timed_out in (([], 'wide', ['0', '0']), (['--goal-radius', '30'], 'narrow', ['1', '1'])):
+        done = cli(*args, *extra, '--out', out, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        (details,) = (tmp_path / out).glob('*_TrialDetails_*.csv')
+        assert [row[3] for row in list(csv.reader(details.open()))[1:]] == timed_out, out

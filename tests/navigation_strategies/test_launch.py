@@ -60,17 +60,26 @@ def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(rosla
         assert mine.read_bytes() == found[kind].read_bytes(), kind
 
 
+FINISHED_TRIAL = re.compile(r'strategy_gating: trial (\d+)/(\d+) (?:reached the goal|timed out) in ([\d.]+) s')
+
+
 def test_ctrl_c_keeps_the_finished_trials_and_closes_the_bag(roslaunch, tmp_path):
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'nb_trials:=50', 'real_time_factor:=20',
                        f'output_dir:={results}', 'max_trial_duration:=60')
-    assert wait_for(launch, r'trial 1/50', 240), launch.log()
+    assert wait_for(launch, FINISHED_TRIAL.pattern, 240), launch.log()  # a trial has finished: Ctrl-C now
     launch.interrupt()
     assert launch.wait(60) is not None, 'roslaunch did not end on Ctrl-C'
+    log = launch.log()
+    logged = [(int(m[1]), m[3]) for m in FINISHED_TRIAL.finditer(log)]  # every trial the node said was finished
+    assert logged and [n for n, _ in logged] == list(range(1, len(logged) + 1)) and len(logged) < 50
+    assert f'strategy_gating: {len(logged)}/50 trials; wrote' in log
     found = outputs(results)
     assert found['bag'].name.endswith('.bag'), 'bag left active'
     rows = found['Trials'].read_text().splitlines()
-    assert 2 <= len(rows) < 51  # the finished trials, not all 50
+    assert rows[0] == 'Trial,Duration,Number of bumps into walls'
+    assert [row.split(',')[0] for row in rows[1:]] == [str(n) for n, _ in logged]  # exactly the finished trials
+    assert [float(row.split(',')[1]) for row in rows[1:]] == pytest.approx([float(d) for _, d in logged], abs=0.01)
     assert 'Q-values' not in found  # randomPersist learns nothing
 
 
@@ -84,12 +93,27 @@ def test_unknown_gating_type_stops_the_node_with_the_valid_ones(roscore):
 
 @pytest.mark.parametrize('param, message', [
     ('_alpha:=1.5', 'alpha must be in (0, 1], got 1.5'),
-    ('_nb_trials:=0', 'nb_trials must be >= 1'),
+    ('_nb_trials:=0', 'nb_trials must be >= 1, got 0'),
+    ('_seed:=-1', 'seed must be an integer >= 0, got -1'),
+    ('_goal_radius:=-5', "goal_radius must be a number > 0 (or 0: the world file's), got -5.0"),
 ])
-def test_out_of_range_params_stop_the_node_with_exit_2(roscore, param, message):
-    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', param, timeout=60)
+def test_out_of_range_params_stop_the_node_with_exit_2(roscore, tmp_path, param, message):
+    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', param, f'_output_dir:={tmp_path}/r',
+                         timeout=60)
     assert result.returncode == 2
     assert message in result.stderr and 'Traceback' not in result.stderr
+    assert not (tmp_path / 'r').exists()
+
+
+def test_a_bad_launch_argument_ends_the_launch_with_the_nodes_message_and_writes_nothing(roslaunch, tmp_path):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'alpha:=1.5', 'record:=false',
+                       f'output_dir:={results}')
+    assert launch.wait(120) is not None, 'roslaunch did not end'  # the gating node is required
+    log = launch.log()
+    assert 'strategy_gating: alpha must be in (0, 1], got 1.5' in log  # the CLI and the node say the same
+    assert 'Traceback' not in log
+    assert not results.exists()
 
 
 def test_no_simulator_gives_up_with_a_clear_message(roscore, tmp_path):
@@ -98,6 +122,7 @@ def test_no_simulator_gives_up_with_a_clear_message(roscore, tmp_path):
     assert result.returncode == 1
     assert 'no simulator answered on /simu_fastsim/teleport within 2 s' in result.stderr
     assert 'Traceback' not in result.stderr
+    assert not (tmp_path / 'r').exists()  # a run refused at start writes nothing (no header-only CSVs)
 
 
 def test_silent_strategy_is_treated_as_stopped_and_the_trial_times_out(roslaunch, tmp_path):
@@ -109,4 +134,6 @@ def test_silent_strategy_is_treated_as_stopped_and_the_trial_times_out(roslaunch
     text = result.stdout + result.stderr
     assert 'no recent speeds from the guidance (channel1); using 0' in text
     rows = outputs(results)['Trials'].read_text().splitlines()
-    assert len(rows) == 2 and rows[1].startswith('1,3')  # timed out after 3 s of sim time
+    assert len(rows) == 2, rows
+    number, duration, _bumps = rows[1].split(',')
+    assert (number, duration) == ('1', '3'), rows  # timed out after exactly max_trial_duration of sim time
