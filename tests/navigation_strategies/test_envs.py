@@ -149,7 +149,7 @@ def test_the_goal_terminates_and_the_time_limit_truncates():
     assert infos[-1]['tick_rewards'][-1] in (GOAL_REWARD, GOAL_REWARD + BUMP_REWARD)  # the goal tick's reward
     assert all(r <= 0 for info in infos[1:] for r in info['tick_rewards'][:-1]) and infos[-1]['trial_time'] < 60.0
     x, y, _ = infos[-1]['pose']
-    assert np.hypot(x - 150.0, y - 150.0) <= 30.0  # at the goal (the run's goal_radius), not yet teleported
+    assert np.hypot(x - 150.0, y - 150.0) <= 20.0  # at the goal (the world's goal radius), not yet teleported
     with pytest.raises(gymnasium.error.ResetNeeded):
         env.unwrapped.step(GUIDANCE)
     # The next episode goes on with the run: the next trial, from the start.
@@ -166,11 +166,16 @@ def test_the_goal_terminates_and_the_time_limit_truncates():
     limited.close()
 
 
-@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
-def test_the_tutorial_agent_runs_the_headless_runners_trials(timing):
+@pytest.mark.parametrize(('timing', 'world', 'seed', 'trials', 'kept'), [
+    ('lockstep', None, 4, 3, 0),  # the tutorial's field: bumps, updates inside intervals
+    ('ros', None, 4, 3, 0),
+    ('lockstep', 'open', 3, 4, 1),  # a trial begins in the state of the last choice: the timer carries over
+    ('ros', 'open', 4, 4, 1),
+])
+def test_the_tutorial_agent_runs_the_headless_runners_trials(timing, world, seed, trials, kept):
     """Same seed, same decisions, same draws: the trials and Q-values of `experiment`."""
-    seed, trials = 3, 3
-    env = make(timing=timing, max_trial_duration=120.0)
+    world = open_world() if world == 'open' else None
+    env = make(timing=timing, max_trial_duration=120.0, world=world)
     observation, _ = env.reset(seed=seed)
     agent = TutorialQLearning(env.unwrapped.np_random)
     for trial in range(trials):
@@ -186,13 +191,14 @@ def test_the_tutorial_agent_runs_the_headless_runners_trials(timing):
     mine = env.unwrapped.run.runner.trials
     env.close()
     info = RunInfo(f'qlearning-s{seed}', 'qlearning', nb_trials=trials, seed=seed, max_trial_duration=120.0)
-    run = HeadlessRun(info, timing=timing)
+    run = HeadlessRun(info, timing=timing, world=world)
     result = run.run()
     run.close()
     assert mine == result.trials
     assert {state: tuple(agent.q_table.action_value_list(state)) for state in result.q_values} == result.q_values
-    if timing == 'lockstep':
-        assert agent.kept_at_reset == 1  # a trial began in the state of the last choice: the timer carried over
+    assert agent.kept_at_reset == kept
+    if world is None:
+        assert sum(t.bumps for t in mine) > 0
 
 
 def test_the_choice_timer_carries_over_a_reset_when_asked():

@@ -1,10 +1,16 @@
 """The simulator core: a disc robot with a laser, a radar and two bumpers.
 
-pybullet does the geometry: every wall is a box collision shape (for the
-robot's overlap queries, ``getClosestPoints``) and the same walls as one
-triangle mesh (for the laser's ``rayTestBatch``: ray/triangle hits are exact
-and about twice as fast as ray/box casts in Bullet). Both live in one
-headless pybullet client owned by the :class:`Simulator`.
+pybullet does the geometry: every box or thick segment is a box collision
+shape and every convex polygon a convex hull (for the robot's overlap
+queries, ``getClosestPoints``), and every wall's outline
+(:meth:`World.outlines`) is also extruded into one triangle mesh (for the
+laser's ``rayTestBatch``: ray/triangle hits are exact and about twice as fast
+as ray/box casts in Bullet), so contacts and rays see the same walls. All
+live in one pybullet client owned by the :class:`Simulator`; with ``gui``,
+pybullet's window draws the same outlines. Precision: edges are exact; a
+polygon's corners are rounded by pybullet's hull margin (``HULL_MARGIN``,
+a thousandth of a unit) for contacts, and a ray grazing a corner within
+about 1e-4 of the face's size may count as a hit (Bullet's triangle test).
 
 Step (:meth:`Simulator.step`), one call = 1/30 s of simulated time:
 
@@ -60,7 +66,7 @@ from navstrat_sim.contract import (
     WHEEL_BASE,
     Pose,
 )
-from navstrat_sim.world import World
+from navstrat_sim.world import Outline, Polygon, World
 
 MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
 CLEARANCE_QUERY = 20.0  # how far the clearance query looks for walls (world units)
@@ -68,6 +74,13 @@ STRAIGHT_EPS = 1e-10  # |alpha| below which a step is a straight line
 OVERLAP_EPS = 1e-7  # penetration below which a touch is not an overlap
 WALL_HALF_HEIGHT = 20.0  # walls are prisms around the z = 0 plane of motion
 BUMPER_HALF_SPAN = math.pi / 2
+# pybullet gives every convex hull this collision margin (its default, not
+# settable per shape): the hull's surface lies that far outside its points.
+# Polygon hulls are built from the outline inset by it, so their surface is
+# the outline itself (corners rounded with this radius).
+HULL_MARGIN = 0.001
+_LINKS_PER_BODY = 127  # pybullet's limit of links in one multibody (its MAX_DEGREE_OF_FREEDOM)
+WALL_COLOUR = (0.35, 0.35, 0.35, 1.0)  # the pybullet window's walls, as the pictures draw them
 
 # Collision filter groups: boxes meet only the robot, the mesh only rays.
 _WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP = 8, 2, 4
@@ -144,6 +157,48 @@ def _bumpers_from_patches(patches: list[tuple[float, float]]) -> tuple[bool, boo
     return left, right
 
 
+def _inset(outline: Outline, distance: float) -> list[tuple[float, float]]:
+    """The convex counter-clockwise outline with every edge moved ``distance`` inward."""
+    n = len(outline)
+    normals = []
+    for i in range(n):
+        (ax, ay), (bx, by) = outline[i], outline[(i + 1) % n]
+        length = math.hypot(bx - ax, by - ay)
+        normals.append((-(by - ay) / length, (bx - ax) / length))  # left of the edge: inward
+    out = []
+    for i in range(n):
+        (px, py), (qx, qy) = normals[i - 1], normals[i]  # the edges ending and starting at vertex i
+        k = distance / (1.0 + px * qx + py * qy)
+        out.append((outline[i][0] + k * (px + qx), outline[i][1] + k * (py + qy)))
+    return out
+
+
+def _hull_shape(outline: Outline, client: int) -> tuple[int, tuple[float, float]]:
+    """A convex-hull collision shape of the polygon prism, and where its local origin goes (the centroid)."""
+    points = _inset(outline, HULL_MARGIN)
+    cx = sum(p[0] for p in points) / len(points)
+    cy = sum(p[1] for p in points) / len(points)
+    vertices = [[x - cx, y - cy, z] for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT) for x, y in points]
+    return pybullet.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices, physicsClientId=client), (cx, cy)
+
+
+def _prisms(outlines, caps: bool) -> tuple[list[list[float]], list[int]]:
+    """Triangles of every outline extruded to +-WALL_HALF_HEIGHT: the vertical faces, and with ``caps`` top and bottom."""
+    vertices: list[list[float]] = []
+    indices: list[int] = []
+    for outline in outlines:
+        base, n = len(vertices), len(outline)
+        for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT):
+            vertices.extend([x, y, z] for x, y in outline)
+        for i in range(n):  # the vertical faces, two triangles each
+            j = (i + 1) % n
+            indices += [base + i, base + j, base + n + j, base + i, base + n + j, base + n + i]
+        if caps:  # convex outlines: a fan from the first vertex
+            for i in range(1, n - 1):
+                indices += [base + n, base + n + i, base + n + i + 1, base, base + i + 1, base + i]
+    return vertices, indices
+
+
 class Simulator:
     """A world, a robot pose, and the pybullet client that answers geometry queries.
 
@@ -163,7 +218,7 @@ class Simulator:
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self.steps = 0
         self._known_clearance: float | None = None
-        start = pose if pose is not None else Pose(*world.start, 0.0)
+        start = pose if pose is not None else Pose(*world.start, world.start_theta)
         self.pose = Pose(float('nan'), float('nan'), 0.0)
         if not self.teleport(*start):
             msg = f'start pose ({start.x:g}, {start.y:g}) is outside the field or overlaps a wall in {world.source or world.name}'
@@ -192,29 +247,43 @@ class Simulator:
 
     def _build_walls(self) -> None:
         cid = self._client
-        rects = [wall.rectangle() for wall in self.world.walls]
-        self._walls = None
-        if not rects:
+        self._wall_bodies: list[int] = []
+        self._wall_links: set[tuple[int, int]] = set()
+        if not self.world.walls:
             return
-        # One compound body of boxes: one closest-points query covers every wall.
-        boxes = pybullet.createCollisionShapeArray(
-            [pybullet.GEOM_BOX] * len(rects),
-            halfExtents=[[r.half_length, r.half_width, WALL_HALF_HEIGHT] for r in rects],
-            collisionFramePositions=[[r.cx, r.cy, 0.0] for r in rects],
-            collisionFrameOrientations=[pybullet.getQuaternionFromEuler([0, 0, r.yaw]) for r in rects],
-            physicsClientId=cid,
-        )
-        self._walls = pybullet.createMultiBody(0, boxes, physicsClientId=cid)
-        pybullet.setCollisionFilterGroupMask(self._walls, -1, _WALLS_GROUP, _ROBOT_GROUP, physicsClientId=cid)
-        vertices: list[list[float]] = []
-        indices: list[int] = []
-        for rect in rects:
-            base = len(vertices)
-            for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT):
-                vertices.extend([cx, cy, z] for cx, cy in rect.corners())
-            for i in range(4):  # the four vertical faces, two triangles each
-                j = (i + 1) % 4
-                indices += [base + i, base + j, base + 4 + j, base + i, base + 4 + j, base + 4 + i]
+        # Each box or thick segment is a box shape (exact), each polygon a
+        # convex hull: one shape per wall, each a link of a multibody
+        # without a base shape (pybullet caps compounds at 16 children and
+        # multibodies at 127 links, and a bitmap world has hundreds of
+        # boxes). Queries ask the broadphase which links are near, then
+        # only those (see _contacts).
+        shapes = []
+        for wall in self.world.walls:
+            if isinstance(wall, Polygon):
+                shapes.append((*_hull_shape(wall.outline(), cid), 0.0))
+            else:
+                r = wall.rectangle()
+                box = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[r.half_length, r.half_width,
+                                                    WALL_HALF_HEIGHT], physicsClientId=cid)
+                shapes.append((box, (r.cx, r.cy), r.yaw))
+        for first in range(0, len(shapes), _LINKS_PER_BODY):
+            links = shapes[first:first + _LINKS_PER_BODY]
+            n = len(links)
+            body = pybullet.createMultiBody(
+                0, -1,
+                linkMasses=[0] * n, linkCollisionShapeIndices=[shape for shape, _, _ in links],
+                linkVisualShapeIndices=[-1] * n, linkPositions=[[x, y, 0.0] for _, (x, y), _ in links],
+                linkOrientations=[pybullet.getQuaternionFromEuler([0, 0, yaw]) for _, _, yaw in links],
+                linkInertialFramePositions=[[0, 0, 0]] * n,
+                linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
+                linkJointTypes=[pybullet.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n,
+                physicsClientId=cid,
+            )
+            for link in range(n):
+                pybullet.setCollisionFilterGroupMask(body, link, _WALLS_GROUP, _ROBOT_GROUP, physicsClientId=cid)
+                self._wall_links.add((body, link))
+            self._wall_bodies.append(body)
+        vertices, indices = _prisms(self.world.outlines(), caps=False)
         mesh = pybullet.createCollisionShape(
             pybullet.GEOM_MESH,
             vertices=vertices,
@@ -225,6 +294,19 @@ class Simulator:
         mesh_body = pybullet.createMultiBody(0, mesh, physicsClientId=cid)
         # Bullet's ray callbacks carry group 1: the mesh's mask must let them in.
         pybullet.setCollisionFilterGroupMask(mesh_body, -1, _RAYS_GROUP, _RAY_CALLBACK_GROUP, physicsClientId=cid)
+        if self.gui:
+            self._show_walls([*self._wall_bodies, mesh_body])
+
+    def _show_walls(self, bodies: list[int]) -> None:
+        """The window draws the walls' outlines, solid, instead of each collision shape on its own."""
+        cid = self._client
+        for body in bodies:
+            for link in range(-1, pybullet.getNumJoints(body, physicsClientId=cid)):
+                pybullet.changeVisualShape(body, link, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
+        vertices, indices = _prisms(self.world.outlines(), caps=True)
+        visual = pybullet.createVisualShape(pybullet.GEOM_MESH, vertices=vertices, indices=indices,
+                                            rgbaColor=list(WALL_COLOUR), physicsClientId=cid)
+        pybullet.createMultiBody(0, -1, visual, physicsClientId=cid)
 
     def close(self) -> None:
         if self._client is not None:
@@ -244,11 +326,21 @@ class Simulator:
     # -- geometry queries -------------------------------------------------
 
     def _contacts(self, x: float, y: float, distance: float) -> list:
-        if self._walls is None:
+        """Closest points (pybullet's tuples) of every wall within ``distance`` of the robot disc at (x, y)."""
+        if not self._wall_links:
             return []
         cid = self._client
+        reach = ROBOT_RADIUS + distance + 1.0  # a margin over the shapes' own AABB margins
+        near = pybullet.getOverlappingObjects([x - reach, y - reach, -1.0], [x + reach, y + reach, 1.0],
+                                              physicsClientId=cid) or ()
+        near = [item for item in near if item in self._wall_links]
+        if not near:
+            return []
         pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], [0, 0, 0, 1], physicsClientId=cid)
-        return pybullet.getClosestPoints(self._robot, self._walls, distance, physicsClientId=cid)
+        points = []
+        for body, link in near:
+            points += pybullet.getClosestPoints(self._robot, body, distance, linkIndexB=link, physicsClientId=cid)
+        return points
 
     def _overlaps(self, x: float, y: float) -> list:
         return [p for p in self._contacts(x, y, 0.0) if p[8] < -OVERLAP_EPS]

@@ -6,7 +6,7 @@ Usage::
                [--world W] [--timing ros|lockstep] [--bump-reward tick|onset]
                [--wall-follower original|fixed] [--start-heading uniform|original]
                [--terminal tutorial|textbook] [--reward tutorial|distance] [--goal-radius R]
-               [--max-trial-duration T] [--out DIR] [--bag] [--jobs J] [--quiet]
+               [--max-trial-duration T] [--out DIR] [--bag] [--jobs J | --scheduler ADDRESS] [--quiet]
     experiment sweep [the same options, each taking a comma-separated list of values] [--no-plots] [--run-csvs]
     sweep ...                                   (the same as ``experiment sweep``)
 
@@ -22,38 +22,50 @@ and with ``--bag`` the bag ``<id>_<gating>.bag`` of the live topics, which
 ``analyze_bag`` reads (same topics and types as a recording of the graph,
 stamped with sim time: odometry and bumpers at every step, laser scan and
 radar at the steps the nodes read (10 Hz), the channels, speeds, choices,
-Q updates, trials and run_info; no /tf, no /clock). Defaults: qlearning, 50 trials, seed 0, alpha 0.4,
-beta 8, gamma 0.9, the entonnoir world, ``ros`` timing, the tutorial's
-variants, goal radius 30, max trial duration 600 s.
+Q updates, trials and run_info; no /tf, no /clock). Defaults: the run
+defaults (``core.contract.RUN_DEFAULTS``, shown by ``--help``), the entonnoir
+world, and its goal radius.
 
 ``sweep`` runs the product of the value lists and the seeds into DIR (default
 ``sweep``): ``runs/<key>.json`` per finished run (an interrupted sweep
-resumes: runs already done are skipped), ``sweep.csv`` (one row per run and
+resumes: runs already done by the same code on the same world content are
+skipped), ``sweep.csv`` (one row per run and
 trial), ``summary.csv`` / ``summary.md`` (per combination: average duration
 and bumps, mean and spread across seeds) and ``boxplots.png``. ``--jobs``
 defaults to the number of cores there.
 
+``--scheduler tcp://HOST:PORT`` (or the ``DASK_SCHEDULER_ADDRESS``
+environment variable) runs every run as a task on that Dask distributed
+cluster instead of local processes (not with ``--jobs`` or ``--bag``): the
+workers return the results and this process writes every file, so the tables
+are the same as a local run's (docs/dask.md).
+
 Exit status: 0 done; 2 bad input (one line on stderr: unknown option or
 value, alpha outside (0, 1], gamma outside [0, 1), zero trials, a world that
-does not load, a grid with no runs); 130 interrupted by Ctrl-C (the CSVs of
-the completed trials are written, and a sweep's finished runs kept); 1 when
-the outputs cannot be written.
+does not load, a grid with no runs, a scheduler address that is malformed or
+does not answer, workers that cannot run the project's code); 130 interrupted
+by Ctrl-C (the CSVs of the completed trials are written, and a sweep's
+finished runs kept); 1 when the outputs cannot be written or a run fails (the
+finished runs are kept).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
-from navigation_strategies.io import results_csv as results
-from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
-from navigation_strategies.core.contract import TIMING_MODELS, TRIAL_BLOCK
+from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
+from navigation_strategies.core.settings import RunConfigError, check_setting
+from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
 from navigation_strategies.experiments.headless import HeadlessError, RunResult
-from navigation_strategies.core.trials import RunConfigError
+from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
+from navigation_strategies.io import results_csv as results
 
 PROG = 'experiment'
 SWEEP_PROG = 'sweep'
@@ -70,46 +82,106 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-#: (flag, RunSpec field, type, help)
+class RunOption(NamedTuple):
+    """A run setting's option: its flag, its RunSpec field, the run setting it is, its value type, its help."""
+
+    flag: str
+    field: str
+    setting: str
+    kind: type
+    help: str
+
+
+def _choices(setting: str) -> str:
+    valid = _VALID[setting]
+    return f'{", ".join(valid[:-1])} or {valid[-1]}' if len(valid) > 1 else valid[0]
+
+
+_VALID = {'gating_type': GATING_TYPES, 'timing': TIMING_MODELS, **VARIANTS}
+D = RUN_DEFAULTS
+#: Every run setting the CLIs take; defaults and allowed values from the contract.
 RUN_OPTIONS = (
-    ('--gating', 'gating', str, 'random, randomPersist, wallFollower, guidance or qlearning (default qlearning)'),
-    ('--alpha', 'alpha', float, 'learning rate in (0, 1] (default 0.4)'),
-    ('--beta', 'beta', float, 'softmax inverse temperature >= 0 (default 8)'),
-    ('--gamma', 'gamma', float, 'discount factor in [0, 1) (default 0.9)'),
-    ('--timing', 'timing', str, f'timing model: {" or ".join(TIMING_MODELS)} (default ros)'),
-    ('--bump-reward', 'bump_reward', str, 'tick (default) or onset'),
-    ('--wall-follower', 'wall_follower', str, 'original (default) or fixed'),
-    ('--start-heading', 'start_heading', str, 'uniform (default) or original'),
-    ('--terminal', 'terminal', str, 'tutorial (default) or textbook'),
-    ('--reward', 'reward', str, 'tutorial (default) or distance'),
-    ('--goal-radius', 'goal_radius', float, 'goal reward radius (default 30)'),
-    ('--max-trial-duration', 'max_trial_duration', float, 's of sim time before a trial times out (default 600)'),
-    ('--trials', 'trials', int, 'number of trials per run (default 50)'),
+    RunOption('--gating', 'gating', 'gating_type', str, f'{_choices("gating_type")} (default {D.gating_type})'),
+    RunOption('--alpha', 'alpha', 'alpha', float, f'learning rate in (0, 1] (default {D.alpha:g})'),
+    RunOption('--beta', 'beta', 'beta', float, f'softmax inverse temperature >= 0 (default {D.beta:g})'),
+    RunOption('--gamma', 'gamma', 'gamma', float, f'discount factor in [0, 1) (default {D.gamma:g})'),
+    RunOption('--timing', 'timing', 'timing', str, f'timing model: {_choices("timing")} (default {D.timing})'),
+    *(RunOption(f'--{name.replace("_", "-")}', name, name, str,
+                f'{_choices(name)} (default {getattr(D, name)})') for name in VARIANTS),
+    RunOption('--goal-radius', 'goal_radius', 'goal_radius', float,
+              "goal reward radius, world units (default: the world file's goal.radius)"),
+    RunOption('--max-trial-duration', 'max_trial_duration', 'max_trial_duration', float,
+              f's of sim time before a trial times out (default {D.max_trial_duration:g})'),
+    RunOption('--trials', 'trials', 'nb_trials', int, f'number of trials per run (default {D.nb_trials})'),
 )
 
 
-def _number(kind: type, flag: str, text: str):
+def _number(kind: type, text: str):
+    """``text`` as an int or a finite float; ArgumentTypeError (argparse names the flag) otherwise."""
     try:
         value = kind(text)
     except ValueError:
-        msg = f'{flag}: not {"an integer" if kind is int else "a number"}: {text!r}'
-        raise UsageError(msg) from None
+        msg = f'not {"an integer" if kind is int else "a number"}: {text!r}'
+        raise argparse.ArgumentTypeError(msg) from None
     if kind is float and not math.isfinite(value):
-        msg = f'{flag}: not a finite number: {text!r}'
-        raise UsageError(msg)
+        msg = f'not a finite number: {text!r}'
+        raise argparse.ArgumentTypeError(msg)
     return value
+
+
+def _setting_type(option: RunOption, sweep: bool):
+    """The argparse ``type=`` of a run option: parsed, then checked as the node and the launch files check it.
+
+    In a sweep the value is a comma-separated list (empty items dropped); it gives a list.
+    """
+    def convert(text: str):
+        parts = [p.strip() for p in text.split(',')] if sweep else [text.strip()]
+        values = []
+        for part in parts:
+            if sweep and not part:
+                continue
+            value = part if option.kind is str else _number(option.kind, part)
+            values.append(check_setting(option.setting, value, argparse.ArgumentTypeError))
+        return values if sweep else values[0]
+
+    convert.__name__ = option.setting  # argparse's "invalid <name> value" fallback
+    return convert
+
+
+def _count_type(flag: str, minimum: int):
+    def convert(text: str) -> int:
+        value = _number(int, text)
+        if value < minimum:
+            msg = f'{flag} must be >= {minimum}, got {value}'
+            raise argparse.ArgumentTypeError(msg)
+        return value
+
+    convert.__name__ = 'integer'
+    return convert
+
+
+def _metavar(option: RunOption) -> str:
+    valid = _VALID.get(option.setting)
+    return '{' + ','.join(valid) + '}' if valid else option.field.upper()
 
 
 def _parser(prog: str, sweep: bool) -> _Parser:
     parser = _Parser(prog=prog, description=__doc__.split('\n\n')[0], add_help=True)
-    for flag, name, _, text in RUN_OPTIONS:
-        parser.add_argument(flag, dest=name, default=None, metavar='LIST' if sweep else None,
-                            help=f'{text}{"; comma-separated values" if sweep else ""}')
-    parser.add_argument('--seed', default='0', help='first seed (default 0)')
-    parser.add_argument('--seeds', default='1', help='number of seeds: S .. S+K-1 (default 1)')
+    for option in RUN_OPTIONS:
+        parser.add_argument(option.flag, dest=option.field, default=None, type=_setting_type(option, sweep),
+                            metavar='LIST' if sweep else _metavar(option),
+                            help=f'{option.help}{"; comma-separated values" if sweep else ""}')
+    parser.add_argument('--seed', default=RUN_DEFAULTS.seed, type=_count_type('--seed', 0),
+                        help=f'first seed (default {RUN_DEFAULTS.seed})')
+    parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
+                        help='number of seeds: S .. S+K-1 (default 1)')
     parser.add_argument('--world', default='', help='world file or name (default entonnoir)')
     parser.add_argument('--out', default=None, help=f'output directory (default {"sweep" if sweep else "results"})')
-    parser.add_argument('--jobs', default=None, help=f'parallel processes (default {"the number of cores" if sweep else 1})')
+    parser.add_argument('--jobs', default=None, type=_count_type('--jobs', 1),
+                        help=f'parallel processes (default {"the number of cores" if sweep else 1})')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help=f'run on the Dask scheduler at ADDRESS (tcp://HOST:PORT; default ${SCHEDULER_ENV} if set) '
+                             'instead of local processes')
     parser.add_argument('--quiet', action='store_true', help='no progress bar, no summary')
     if sweep:
         parser.add_argument('--no-plots', action='store_true', help='no boxplots.png')
@@ -119,38 +191,17 @@ def _parser(prog: str, sweep: bool) -> _Parser:
     return parser
 
 
-def _values(args, name: str, kind: type, flag: str, sweep: bool) -> list:
-    text = getattr(args, name)
-    if text is None:
-        return [SPEC_DEFAULTS[name]]
-    parts = [p.strip() for p in text.split(',')] if sweep else [text.strip()]
-    parts = [p for p in parts if p] if sweep else parts
-    if kind is str:
-        return parts
-    return [_number(kind, flag, p) for p in parts]
-
-
-def _int_option(text: str, flag: str, minimum: int) -> int:
-    value = _number(int, flag, text)
-    if value < minimum:
-        msg = f'{flag} must be >= {minimum}, got {value}'
-        raise UsageError(msg)
-    return value
+def _values(args, option: RunOption, sweep: bool) -> list:
+    value = getattr(args, option.field)
+    if value is None:
+        return [SPEC_DEFAULTS[option.field]]
+    return value if sweep else [value]
 
 
 def _specs(args, sweep: bool) -> tuple[dict, list[int]]:
-    axes = {}
-    for flag, name, kind, _ in RUN_OPTIONS:
-        axes[name] = _values(args, name, kind, flag, sweep)
-        if name == 'trials':
-            for value in axes[name]:
-                if value < 1:
-                    msg = f'--trials must be >= 1, got {value}'
-                    raise UsageError(msg)
+    axes = {option.field: _values(args, option, sweep) for option in RUN_OPTIONS}
     axes['world'] = [args.world]
-    seed = _int_option(args.seed, '--seed', 0)
-    seeds = _int_option(args.seeds, '--seeds', 0 if sweep else 1)
-    return axes, list(range(seed, seed + seeds))
+    return axes, list(range(args.seed, args.seed + args.seeds))
 
 
 def _validate(specs: Sequence[RunSpec]) -> None:
@@ -172,7 +223,38 @@ def _validate(specs: Sequence[RunSpec]) -> None:
 
 
 def _jobs(args, default: int) -> int:
-    return default if args.jobs is None else _int_option(args.jobs, '--jobs', 1)
+    return default if args.jobs is None else args.jobs
+
+
+def _scheduler(args) -> str | None:
+    """The Dask scheduler's address (``--scheduler`` or the environment), checked against ``--jobs`` / ``--bag``."""
+    try:
+        address = scheduler_address(args.scheduler)
+    except ClusterError as err:
+        raise UsageError(str(err)) from None
+    if address is None:
+        return None
+    given = '--scheduler' if args.scheduler is not None else f'{SCHEDULER_ENV}={address}'
+    if args.jobs is not None:
+        msg = (f'--jobs and {given} exclude each other (the cluster\'s workers are the parallelism)'
+               + ('' if args.scheduler is not None else f'; unset {SCHEDULER_ENV} to run locally'))
+        raise UsageError(msg)
+    if getattr(args, 'bag', False):
+        msg = f'--bag writes the bag where the run runs: not with {given}'
+        raise UsageError(msg)
+    return address
+
+
+def _connect(address: str | None):
+    """The connected cluster (None: the local pool); UsageError if it cannot be used."""
+    if address is None:
+        return None
+    from navigation_strategies.experiments.cluster import connect  # noqa: PLC0415
+
+    try:
+        return connect(address)
+    except ClusterError as err:
+        raise UsageError(str(err)) from None
 
 
 def _summary_line(result: RunResult) -> str:
@@ -184,9 +266,9 @@ def _summary_line(result: RunResult) -> str:
         rows = {r.trials: r for r in results.duration_stats_rows(durations)}
         bumps = {r.trials: r for r in results.bump_stats_rows([t.bumps for t in trials])}
         text = f'median {rows["All"].median} s'
-        if len(trials) > TRIAL_BLOCK:
-            last = f'{len(trials) - TRIAL_BLOCK + 1} to {len(trials)}'
-            text += f' (1 to 10: {rows["1 to 10"].median}, {last}: {rows[last].median})'
+        blocks = [block.label for block in results.trial_blocks(len(trials))[1:]]  # first and last TRIAL_BLOCK
+        if blocks:
+            text += ' (' + ', '.join(f'{label}: {rows[label].median}' for label in blocks) + ')'
         parts.append(text)
         parts.append(f'bumps avg {bumps["All"].average}')
         timeouts = [t.trial for t in trials if t.timed_out]
@@ -216,41 +298,54 @@ def _output_dir(prog: str, path: str) -> Path | None:
 
 
 def experiment_main(argv: Sequence[str]) -> int:
-    from navigation_strategies.experiments.sweep import Interrupted, Progress, Task, run_many  # noqa: PLC0415
+    from navigation_strategies.experiments.pool import Interrupted, Progress, RunFailed, Task, run_many  # noqa: PLC0415
 
     args = _parser(PROG, sweep=False).parse_args(argv)
     axes, seeds = _specs(args, sweep=False)
     base = RunSpec(**{name: values[0] for name, values in axes.items()})
     specs = [base.with_(seed=seed) for seed in seeds]
     _validate(specs)
+    address = _scheduler(args)
     jobs = _jobs(args, 1)
-    out = _output_dir(PROG, args.out or 'results')
-    if out is None:
-        return 1
-    tasks = [Task(i, spec, out_dir=out,
-                  bag_path=out / f'{spec.run_id}_{spec.gating}.bag' if args.bag else None)
-             for i, spec in enumerate(specs)]
-    progress = Progress(sum(s.trials for s in specs), len(specs), enabled=not args.quiet, label=f'{PROG}: ')
-    status = 0
-    try:
-        done = run_many(tasks, jobs, progress)
-    except Interrupted as stop:
-        done, status = stop.results, 130
-    except KeyboardInterrupt:
-        done, status = [], 130
-    finally:
-        progress.close()
+    with contextlib.ExitStack() as stack:
+        cluster = _connect(address)
+        if cluster is not None:
+            stack.enter_context(cluster)
+        out = _output_dir(PROG, args.out or 'results')
+        if out is None:
+            return 1
+        if cluster is not None and not args.quiet:
+            print(f'{PROG}: {cluster.describe()}', file=sys.stderr, flush=True)
+        tasks = [Task(i, spec, out_dir=out,
+                      bag_path=results.bag_path(out, spec.run_id, spec.gating) if args.bag else None)
+                 for i, spec in enumerate(specs)]
+        progress = Progress(sum(s.trials for s in specs), len(specs), enabled=not args.quiet, label=f'{PROG}: ')
+        status, failed = 0, None
+        try:
+            done = run_many(tasks, jobs, progress, cluster=cluster)
+        except Interrupted as stop:
+            done, status = stop.results, 130
+        except RunFailed as failure:
+            done, status, failed = failure.results, 1, failure
+        except KeyboardInterrupt:
+            done, status = [], 130
+        finally:
+            progress.close()
+    if failed is not None:
+        print(f'{PROG}: {failed}', file=sys.stderr)
     if not args.quiet:
         for result in done:
             print(_summary_line(result), flush=True)
         print(f'{PROG}: outputs in {out}', flush=True)
-    if status:
-        print(f'{PROG}: interrupted; the CSVs of the completed trials are written in {out}', file=sys.stderr)
+    if status == 130:
+        where = '; the runs in flight on the cluster were cancelled' if cluster is not None else ''
+        print(f'{PROG}: interrupted; the CSVs of the completed trials are written in {out}{where}', file=sys.stderr)
     return status
 
 
 def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
-    from navigation_strategies.experiments.sweep import Interrupted, SweepError, SweepPlan, run_sweep, write_sweep_outputs  # noqa: PLC0415
+    from navigation_strategies.experiments.sweep import (  # noqa: PLC0415
+        Interrupted, RunFailed, SweepError, SweepPlan, run_sweep, write_sweep_outputs)
 
     args = _parser(prog, sweep=True).parse_args(argv)
     axes, seeds = _specs(args, sweep=True)
@@ -261,19 +356,30 @@ def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
     if not plan.specs:
         raise UsageError('the grid yields no runs')
     _validate(plan.specs)
+    address = _scheduler(args)
     jobs = _jobs(args, os.cpu_count() or 1)
-    out = _output_dir(prog, args.out or 'sweep')
-    if out is None:
-        return 1
-    if not args.quiet:
-        print(f'{prog}: {len(plan)} runs ({len(plan) // max(1, len(seeds))} combinations x {len(seeds)} seeds), '
-              f'{jobs} jobs, into {out}', flush=True)
-    try:
-        done = run_sweep(plan, out, jobs=jobs, progress=not args.quiet, run_csvs=args.run_csvs)
-    except (Interrupted, KeyboardInterrupt):
-        print(f'{prog}: interrupted; the finished runs are kept in {out / "runs"} (run the same command to resume)',
-              file=sys.stderr)
-        return 130
+    with contextlib.ExitStack() as stack:
+        cluster = _connect(address)
+        if cluster is not None:
+            stack.enter_context(cluster)
+        out = _output_dir(prog, args.out or 'sweep')
+        if out is None:
+            return 1
+        if not args.quiet:
+            where = f'on the Dask scheduler {address}' if cluster is not None else f'{jobs} jobs'
+            print(f'{prog}: {len(plan)} runs ({len(plan) // max(1, len(seeds))} combinations x {len(seeds)} seeds), '
+                  f'{where}, into {out}', flush=True)
+            if cluster is not None:
+                print(f'{prog}: {cluster.describe()}', file=sys.stderr, flush=True)
+        try:
+            done = run_sweep(plan, out, jobs=jobs, progress=not args.quiet, run_csvs=args.run_csvs, scheduler=cluster)
+        except (Interrupted, KeyboardInterrupt):
+            print(f'{prog}: interrupted; the finished runs are kept in {out / "runs"} (run the same command to resume)',
+                  file=sys.stderr)
+            return 130
+        except RunFailed as failure:
+            print(f'{prog}: {failure}; the finished runs are kept in {out / "runs"}', file=sys.stderr)
+            return 1
     try:
         written = write_sweep_outputs(out, done, plots_too=not args.no_plots)
     except OSError as err:

@@ -36,7 +36,7 @@ from navstrat_sim import STEP_DT
 from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ, TIMING_MODELS, WALL_FOLLOWER
 from navigation_strategies.core.gating import Gating, TickResult
 from navigation_strategies.core.records import RunInfo
-from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
+from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run, with_goal_radius
 from navigation_strategies.experiments.headless import HeadlessRun, TimingModel, check_timing, import_simulator
 
 RENDER_MODES = ('rgb_array', 'human')
@@ -107,10 +107,11 @@ class NavstratEnv(gymnasium.Env):
         )
         try:
             validate_run(self.info)
+            self.info = with_goal_radius(self.info, self.world.goal_radius)  # 0: the world's
         except ValueError as err:
             raise EnvError(str(err)) from err
-        if math.dist(self.world.start, self.world.goal) <= goal_radius:
-            msg = f'the start of world {self.world.name!r} is within goal_radius {goal_radius:g} of its goal'
+        if math.dist(self.world.start, self.world.goal) <= self.info.goal_radius:
+            msg = f'the start of world {self.world.name!r} is within goal_radius {self.info.goal_radius:g} of its goal'
             raise EnvError(msg)
         if max_trial_duration < 1.0 / TICK_HZ:
             msg = f'max_trial_duration must be at least one tick ({1.0 / TICK_HZ:g} s), got {max_trial_duration!r}'
@@ -135,7 +136,8 @@ class NavstratEnv(gymnasium.Env):
         """A new run on the simulator, its trial logic drawing from np_random and its gating the agent's."""
         self.sim.steps = 0  # the timing models count steps from the run's start
         run = HeadlessRun(self.info, self.timing, world=self.world, _sim=self.sim)
-        runner = TrialRunner(self.info, self.world.goal, self.world.start, self.np_random)
+        runner = TrialRunner(self.info, self.world.goal, self.world.start, self.np_random,
+                             world_goal_radius=self.world.goal_radius)
         self.gating = runner.gating = AgentGating(runner.gating_config, self.np_random)
         run.runner = runner
         run.model = TimingModel(self.timing, self._timing_rng, run.p_late, run.p_old)
