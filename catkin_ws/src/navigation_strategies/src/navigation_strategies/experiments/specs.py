@@ -102,7 +102,7 @@ SPEC_DEFAULTS = {f.name: f.default for f in fields(RunSpec)}
 #: the package's folder (tests/navigation_strategies/test_experiment_cli.py checks it against a run's imports).
 RUN_SOURCES = {
     'navigation_strategies': ('__init__.py', 'core/__init__.py', 'core/contract.py', 'core/gating.py',
-                              'core/records.py', 'core/sensing.py', 'core/strategies.py', 'core/trials.py',
+                              'core/records.py', 'core/sensing.py', 'core/settings.py', 'core/strategies.py', 'core/trials.py',
                               'experiments/__init__.py', 'experiments/headless.py', 'experiments/specs.py',
                               'io/__init__.py', 'io/results_csv.py'),
     'navstrat_sim': ('__init__.py', 'contract.py', 'simulator.py', 'world.py'),
