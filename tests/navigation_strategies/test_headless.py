@@ -254,3 +254,30 @@ def test_bag_of_a_headless_run_analyses_to_the_same_csvs(tmp_path):
     mine = csv_files(tmp_path / 'run')
     theirs = csv_files(tmp_path / 'bag')
     assert theirs == {name: data for name, data in mine.items() if 'TrialDetails' not in name}
+
+
+@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
+def test_skipping_far_scans_changes_no_decision(timing):
+    """5 seeds x 10 trials: every tick (slot, pose, state, bumpers, outcome, speeds) as when every scan is cast."""
+    skipped = 0
+    for seed in range(5):
+        runs = {}
+        for skip in (False, True):
+            ticks = []
+            run = HeadlessRun(RunSpec(gating='qlearning', trials=10, seed=seed, timing=timing).run_info(), timing,
+                              trace=ticks.append, skip_far_scans=skip)
+            try:
+                runs[skip] = (run.run(), ticks)
+            finally:
+                run.close()
+        (cast, cast_ticks), (skipping, skipping_ticks) = runs[False], runs[True]
+        assert skipping_ticks == cast_ticks
+        assert (skipping.trials, skipping.q_values, skipping.ticks) == (cast.trials, cast.q_values, cast.ticks)
+        assert cast.skipped_scans == 0 and skipping.scans + skipping.skipped_scans == cast.scans
+        skipped += skipping.skipped_scans
+    assert skipped > 0
+
+
+def test_a_run_writing_a_bag_casts_every_scan(tmp_path):
+    result = run_spec(RunSpec(gating='guidance', seed=1, **TINY), bag_path=tmp_path / 'run.bag')
+    assert result.skipped_scans == 0 and result.scans > 0

@@ -316,3 +316,43 @@ def test_sector_minima_refuse_unordered_overlapping_or_outside_sectors(sectors):
 
     with pytest.raises(ValueError, match='increasing and disjoint'):
         SectorMinima(*(BeamSector(*s) for s in sectors))
+
+
+# --- the decisive range: what lets the headless runner skip a scan ----------------------------------------
+
+
+def _decisions(scan, radar, left_bumper, right_bumper):
+    """Every decision taken from one scan: both wall follower variants from each side memory, the guidance, the state."""
+    from navigation_strategies.core.gating import state_string  # noqa: PLC0415
+
+    p = Perception(scan, radar, left_bumper, right_bumper)
+    out = [RadarGuidance().command(p), state_string(scan, radar)]
+    for variant in ('original', 'fixed'):
+        for side in Side:
+            follower = WallFollower(variant, initial_side=side)
+            out += [follower.command(p), follower.last_side]
+    return out
+
+
+def test_ranges_beyond_the_decisive_range_decide_as_the_max_range():
+    from navigation_strategies.core.contract import STATE_WALL_THRESHOLD  # noqa: PLC0415
+    from navigation_strategies.core.strategies import DECISIVE_RANGE, LASER_MAX_RANGE  # noqa: PLC0415
+
+    limit = max(DECISIVE_RANGE, STATE_WALL_THRESHOLD)
+    far = np.full(200, LASER_MAX_RANGE)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        # Ranges just beyond the limit (the hardest case) and anywhere farther.
+        scan = np.where(rng.random(200) < 0.5, limit + rng.uniform(0, 1e-3, 200), rng.uniform(limit, 3000, 200))
+        radar, left, right = int(rng.integers(8)), bool(rng.integers(2)), bool(rng.integers(2))
+        assert _decisions(scan, radar, left, right) == _decisions(far, radar, left, right)
+
+
+def test_the_decisive_range_is_tight():
+    """A single range just inside it, on the side beam of the smallest projection weight, changes a decision."""
+    from navigation_strategies.core.strategies import _PROJECTION_WEIGHTS, DECISIVE_RANGE, LASER_MAX_RANGE  # noqa: PLC0415
+
+    far = np.full(200, LASER_MAX_RANGE)
+    scan = far.copy()
+    scan[int(np.argmin(_PROJECTION_WEIGHTS))] = DECISIVE_RANGE - 1e-6
+    assert _decisions(scan, 0, False, False) != _decisions(far, 0, False, False)

@@ -231,3 +231,32 @@ def test_same_seed_same_rollout():
     with Simulator(world) as sim:
         other = random_rollout(sim, np.random.default_rng(6), 500)
     assert other != runs[0][0]
+
+
+def test_clear_of_walls_agrees_with_the_laser_and_with_a_fresh_query(field, room):
+    """Along random rollouts (bounds reused from earlier queries) and after teleports, the answer is the exact one."""
+    rng = np.random.default_rng(4)
+    for sim, distance in ((field, 58.0), (room, 30.0)):  # the room is 100 high
+        fresh = Simulator(sim.world)
+        answers = set()
+        for k in range(1500):
+            if k % 100 == 0:
+                while not sim.teleport(*rng.uniform(0, [sim.world.width, sim.world.height]), rng.uniform(-3, 3)):
+                    pass
+            left, right = rng.uniform(-1.5, 2.5, 2)
+            sim.step(left, right)
+            clear = sim.clear_of_walls(distance)
+            assert fresh.teleport(*sim.pose)
+            assert fresh.clear_of_walls(distance) == clear
+            fresh._wall_distance = None  # noqa: SLF001 - forget the bound: each pose is asked afresh
+            if clear:
+                assert sim.laser().min() > distance
+            answers.add(clear)
+        fresh.close()
+        assert answers == {True, False}
+
+
+def test_without_walls_everything_is_clear():
+    empty = dict(BOX_WORLD, walls=[])
+    with Simulator(parse_world(empty, 'empty')) as sim:
+        assert sim.clear_of_walls(1000.0)

@@ -64,6 +64,7 @@ from navstrat_sim.world import World
 
 MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
 CLEARANCE_QUERY = 20.0  # how far the clearance query looks for walls (world units)
+FAR_QUERY_FACTOR = 2.0  # clear_of_walls(d) looks this many times d around: one query answers the next few calls
 STRAIGHT_EPS = 1e-10  # |alpha| below which a step is a straight line
 OVERLAP_EPS = 1e-7  # penetration below which a touch is not an overlap
 WALL_HALF_HEIGHT = 20.0  # walls are prisms around the z = 0 plane of motion
@@ -163,6 +164,7 @@ class Simulator:
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self.steps = 0
         self._known_clearance: float | None = None
+        self._wall_distance: tuple[float, float, float, float] | None = None  # x, y, lower, upper bound there
         start = pose if pose is not None else Pose(*world.start, 0.0)
         self.pose = Pose(float('nan'), float('nan'), 0.0)
         if not self.teleport(*start):
@@ -312,6 +314,31 @@ class Simulator:
             points = self._contacts(x, y, CLEARANCE_QUERY)
             self._known_clearance = min((p[8] for p in points), default=CLEARANCE_QUERY)
         return self._known_clearance
+
+    def clear_of_walls(self, distance: float) -> bool:
+        """True if the robot centre is farther than ``distance`` from every wall (any wall shape).
+
+        One pybullet closest-points query (robot disc against the walls body, looking ``FAR_QUERY_FACTOR`` x
+        ``distance`` around) bounds the centre's wall distance; the distance to a set changes by at most the
+        centre's displacement, so that bound answers the next calls until the robot has moved far enough to
+        make them doubtful (teleports included: the bound follows the pose, not the path).
+        """
+        x, y, _ = self.pose
+        known = self._wall_distance
+        if known is not None:
+            moved = math.hypot(x - known[0], y - known[1])
+            if known[2] - moved > distance:
+                return True
+            if known[3] + moved <= distance:
+                return False
+        reach = FAR_QUERY_FACTOR * distance
+        points = self._contacts(x, y, reach - ROBOT_RADIUS)
+        if points:
+            nearest = min(p[8] for p in points) + ROBOT_RADIUS
+            self._wall_distance = (x, y, nearest, nearest)
+        else:
+            self._wall_distance = (x, y, reach, math.inf)
+        return self._wall_distance[2] > distance
 
     def teleport(self, x: float, y: float, theta: float) -> bool:
         """Moves the robot if (x, y) is free; returns False (pose unchanged) otherwise."""

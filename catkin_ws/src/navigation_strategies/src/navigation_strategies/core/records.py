@@ -24,6 +24,7 @@ class TrialRecord:
     bumps: int  # ticks at which a bumper read true
     timed_out: bool = False  # ended by max_trial_duration, not by the goal
     stalls: int = 0  # stall episodes
+    channel_gap: bool = False  # a strategy's channel fell silent for more than CHANNEL_GAP s during the trial (graph)
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,8 @@ import numpy as np
 from navigation_strategies.core.strategies import Perception
 
 SENSOR_TIMEOUT = 1.0  # s of (sim) time after which the last scan is stale
+#: s of sim time without a message on a strategy's channel (10 Hz) that mark the trial: the node died or hangs.
+CHANNEL_GAP = 0.5
 
 
 class SensorLatch:
@@ -47,3 +49,37 @@ class SensorLatch:
         perception = Perception(self.laser, self.radar, self._left, self._right)
         self._left = self._right = False
         return perception
+
+
+class ChannelWatch:
+    """When each strategy channel was last heard, and which fell silent for more than ``gap`` s of sim time.
+
+    The gating node feeds it every channel message (:meth:`heard`) and asks at
+    each tick (:meth:`silent`); :meth:`newly_silent` gives each silence once
+    (for the log), however long it lasts. Silence is counted from
+    :meth:`start` for a channel never heard.
+    """
+
+    def __init__(self, channels: int, gap: float = CHANNEL_GAP) -> None:
+        self.gap = gap
+        self.last: list[float | None] = [None] * channels
+        self._reported = [False] * channels
+
+    def start(self, now: float) -> None:
+        """The run starts: a channel not heard yet is silent from ``now``."""
+        self.last = [now if t is None else t for t in self.last]
+
+    def heard(self, channel: int, now: float) -> None:
+        self.last[channel] = now
+        self._reported[channel] = False
+
+    def silent(self, now: float) -> list[int]:
+        """The channels silent for more than ``gap`` s at ``now``."""
+        return [i for i, t in enumerate(self.last) if t is not None and now - t > self.gap]
+
+    def newly_silent(self, now: float) -> list[int]:
+        """The channels whose silence :meth:`silent` reports for the first time."""
+        new = [i for i in self.silent(now) if not self._reported[i]]
+        for i in new:
+            self._reported[i] = True
+        return new

@@ -35,6 +35,7 @@ __all__ = [
     "LASER_MAX_RANGE",
     "RADAR_SLICE_COUNT",
     "BeamSector",
+    "DECISIVE_RANGE",
     "Perception",
     "RadarGuidance",
     "Side",
@@ -177,6 +178,16 @@ def _normal_projection_weights(sector: BeamSector, normal_beam: int) -> np.ndarr
 _PROJECTION_WEIGHTS = np.ones(LASER_BEAM_COUNT)
 _PROJECTION_WEIGHTS[WF_RIGHT_SECTOR.beams] = _normal_projection_weights(WF_RIGHT_SECTOR, WF_RIGHT_NORMAL_BEAM)
 _PROJECTION_WEIGHTS[WF_LEFT_SECTOR.beams] = _normal_projection_weights(WF_LEFT_SECTOR, WF_LEFT_NORMAL_BEAM)
+
+
+#: The longest laser range that any strategy decision tells from ``LASER_MAX_RANGE``: a scan whose every range is
+#: beyond it gives the commands of a scan of nothing but the max range. (The side distances are projected: a side
+#: range counts up to ``WF_TOO_FAR_DISTANCE`` over the smallest projection weight, about 58.)
+DECISIVE_RANGE = max(
+    WF_FRONT_OBSTACLE_DISTANCE,
+    WF_TOO_FAR_DISTANCE / float(_PROJECTION_WEIGHTS.min()),
+    GUIDANCE_OBSTACLE_DISTANCE,
+)
 
 
 def side_wall_distances(laser: np.ndarray) -> tuple[float, float]:

@@ -29,7 +29,9 @@ out                         :class:`TickOutcome`
 The bump count of a trial is the number of ticks a bumper read true, as the
 tutorial counted, whatever ``bump_reward`` says (so variants stay comparable).
 A *stall* is ``STALL_SECONDS`` without ``STALL_DISTANCE`` of progress and no
-contact; each such episode counts once.
+contact; each such episode counts once. :meth:`TrialRunner.mark_channel_gap`
+flags the current trial as affected by a strategy channel that fell silent
+(a dying node in the graph; :class:`~navigation_strategies.core.sensing.ChannelWatch`).
 """
 
 from __future__ import annotations
@@ -121,6 +123,7 @@ class _TrialCounters:
     stalls: int = 0
     anchor: tuple[float, float, float] | None = None  # (time, x, y) where progress was last seen
     stalled: bool = False
+    channel_gap: bool = False
 
 
 @dataclass
@@ -164,9 +167,16 @@ class TrialRunner:
 
     def _end_trial(self, now: float, timed_out: bool) -> TrialRecord:
         c = self._counters
-        record = TrialRecord(len(self.trials) + 1, now - c.start_time, c.bumps, timed_out, c.stalls)
+        record = TrialRecord(len(self.trials) + 1, now - c.start_time, c.bumps, timed_out, c.stalls, c.channel_gap)
         self.trials.append(record)
         return record
+
+    def mark_channel_gap(self) -> int | None:
+        """Flags the current trial as affected by a silent strategy channel; returns its number (None: no trial)."""
+        if self._counters is None or self.done:
+            return None
+        self._counters.channel_gap = True
+        return len(self.trials) + 1
 
     def _track_stall(self, now: float, x: float, y: float, contact: bool) -> None:
         c = self._counters

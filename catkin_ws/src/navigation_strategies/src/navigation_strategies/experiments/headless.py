@@ -75,7 +75,13 @@ wheel speeds (Channel, Float32) as float32, the pose as float64.
 
 Laser scans are taken only at the steps a node reads (one 200-ray batch per
 10 Hz decision, two at a reset); the other steps only move the robot and
-latch the bumpers.
+latch the bumpers. A scan no decision can need is skipped: when the robot
+centre is farther than ``SCAN_SKIP_DISTANCE`` from every wall (the longest
+range a strategy or the gating's state tells from the max range, plus a
+margin), every range is beyond what any decision compares, so the decisions
+get a scan of nothing but ``LASER_MAX_RANGE`` and decide exactly as on the
+real one (``skip_far_scans=False`` scans anyway; a run writing a bag always
+scans, the bag holds real scans).
 
 Usage::
 
@@ -96,11 +102,12 @@ from typing import NamedTuple
 import numpy as np
 
 from navstrat_sim import STEP_DT
+from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.core.contract import GUIDANCE, TIMING_MODELS, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, STATE_WALL_THRESHOLD, TIMING_MODELS, WALL_FOLLOWER
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
-from navigation_strategies.core.strategies import RadarGuidance, WallFollower
+from navigation_strategies.core.strategies import DECISIVE_RANGE, RadarGuidance, WallFollower
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
 
 #: Bump when a change of this module (or of the cores it runs) changes what a run gives: stored sweep records of an
@@ -115,6 +122,12 @@ P_LATE = 0.15  # a node wakes one step after its grid target: tick lengths 2 / 3
 P_OLD = 0.4  # the nodes' newest data is one step older (data 2 steps old instead of 1)
 DRAW_BLOCK = 1024  # uniform draws of the timing generator fetched at once
 STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker processes)
+# Farther than this from every wall, no range of the scan can change a decision (float32 ranges and the two
+# geometry queries, rays on a mesh and closest points on boxes, agree far better than the margin).
+SCAN_SKIP_MARGIN = 0.5
+SCAN_SKIP_DISTANCE = max(DECISIVE_RANGE, STATE_WALL_THRESHOLD) + SCAN_SKIP_MARGIN
+FAR_SCAN = np.full(LASER_BEAMS, LASER_MAX_RANGE)  # what the decisions read when the scan is skipped
+FAR_SCAN.setflags(write=False)
 
 
 def import_simulator():
@@ -257,8 +270,9 @@ class RunResult:
     sim_time: float  # s simulated
     wall_time: float  # s of wall time
     ticks: int
-    scans: int
+    scans: int  # laser batches cast
     interrupted: bool = False
+    skipped_scans: int = 0  # scans no decision needed (robot far from every wall), not cast
 
     @property
     def complete(self) -> bool:
@@ -276,9 +290,10 @@ class HeadlessRun:
 
     ``trace``: called with a :class:`TickTrace` after every tick. ``bag``: a
     :class:`~navigation_strategies.io.bag_writer.RunBagWriter` (opened) that
-    receives the live topics. ``on_trial``: called with each finished
-    :class:`TrialRecord`. ``should_stop``: polled every ``STOP_CHECK_TICKS``
-    ticks; True ends the run early (``interrupted``).
+    receives the live topics (every scan is then cast). ``on_trial``: called
+    with each finished :class:`TrialRecord`. ``should_stop``: polled every
+    ``STOP_CHECK_TICKS`` ticks; True ends the run early (``interrupted``).
+    ``skip_far_scans``: False casts every scan (same results, slower).
     """
 
     info: RunInfo
@@ -290,6 +305,7 @@ class HeadlessRun:
     world: object | None = None
     p_late: float = P_LATE
     p_old: float = P_OLD
+    skip_far_scans: bool = True
     _sim: object | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -322,6 +338,8 @@ class HeadlessRun:
         self.channels: tuple[tuple[float, float], tuple[float, float]] | None = None
         self.ticks = 0
         self.scans = 0
+        self.skipped_scans = 0
+        self._skip_distance = SCAN_SKIP_DISTANCE if self.skip_far_scans and self.bag is None else None
         self._sensed_step = -1
         self._sensed_pose = (math.nan, math.nan)
         self._sensed_theta = 0.0
@@ -353,9 +371,13 @@ class HeadlessRun:
         if step == self._sensed_step:
             return
         sim = self.sim
-        laser = sim.laser().astype(np.float32).astype(float)  # LaserScan.ranges is float32[]; the latch holds float
+        if self._skip_distance is not None and sim.clear_of_walls(self._skip_distance):
+            laser = FAR_SCAN
+            self.skipped_scans += 1
+        else:
+            laser = sim.laser().astype(np.float32).astype(float)  # LaserScan.ranges is float32[]; the latch holds float
+            self.scans += 1
         radar = sim.radar()
-        self.scans += 1
         stamp = step * STEP_DT
         for latch in (self.gating_latch, self.strategy_latch):
             latch.on_laser(laser, stamp)
@@ -473,4 +495,4 @@ class HeadlessRun:
             interrupted = True
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
-                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted)
+                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted, self.skipped_scans)

@@ -8,9 +8,7 @@ the tutorial's CSVs and the ``TrialDetails`` file.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, fields, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -131,22 +129,13 @@ def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, shoul
     return result
 
 
-TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls')
-
-
-def trial_details_path(out_dir, info: RunInfo):
-    return Path(out_dir) / f'{info.run_id}_TrialDetails_{info.gating_type}_{info.params_tag}.csv'
+TRIAL_DETAILS_HEADER = results.TRIAL_DETAILS_HEADER
+trial_details_path = results.trial_details_path
 
 
 def write_outputs(out_dir, result: RunResult) -> list:
-    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
+    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts, stalls per trial)."""
     paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
-    details = trial_details_path(out_dir, result.info)
-    with details.open('w', newline='') as f:
-        writer = csv.writer(f)
-        writer.writerow(TRIAL_DETAILS_HEADER)
-        for t in result.trials:
-            writer.writerow([t.trial, results.truncate(t.duration), t.bumps, int(t.timed_out), t.stalls])
-    return [*paths, details]
+    return [*paths, results.write_trial_details(out_dir, result.info, result.trials)]
 
 

@@ -29,6 +29,12 @@ Files written by :func:`write_run_outputs`, with ``<p>`` = :func:`params_tag`:
 * ``<id>_Q-values_nbTrials_<N>_<p>.csv`` (qlearning only)
   State,Wall follower,Guidance; N = number of trials actually completed.
 
+And by :func:`write_trial_details` (ours, not the tutorial's; the headless
+runner and the gating node): ``<id>_TrialDetails_<gating>_<p>.csv``
+Trial,Duration,Number of bumps into walls,Timed out,Stalls,Channel gap
+(``Timed out`` and ``Channel gap`` 0 / 1; ``Channel gap`` 1: a strategy's
+channel was silent for more than 0.5 s of sim time during the trial).
+
 Use from the gating node, at the end of a run::
 
     from navigation_strategies.io import results_csv as results
@@ -260,6 +266,22 @@ def write_run_outputs(
     if paths.q_values is not None:
         written.append(_write_csv(paths.q_values, [Q_VALUES_HEADER, *q_value_rows(q_values)]))
     return written
+
+
+TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls', 'Channel gap')
+
+
+def trial_details_path(out_dir: str | Path, info: RunInfo) -> Path:
+    return Path(out_dir) / f'{info.run_id}_TrialDetails_{info.gating_type}_{info.params_tag}.csv'
+
+
+def write_trial_details(out_dir: str | Path, info: RunInfo, trials: Sequence[TrialRecord]) -> Path:
+    """Writes ``<id>_TrialDetails_<gating>_<p>.csv``: per trial its timeout, stalls and channel-gap flag."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = [(int(t.trial), truncate(t.duration), int(t.bumps), int(t.timed_out), int(t.stalls), int(t.channel_gap))
+            for t in trials]
+    return _write_csv(trial_details_path(out_dir, info), [TRIAL_DETAILS_HEADER, *rows])
 
 
 def read_trials_csv(path: str | Path) -> list[TrialRecord]:
