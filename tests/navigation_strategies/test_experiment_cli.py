@@ -36,8 +36,8 @@ def test_experiment_writes_the_csvs_of_every_seed(tmp_path):
             assert f'randomPersist-s{seed}_{kind}_{tag}.csv' in names
     assert 'randomPersist-s4' in done.stdout and 'timed out' in done.stdout and 'stalls' in done.stdout
     details = list(csv.reader((tmp_path / 'out' / f'randomPersist-s4_TrialDetails_{tag}.csv').open()))
-    assert details[0] == ['Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls']
-    assert len(details) == 3
+    assert details[0] == ['Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls', 'Channel gap']
+    assert len(details) == 3 and [row[-1] for row in details[1:]] == ['0', '0']  # headless channels never fall silent
 
 
 @pytest.mark.parametrize(('args', 'words'), [
