@@ -1,7 +1,9 @@
 <launch>
   <!-- Shared by every gating launch file: the sim, both strategies, the gating node, a bag recorder.
-       Ends by itself after nb_trials (the gating node is required). Every argument is given by the
-       including file (qlearning.launch, ...: their defaults are the run defaults). -->
+       Ends by itself after nb_trials (the gating node is required; so is the simulator, in sim.launch: if it
+       dies, roslaunch stops everything and the completed trials are written, the bag closed). The strategy
+       nodes and the recorder are respawned if they die. Every argument is given by the including file
+       (qlearning.launch, ...: their defaults are the run defaults). -->
   <arg name="gating_type"/>
   <arg name="nb_trials"/>
   <arg name="alpha"/>
@@ -29,10 +31,12 @@
   </include>
 
   <group ns="navigation_strategies">
-    <node pkg="navigation_strategies" type="wall_follower" name="wall_follower" output="log">
+    <node pkg="navigation_strategies" type="wall_follower" name="wall_follower" output="log"
+          respawn="true" respawn_delay="1">
       <param name="wall_follower" value="$(arg wall_follower)"/>
     </node>
-    <node pkg="navigation_strategies" type="radar_guidance" name="radar_guidance" output="log"/>
+    <node pkg="navigation_strategies" type="radar_guidance" name="radar_guidance" output="log"
+          respawn="true" respawn_delay="1"/>
     <node pkg="navigation_strategies" type="strategy_gating" name="strategy_gating" output="screen" required="true">
       <param name="gating_type" value="$(arg gating_type)"/>
       <param name="nb_trials" value="$(arg nb_trials)"/>
@@ -51,7 +55,8 @@
       <param name="reward" value="$(arg reward)"/>
       <param name="wait_for_recorder" value="$(arg record)"/>
     </node>
-    <node if="$(arg record)" pkg="navigation_strategies" type="bag_recorder" name="bag_recorder" output="screen">
+    <node if="$(arg record)" pkg="navigation_strategies" type="bag_recorder" name="bag_recorder" output="screen"
+          respawn="true" respawn_delay="1">
       <param name="output_dir" value="$(arg output_dir)"/>
     </node>
   </group>

@@ -37,7 +37,8 @@ Exit status: 0 done; 2 bad input (one line on stderr: unknown option or
 value, alpha outside (0, 1], gamma outside [0, 1), zero trials, a world that
 does not load, a grid with no runs); 130 interrupted by Ctrl-C (the CSVs of
 the completed trials are written, and a sweep's finished runs kept); 1 when
-the outputs cannot be written.
+the outputs cannot be written (an output directory that cannot be created or
+written, or whose disk is nearly full, is found before the first run).
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from navigation_strategies.io import results_csv as results
+from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.core.contract import TIMING_MODELS, TRIAL_BLOCK
 from navigation_strategies.experiments.headless import HeadlessError, RunResult
@@ -205,14 +207,12 @@ def _list(items, limit: int = 12) -> str:
 
 
 def _output_dir(prog: str, path: str) -> Path | None:
-    """The output directory, created; None (after one line on stderr) if it cannot be."""
-    out = Path(path).expanduser()
+    """The output directory, created and checked (writable, room on its disk); None (after one line) if not."""
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        print(f'{prog}: cannot create {out}: {err.strerror or err}', file=sys.stderr)
+        return prepare_output_dir(path)
+    except OutputDirError as err:
+        print(f'{prog}: {err}', file=sys.stderr)
         return None
-    return out
 
 
 def experiment_main(argv: Sequence[str]) -> int:

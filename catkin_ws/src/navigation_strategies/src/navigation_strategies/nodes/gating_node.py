@@ -8,6 +8,14 @@ run logic the headless runner uses). Private params (DESIGN.md section 5):
 variants ``~bump_reward ~wall_follower ~start_heading ~terminal ~reward``,
 ``~sim_timeout`` (30 s of wall time to wait for the simulator) and
 ``~wait_for_recorder`` (false; true: start only once a bag recorder listens).
+
+Faults: an output directory that cannot be written (or a nearly full disk)
+ends the node before the first trial. A strategy channel silent for more than
+``CHANNEL_GAP`` (0.5 s of sim time; its node died and is being respawned)
+marks the trial it happens in (``Channel gap`` in TrialDetails, a warning,
+the count in the final summary). At shutdown (the end of the run, Ctrl-C, or
+roslaunch stopping everything because the simulator died) the CSVs of the
+completed trials are written.
 """
 
 from __future__ import annotations
@@ -21,7 +29,8 @@ from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
 from navigation_strategies.io import results_csv as results
 from navstrat_sim import contract as sim
 from navigation_strategies.core.contract import GATING_NODE, STRATEGY_NAMES, TICK_HZ
-from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.core.sensing import CHANNEL_GAP, ChannelWatch, SensorLatch
+from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 from navigation_strategies.nodes.conversions import run_info_from_params, run_info_message, subscribe_sensors
 from navigation_strategies.core.trials import RunConfigError, TrialRunner
 
@@ -45,6 +54,10 @@ class GatingNode:
         self.Float32, self.Choice, self.QUpdate, self.Trial = Float32, Choice, QUpdate, Trial
         self.info = run_info_from_params(str(DEFAULT_WORLD))
         self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
+        try:
+            prepare_output_dir(self.output_dir)
+        except OutputDirError as err:
+            exit_with(f'{NODE_NAME}: {err}')
         self.sim_timeout = param('~sim_timeout', 30.0, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
         try:
@@ -60,6 +73,7 @@ class GatingNode:
         self.odom_time = 0.0
         rospy.Subscriber(sim.ODOM_TOPIC, Odometry, self._on_odom, queue_size=1)
         self.channels = [None, None]  # (Channel, receive time) per strategy
+        self.channel_watch = ChannelWatch(len(self.channels))
         for index in range(2):
             rospy.Subscriber(f'channel{index}', Channel, self._on_channel, callback_args=index, queue_size=1)
         # Written at once (no queue thread), so they leave before the tick report (TickRate).
@@ -79,7 +93,9 @@ class GatingNode:
         self.odom_time = msg.header.stamp.to_sec()
 
     def _on_channel(self, msg, index: int) -> None:
-        self.channels[index] = (msg, self.rospy.get_time())
+        now = self.rospy.get_time()
+        self.channels[index] = (msg, now)
+        self.channel_watch.heard(index, now)
 
     # -- start-up ----------------------------------------------------------------------
 
@@ -147,6 +163,17 @@ class GatingNode:
         msg = entry[0]
         return (msg.speed_left, msg.speed_right) if msg.activated else (0.0, 0.0)
 
+    def watch_channels(self, now: float) -> None:
+        """Marks the current trial while a strategy channel is silent (a dead or respawning node); warns once per silence."""
+        silent = self.channel_watch.silent(now)
+        if not silent:
+            return
+        trial = self.runner.mark_channel_gap()
+        for index in self.channel_watch.newly_silent(now):
+            self.rospy.logwarn(f'{NODE_NAME}: the {STRATEGY_NAMES[index]} (channel{index}) has been silent for more '
+                               f'than {CHANNEL_GAP:g} s of sim time at {now:.1f} s: trial {trial} is marked '
+                               '(Channel gap in TrialDetails)')
+
     def publish_speeds(self, left: float, right: float) -> None:
         self.pub_left.publish(self.Float32(left))
         self.pub_right.publish(self.Float32(right))
@@ -157,6 +184,7 @@ class GatingNode:
         rospy.loginfo(f'{NODE_NAME}: run {info.run_id}: {info.gating_type}, {info.nb_trials} trials, '
                       f'alpha {info.alpha:g} beta {info.beta:g} gamma {info.gamma:g}, seed {info.seed}')
         self.do_teleport(self.runner.begin(rospy.get_time()))
+        self.channel_watch.start(rospy.get_time())
         # The simulator waits for its ticks; each tick acts on a scan and an odometry of the previous step or newer.
         rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: self.latch.laser_time,
                                                                        lambda: self.odom_time])
@@ -164,6 +192,7 @@ class GatingNode:
             now = rospy.get_time()
             if self.latch.stale(now):
                 rospy.logwarn_throttle(5.0, f'{NODE_NAME}: no fresh laser scan from the simulator')
+            self.watch_channels(now)
             outcome = self.runner.tick(now, *self.pose, self.latch.read())
             for update in outcome.updates:
                 self.pub_q_update.publish(self.QUpdate(*update))
@@ -198,10 +227,13 @@ class GatingNode:
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         try:
             paths = results.write_run_outputs(self.output_dir, self.info, trials, q_values)
+            paths.append(results.write_trial_details(self.output_dir, self.info, trials))
         except OSError as err:
             exit_with(f'{NODE_NAME}: cannot write the results in {self.output_dir}: {err}')
-        print(f'{NODE_NAME}: {len(trials)}/{self.info.nb_trials} trials; wrote ' + ', '.join(str(p) for p in paths),
-              flush=True)
+        gaps = [str(t.trial) for t in trials if t.channel_gap]
+        affected = f'{len(gaps)} with a silent strategy channel' + (f' (trials {" ".join(gaps)})' if gaps else '')
+        print(f'{NODE_NAME}: {len(trials)}/{self.info.nb_trials} trials, {affected}; wrote '
+              + ', '.join(str(p) for p in paths), flush=True)
         time.sleep(FLUSH_DELAY)
 
 

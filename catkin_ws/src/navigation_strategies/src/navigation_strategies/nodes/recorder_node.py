@@ -6,10 +6,16 @@ shutdown (the end of the run, or Ctrl-C) stops rosbag with SIGINT and waits
 for it to close the bag, so a ``.bag`` is left, never a ``.bag.active``.
 Private params: ``~output_dir`` (results), ``~topics`` (regex of the topics
 to record; default the simulator's, the strategies' and /tf).
+
+If this node dies (roslaunch respawns it), its rosbag gets SIGINT from the
+kernel (parent-death signal) and closes the bag; the respawned recorder goes
+on in ``<run_id>_<gating>_part2.bag`` (part3, ...), never over the first
+bag. ``analyze_bag`` given all the parts assembles the run.
 """
 
 from __future__ import annotations
 
+import ctypes
 import signal
 import subprocess
 import time
@@ -24,6 +30,24 @@ CLOSE_TIMEOUT = 30.0  # s to let rosbag close a large bag
 
 def bag_path(output_dir: str | Path, run_id: str, gating_type: str) -> Path:
     return Path(output_dir) / f'{run_id}_{gating_type}.bag'
+
+
+def free_bag_path(output_dir: str | Path, run_id: str, gating_type: str) -> Path:
+    """The run's bag path, or after a respawn the first ``..._part<k>.bag`` not recorded yet."""
+    path = bag_path(output_dir, run_id, gating_type)
+    part = 1
+    while path.exists() or path.with_name(path.name + '.active').exists():
+        part += 1
+        path = bag_path(output_dir, run_id, f'{gating_type}_part{part}')
+    return path
+
+
+PR_SET_PDEATHSIG = 1  # prctl(2)
+
+
+def _interrupt_when_orphaned() -> None:
+    """In the rosbag child: SIGINT when this recorder dies, so rosbag closes the bag (Linux; kept across exec)."""
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGINT)
 
 
 def main() -> None:
@@ -42,11 +66,12 @@ def main() -> None:
         return
     info = got[0]
     output_dir.mkdir(parents=True, exist_ok=True)
-    path = bag_path(output_dir, info.run_id, info.gating_type)
+    path = free_bag_path(output_dir, info.run_id, info.gating_type)
     rosbag = subprocess.Popen(
         # rosrun execs the recorder itself, so the SIGINT below reaches the process that closes the bag.
         ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '--lz4', '__name:=rosbag_record'],
         start_new_session=True,  # Ctrl-C reaches it through us, after the last messages
+        preexec_fn=_interrupt_when_orphaned,
     )
     rospy.loginfo(f'{NODE_NAME}: recording {path}')
     try:
