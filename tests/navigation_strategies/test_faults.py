@@ -66,10 +66,10 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     log = launch.log()
     assert 'the wall follower (channel0) has been silent for more than 0.5 s of sim time' in log
     marked = [int(row['Trial']) for row in trial_details(results) if row['Channel gap'] == '1']
-    assert marked, 'no trial marked'
-    assert marked == list(range(marked[0], marked[-1] + 1))  # the trials during the silence, one block
-    assert marked[0] <= killed_during <= marked[-1] + 1
-    assert marked[-1] <= 8  # later trials are normal: the channel is back
+    assert killed_during in marked  # the trial it happened in
+    # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
+    # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
+    assert any(n not in marked for n in range(killed_during + 1, 11)), marked
     assert f'10/10 trials, {len(marked)} with a silent strategy channel' in log
 
 
@@ -132,3 +132,45 @@ def test_a_nearly_full_disk_is_refused_with_a_clear_message(tmp_path, monkeypatc
 def test_a_writable_dir_with_room_is_accepted_and_left_empty(tmp_path):
     assert prepare_output_dir(tmp_path / 'a' / 'b') == tmp_path / 'a' / 'b'
     assert list((tmp_path / 'a' / 'b').iterdir()) == []
+
+
+def test_channel_watch_reports_a_silence_once_and_not_a_jump_of_the_gating_clock():
+    from navigation_strategies.core.sensing import ChannelWatch  # noqa: PLC0415
+
+    watch = ChannelWatch(2)
+    watch.start(10.0)
+    silences = []
+    for k in range(1, 21):  # 2 s of 10 Hz ticks; channel 1 dies after 0.5 s
+        now = 10.0 + k / 10
+        watch.heard(0, now)
+        if now <= 10.5:
+            watch.heard(1, now)
+        silent = watch.tick(now)
+        silences.append((round(now, 1), silent, watch.newly_silent(silent)))
+    assert [s for s in silences if s[1]][0] == (11.1, [1], [1])  # 6 ticks unheard, more than 0.5 s
+    assert all(s[2] == [] for s in silences if s[0] > 11.1)  # warned once
+    assert all(s[1] == [1] for s in silences if s[0] >= 11.1)
+    watch.heard(1, 12.05)
+    assert watch.tick(12.1) == []  # back
+    # The gating's own clock jumps 2 s (its threads held back): one tick, no silence.
+    assert watch.tick(14.1) == []
+
+
+def test_a_marked_trial_is_the_one_in_progress():
+    import numpy as np  # noqa: PLC0415
+
+    from navigation_strategies.core.records import RunInfo  # noqa: PLC0415
+    from navigation_strategies.core.strategies import Perception  # noqa: PLC0415
+    from navigation_strategies.core.trials import TrialRunner  # noqa: PLC0415
+
+    runner = TrialRunner(RunInfo('r', 'guidance', nb_trials=3, max_trial_duration=1.0), (500.0, 500.0), (50.0, 50.0),
+                         np.random.default_rng(0))
+    runner.begin(0.0)
+    perception = Perception(np.full(200, 3000.0), 0)
+    k = 0
+    while not runner.tick(k / 10, 50.0, 50.0, perception).done:  # 1 s trials (timeouts)
+        k += 1
+        if k == 13:
+            assert runner.mark_channel_gap() == 2
+    assert [t.channel_gap for t in runner.trials] == [False, True, False]
+    assert runner.mark_channel_gap() is None  # the run is over

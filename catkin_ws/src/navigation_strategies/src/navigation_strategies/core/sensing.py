@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from navigation_strategies.core.contract import TICK_HZ
 from navigation_strategies.core.strategies import Perception
 
 SENSOR_TIMEOUT = 1.0  # s of (sim) time after which the last scan is stale
@@ -52,34 +53,51 @@ class SensorLatch:
 
 
 class ChannelWatch:
-    """When each strategy channel was last heard, and which fell silent for more than ``gap`` s of sim time.
+    """Which strategy channels fell silent: more than ``gap`` s of sim time and ``gap`` x TICK_HZ ticks unheard.
 
-    The gating node feeds it every channel message (:meth:`heard`) and asks at
-    each tick (:meth:`silent`); :meth:`newly_silent` gives each silence once
-    (for the log), however long it lasts. Silence is counted from
-    :meth:`start` for a channel never heard.
+    The gating node feeds it every channel message (:meth:`heard`, any
+    thread) and calls :meth:`tick` at each of its ticks. Counting the
+    gating's own ticks too keeps a jump of the gating's clock (its threads
+    held back a moment on a busy machine, at high real-time factors) from
+    looking like a silence of every channel. :meth:`newly_silent` gives each
+    silence once (for the log), however long it lasts. Silences count from
+    :meth:`start` at the latest.
     """
 
     def __init__(self, channels: int, gap: float = CHANNEL_GAP) -> None:
         self.gap = gap
+        self.quiet_ticks = round(gap * TICK_HZ)
         self.last: list[float | None] = [None] * channels
+        self._fresh = [False] * channels
+        self._quiet = [0] * channels
         self._reported = [False] * channels
 
     def start(self, now: float) -> None:
-        """The run starts: a channel not heard yet is silent from ``now``."""
-        self.last = [now if t is None else t for t in self.last]
+        """The run starts at ``now`` (a node that was slow to start before the run is not a fault)."""
+        self.last = [now if t is None else max(t, now) for t in self.last]
+        self._quiet = [0] * len(self.last)
 
     def heard(self, channel: int, now: float) -> None:
         self.last[channel] = now
+        self._fresh[channel] = True
         self._reported[channel] = False
 
-    def silent(self, now: float) -> list[int]:
-        """The channels silent for more than ``gap`` s at ``now``."""
-        return [i for i, t in enumerate(self.last) if t is not None and now - t > self.gap]
+    def tick(self, now: float) -> list[int]:
+        """One gating tick at ``now``: the channels silent now."""
+        silent = []
+        for i, last in enumerate(self.last):
+            if self._fresh[i]:
+                self._fresh[i] = False
+                self._quiet[i] = 0
+            else:
+                self._quiet[i] += 1
+            if last is not None and self._quiet[i] >= self.quiet_ticks and now - last > self.gap:
+                silent.append(i)
+        return silent
 
-    def newly_silent(self, now: float) -> list[int]:
-        """The channels whose silence :meth:`silent` reports for the first time."""
-        new = [i for i in self.silent(now) if not self._reported[i]]
+    def newly_silent(self, silent: list[int]) -> list[int]:
+        """Those of ``silent`` (from :meth:`tick`) reported for the first time in their silence."""
+        new = [i for i in silent if not self._reported[i]]
         for i in new:
             self._reported[i] = True
         return new

@@ -37,6 +37,7 @@ from navigation_strategies.core.trials import RunConfigError, TrialRunner
 NODE_NAME = GATING_NODE
 CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy is treated as stopped
 RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
+STRATEGY_WAIT = 10.0  # s of wall time to wait for the strategies' first channel messages before starting anyway
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
 
@@ -117,6 +118,14 @@ class GatingNode:
             if time.monotonic() > deadline:
                 exit_with(f'{NODE_NAME}: the simulator publishes no laser/radar/odom within {self.sim_timeout:g} s')
             time.sleep(0.05)
+        # The first trial starts with both strategies up (nodes still starting would make it a silent-channel trial).
+        deadline = time.monotonic() + STRATEGY_WAIT
+        while None in self.channels and time.monotonic() < deadline and not rospy.is_shutdown():
+            time.sleep(0.05)
+        for index, entry in enumerate(self.channels):
+            if entry is None:
+                rospy.logwarn(f'{NODE_NAME}: no message from the {STRATEGY_NAMES[index]} (channel{index}) after '
+                              f'{STRATEGY_WAIT:g} s; starting anyway')
         self.pub_run_info.publish(self._run_info_msg)  # latched; the recorder names the bag from it
         if self.wait_for_recorder:
             deadline = time.monotonic() + RECORDER_WAIT
@@ -165,11 +174,11 @@ class GatingNode:
 
     def watch_channels(self, now: float) -> None:
         """Marks the current trial while a strategy channel is silent (a dead or respawning node); warns once per silence."""
-        silent = self.channel_watch.silent(now)
+        silent = self.channel_watch.tick(now)
         if not silent:
             return
         trial = self.runner.mark_channel_gap()
-        for index in self.channel_watch.newly_silent(now):
+        for index in self.channel_watch.newly_silent(silent):
             self.rospy.logwarn(f'{NODE_NAME}: the {STRATEGY_NAMES[index]} (channel{index}) has been silent for more '
                                f'than {CHANNEL_GAP:g} s of sim time at {now:.1f} s: trial {trial} is marked '
                                '(Channel gap in TrialDetails)')

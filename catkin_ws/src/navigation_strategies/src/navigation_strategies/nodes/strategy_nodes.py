@@ -8,7 +8,7 @@ old, the channel says ``activated: false`` with zero speeds.
 
 from __future__ import annotations
 
-from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param
+from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
 from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.nodes.conversions import subscribe_sensors
@@ -22,7 +22,9 @@ def run_strategy(channel: str, strategy) -> None:
 
     latch = SensorLatch()
     subscribe_sensors(latch)
-    pub = rospy.Publisher(channel, Channel, queue_size=1)
+    # Written within the tick (no queue thread that a busy machine could hold back): the gating takes a channel
+    # silent for 0.5 s of sim time, 25 ms of wall time at real_time_factor 20, for a dead node.
+    pub = sync_publisher(channel, Channel)
     rate = TickRate(TICK_HZ, inputs=[lambda: latch.laser_time])  # the simulator waits for its ticks
     try:
         while not rospy.is_shutdown():
