@@ -56,8 +56,9 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
                        'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2')
     assert wait_for(launch, r'trial 2/10', 240), launch.log()
     first = node_pid(launch, 'wall_follower')
+    done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     os.kill(first, signal.SIGKILL)
-    killed_during = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log())) + 1  # the trial in progress
+    done_after = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     deadline = time.monotonic() + 60
     while (again := node_pid(launch, 'wall_follower')) in (None, first) and time.monotonic() < deadline:
         time.sleep(0.2)
@@ -66,7 +67,9 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     log = launch.log()
     assert 'the wall follower (channel0) has been silent for more than 0.5 s of sim time' in log
     marked = [int(row['Trial']) for row in trial_details(results) if row['Channel gap'] == '1']
-    assert killed_during in marked  # the trial it happened in
+    killed_during = done_before + 1 if done_after == done_before else None  # the trial in progress at the kill
+    assert killed_during is None or killed_during in marked  # the trial it happened in
+    killed_during = killed_during or done_after
     # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
     # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
     assert any(n not in marked for n in range(killed_during + 1, 11)), marked
