@@ -8,15 +8,23 @@
   each laser scan of the run, the same 200 rays are cast once more with
   ``Simulator.bare_ray_batch()``; that time is subtracted from the run's wall
   time and gives the yardstick (ray costs depend on where the robot is).
+  The run is done twice, the same trials: casting every scan (the runner
+  before far scans were skipped) and skipping the scans no decision can
+  need; the share of skipped scans is printed.
+* The whole ``experiment --trials 30`` process, start-up included (simulated
+  seconds per wall second of the process; target >= 450), and the start-up
+  alone (a process whose one trial lasts 1 s).
 * Sweep throughput: the same small sweep with ``--jobs 1`` and ``--jobs 2``.
 
-Usage: ``bench/bench_headless.py [--trials N] [--seed S] [--sweep-runs K] [--no-sweep]``
+Usage: ``bench/bench_headless.py [--trials N] [--seed S] [--sweep-runs K] [--no-sweep] [--process-trials M]``
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
+import subprocess
 import sys
 import tempfile
 import time
@@ -26,9 +34,9 @@ from navigation_strategies.experiments.headless import HeadlessRun
 from navigation_strategies.experiments.specs import RunSpec
 
 
-def measure_run(trials: int, seed: int, timing: str) -> dict:
+def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
     spec = RunSpec(gating='qlearning', trials=trials, seed=seed, timing=timing)
-    run = HeadlessRun(spec.run_info(), timing)
+    run = HeadlessRun(spec.run_info(), timing, skip_far_scans=skip)
     sim = run.sim
     laser = sim.laser
     bare = {'time': 0.0, 'count': 0}
@@ -52,7 +60,7 @@ def measure_run(trials: int, seed: int, timing: str) -> dict:
         result = run.run()
     finally:
         run.close()
-    yardstick = bare['time'] / bare['count']
+    yardstick = bare['time'] / max(1, bare['count'])
     run_wall = result.wall_time - bare['time'] - bare['count'] * clock_cost
     per_tick = run_wall / (result.sim_time * 10)  # wall time per 0.1 s simulated
     return {
@@ -64,7 +72,23 @@ def measure_run(trials: int, seed: int, timing: str) -> dict:
         'bare': yardstick,
         'ratio': per_tick / yardstick,
         'scans_per_tick': result.scans / result.ticks,
+        'skipped': result.skipped_scans / max(1, result.scans + result.skipped_scans),
     }
+
+
+def measure_process(trials: int, seed: int) -> dict:
+    """The whole ``experiment`` process: wall time from start to exit, simulated time from its summary line."""
+    with tempfile.TemporaryDirectory() as out:
+        command = [sys.executable, '-m', 'navigation_strategies.cli.experiment', '--trials', str(trials),
+                   '--seed', str(seed), '--out', out]
+        start = time.perf_counter()
+        done = subprocess.run(command, capture_output=True, text=True, check=True)
+        wall = time.perf_counter() - start
+        startup_start = time.perf_counter()
+        subprocess.run([*command[:4], '1', '--max-trial-duration', '1', '--out', out, '--quiet'], check=True)
+        startup = time.perf_counter() - startup_start
+    sim = float(re.search(r'(\d+) s simulated in', done.stdout).group(1))
+    return {'trials': trials, 'wall': wall, 'sim': sim, 'speed': sim / wall, 'startup': startup}
 
 
 def measure_sweep(jobs: int, runs: int, trials: int) -> dict:
@@ -88,20 +112,30 @@ def main() -> int:
     parser.add_argument('--sweep-runs', type=int, default=4)
     parser.add_argument('--sweep-trials', type=int, default=5)
     parser.add_argument('--no-sweep', action='store_true')
+    parser.add_argument('--process-trials', type=int, default=30)
     args = parser.parse_args()
 
     load = os.getloadavg()[0]
+    cast = measure_run(args.trials, args.seed, args.timing, skip=False)
     m = measure_run(args.trials, args.seed, args.timing)
+    process = measure_process(args.process_trials, args.seed)
+    load_after = os.getloadavg()[0]
     print(f'headless qlearning run ({args.timing} timing), {m["trials"]} trials, {m["sim_time"]:.0f} s simulated '
-          f'in {m["run_wall"]:.1f} s wall (load average {load:.1f} on {os.cpu_count()} cores)')
-    print(f'  simulated s per wall s:        {m["speed"]:8.0f}   (target >= 500: {"met" if m["speed"] >= 500 else "NOT met"})')
-    print(f'  0.1 s simulated (3 steps + 1 decision): {m["per_tick"] * 1e6:7.1f} us')
-    print(f'  bare 200-ray rayTestBatch (same poses): {m["bare"] * 1e6:7.1f} us')
-    print(f'  ratio:                         {m["ratio"]:8.2f}   (bound <= 1.5: {"met" if m["ratio"] <= 1.5 else "NOT met"})')
-    print(f'  laser scans per decision:      {m["scans_per_tick"]:8.3f}')
-    if m['speed'] < 500:
-        print(f'  (the bare ray batch alone allows at most {0.1 / m["bare"]:.0f} simulated s per wall s '
-              'with one scan per 0.1 s)')
+          f'(load average {load:.1f} before, {load_after:.1f} after, on {os.cpu_count()} cores)')
+    print('                                          every scan cast   far scans skipped')
+    print(f'  simulated s per wall s (in-process):    {cast["speed"]:10.0f}   {m["speed"]:10.0f}   '
+          f'(target >= 500: {"met" if m["speed"] >= 500 else "NOT met"})')
+    print(f'  0.1 s simulated (3 steps + 1 decision): {cast["per_tick"] * 1e6:8.1f} us  {m["per_tick"] * 1e6:8.1f} us')
+    print(f'  bare 200-ray rayTestBatch (same poses): {cast["bare"] * 1e6:8.1f} us  {m["bare"] * 1e6:8.1f} us')
+    print(f'  ratio:                                  {cast["ratio"]:10.2f}   {m["ratio"]:10.2f}   '
+          f'(bound <= 1.5: {"met" if m["ratio"] <= 1.5 else "NOT met"})')
+    print(f'  share of scans skipped:                 {cast["skipped"]:10.3f}   {m["skipped"]:10.3f}')
+    print(f'  laser batches per decision:             {cast["scans_per_tick"]:10.3f}   {m["scans_per_tick"]:10.3f}')
+    print(f'  (one bare ray batch per 0.1 s alone allows at most {0.1 / m["bare"]:.0f} simulated s per wall s)')
+    print(f'whole `experiment --trials {process["trials"]}` process, start-up included: {process["sim"]:.0f} s '
+          f'simulated in {process["wall"]:.2f} s wall = {process["speed"]:.0f} simulated s per wall s '
+          f'(target >= 450: {"met" if process["speed"] >= 450 else "NOT met"}); start-up and exit alone '
+          f'(a 1 s trial): {process["startup"]:.2f} s')
     if not args.no_sweep:
         rows = [measure_sweep(jobs, args.sweep_runs, args.sweep_trials) for jobs in (1, 2)]
         for r in rows:
