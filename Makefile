@@ -9,7 +9,7 @@ WS := $(ROOT)/catkin_ws
 ROS := source $(WS)/devel/setup.bash
 PKG_SOURCES := $(shell find $(WS)/src -maxdepth 3 \( -name package.xml -o -name CMakeLists.txt -o -name setup.py -o -name '*.msg' -o -name '*.srv' -o -path '*/scripts/*' -o -name '*.sh.em' \) 2>/dev/null)
 
-.PHONY: setup run test bench bench-graph study clean
+.PHONY: setup run test bench bench-graph bench-soak study clean
 setup: $(STAMPS)/build
 
 $(STAMPS)/apt: $(ROOT)/debian-packages.txt
@@ -41,7 +41,8 @@ run: setup
 test: setup
 	@$(ROS) && cd $(ROOT) && $(PY) -m pytest $(PYTEST_ARGS)
 
-# The quick benchmarks (a few minutes): simulator step, headless runner, bag analysis.
+# The quick benchmarks (a few minutes): simulator step, headless runner (in-process with and without the scan skip,
+# and the whole experiment process), bag analysis.
 BENCH_QUICK := bench/bench_sim.py bench/bench_headless.py bench/bench_bag_analysis.py
 # The ROS graph at real-time factors 1 / 10 / 20 and against the headless model (tens of minutes).
 BENCH_GRAPH := bench/bench_real_time_factor.py bench/bench_graph_vs_headless.py
@@ -50,6 +51,10 @@ bench: setup
 
 bench-graph: setup
 	@$(ROS) && cd $(ROOT) && for b in $(BENCH_GRAPH); do echo "== $$b"; $(PY) $$b || exit 1; done
+
+# Soak: a 500-trial headless run and a 100-trial graph run at factor 20 (memory growth, factor drift; ~30 min).
+bench-soak: setup
+	@$(ROS) && cd $(ROOT) && echo "== bench/bench_soak.py" && $(PY) bench/bench_soak.py $(ARGS)
 
 # The tutorial's whole analysis, headless, into study/REPORT.md and its PNGs (runs cached in
 # results/study-cache: a second `make study` only rewrites the report; ARGS e.g. --jobs 4).
