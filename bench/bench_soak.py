@@ -2,8 +2,9 @@
 
 * Headless: one qlearning run of ``--headless-trials`` (500) trials in this
   process: its memory (RSS) at the 10 % and 100 % points (bound: no growth
-  beyond 10 %), and the simulated seconds per wall second in each tenth of
-  the run.
+  beyond 10 %), and the simulated seconds per wall second and per second of
+  this process's CPU time (what other processes on a shared machine do not
+  change) in each tenth of the run.
 * Graph: ``roslaunch navigation_strategies qlearning.launch`` with
   ``--graph-trials`` (100) trials at real_time_factor ``--factor`` (20) with
   a bag recorder, on a free port: every process's RSS (simulator, strategies,
@@ -82,12 +83,14 @@ def headless_soak(trials: int, seed: int) -> None:
     from navigation_strategies.experiments.specs import RunSpec  # noqa: PLC0415
 
     points: list[tuple[float, float]] = []
+    cpu_points: list[tuple[float, float]] = []
     memory: dict[str, int | None] = {}
     run = HeadlessRun(RunSpec(gating='qlearning', trials=trials, seed=seed).run_info(), 'ros')
     ten_percent = max(1, trials // 10)
 
     def on_trial(record) -> None:
         points.append((time.perf_counter(), run.sim.time))
+        cpu_points.append((time.process_time(), run.sim.time))
         if record.trial == ten_percent:
             memory['10'] = rss_kb(os.getpid())
         if record.trial == trials:
@@ -95,6 +98,7 @@ def headless_soak(trials: int, seed: int) -> None:
 
     run.on_trial = on_trial
     points.append((time.perf_counter(), 0.0))
+    cpu_points.append((time.process_time(), 0.0))
     load = os.getloadavg()[0]
     try:
         result = run.run()
@@ -106,8 +110,11 @@ def headless_soak(trials: int, seed: int) -> None:
           f'start, {os.getloadavg()[0]:.1f} at the end, {os.cpu_count()} cores)')
     print(f'  memory (RSS) at trial {ten_percent} (10 %) and {trials} (100 %):')
     print(growth_line('headless process', memory.get('10'), memory.get('100')))
+    cpu_speeds = tenths(cpu_points)
     print('  simulated s per wall s by tenth of the run: ' + ' '.join(f'{s:.0f}' for s in speeds))
     print(f'  trend: {trend(speeds)}')
+    print('  simulated s per CPU s by tenth of the run:  ' + ' '.join(f'{s:.0f}' for s in cpu_speeds))
+    print(f'  trend: {trend(cpu_speeds)}')
 
 
 def _process_table(root: int) -> dict[str, int]:

@@ -86,6 +86,7 @@ def test_simulator_death_ends_the_run_with_the_completed_trials_and_a_closed_bag
     killed = time.monotonic()
     assert launch.wait(30) is not None, 'roslaunch went on without the simulator'
     ended_after = time.monotonic() - killed
+    print(f'the run ended {ended_after:.1f} s of wall time after the simulator was killed')
     found = outputs(results)
     assert found['bag'].name.endswith('.bag'), 'bag left active'
     trials = found['Trials'].read_text().splitlines()[1:]
