@@ -14,6 +14,10 @@
 * The whole ``experiment --trials 30`` process, start-up included (simulated
   seconds per wall second of the process; target >= 450), and the start-up
   alone (a process whose one trial lasts 1 s).
+* On a shared machine the wall-clock figures say how busy it was; each is
+  also given per second of CPU time of the process (``time.process_time``,
+  the children's rusage for the whole process), which approximates an idle
+  core.
 * Sweep throughput: the same small sweep with ``--jobs 1`` and ``--jobs 2``.
 
 Usage: ``bench/bench_headless.py [--trials N] [--seed S] [--sweep-runs K] [--no-sweep] [--process-trials M]``
@@ -23,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import re
 import subprocess
 import sys
@@ -39,13 +44,14 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
     run = HeadlessRun(spec.run_info(), timing, skip_far_scans=skip)
     sim = run.sim
     laser = sim.laser
-    bare = {'time': 0.0, 'count': 0}
-    clock = time.perf_counter
+    bare = {'time': 0.0, 'cpu': 0.0, 'count': 0}
+    clock, cpu_clock = time.perf_counter, time.process_time
 
     def laser_and_yardstick():
         ranges = laser()
-        start = clock()
+        start, cpu_start = clock(), cpu_clock()
         sim.bare_ray_batch()  # the same 200 rays, from the same pose
+        bare['cpu'] += cpu_clock() - cpu_start
         bare['time'] += clock() - start
         bare['count'] += 1
         return ranges
@@ -54,12 +60,15 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
     start = clock()
     for _ in range(10000):
         clock()
-    clock_cost = (clock() - start) / 10000
+        cpu_clock()
+    clock_cost = (clock() - start) / 10000  # both clocks read once
     sim.laser = laser_and_yardstick
+    cpu_start = time.process_time()
     try:
         result = run.run()
     finally:
         run.close()
+    cpu = time.process_time() - cpu_start - bare['cpu'] - bare['count'] * clock_cost
     yardstick = bare['time'] / max(1, bare['count'])
     run_wall = result.wall_time - bare['time'] - bare['count'] * clock_cost
     per_tick = run_wall / (result.sim_time * 10)  # wall time per 0.1 s simulated
@@ -68,6 +77,8 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
         'sim_time': result.sim_time,
         'run_wall': run_wall,
         'speed': result.sim_time / run_wall,
+        'cpu_speed': result.sim_time / cpu,
+        'cpu_ratio': cpu / (result.sim_time * 10) / (bare['cpu'] / max(1, bare['count'])),
         'per_tick': per_tick,
         'bare': yardstick,
         'ratio': per_tick / yardstick,
@@ -81,14 +92,17 @@ def measure_process(trials: int, seed: int) -> dict:
     with tempfile.TemporaryDirectory() as out:
         command = [sys.executable, '-m', 'navigation_strategies.cli.experiment', '--trials', str(trials),
                    '--seed', str(seed), '--out', out]
-        start = time.perf_counter()
+        start, children = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
         done = subprocess.run(command, capture_output=True, text=True, check=True)
         wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = after.ru_utime + after.ru_stime - children.ru_utime - children.ru_stime
         startup_start = time.perf_counter()
         subprocess.run([*command[:4], '1', '--max-trial-duration', '1', '--out', out, '--quiet'], check=True)
         startup = time.perf_counter() - startup_start
     sim = float(re.search(r'(\d+) s simulated in', done.stdout).group(1))
-    return {'trials': trials, 'wall': wall, 'sim': sim, 'speed': sim / wall, 'startup': startup}
+    return {'trials': trials, 'wall': wall, 'sim': sim, 'speed': sim / wall, 'startup': startup, 'cpu': cpu,
+            'cpu_speed': sim / cpu}
 
 
 def measure_sweep(jobs: int, runs: int, trials: int) -> dict:
@@ -125,6 +139,8 @@ def main() -> int:
     print('                                          every scan cast   far scans skipped')
     print(f'  simulated s per wall s (in-process):    {cast["speed"]:10.0f}   {m["speed"]:10.0f}   '
           f'(target >= 500: {"met" if m["speed"] >= 500 else "NOT met"})')
+    print(f'  simulated s per CPU s (in-process):     {cast["cpu_speed"]:10.0f}   {m["cpu_speed"]:10.0f}')
+    print(f'  ratio to the bare batch, CPU time:      {cast["cpu_ratio"]:10.2f}   {m["cpu_ratio"]:10.2f}')
     print(f'  0.1 s simulated (3 steps + 1 decision): {cast["per_tick"] * 1e6:8.1f} us  {m["per_tick"] * 1e6:8.1f} us')
     print(f'  bare 200-ray rayTestBatch (same poses): {cast["bare"] * 1e6:8.1f} us  {m["bare"] * 1e6:8.1f} us')
     print(f'  ratio:                                  {cast["ratio"]:10.2f}   {m["ratio"]:10.2f}   '
@@ -136,6 +152,8 @@ def main() -> int:
           f'simulated in {process["wall"]:.2f} s wall = {process["speed"]:.0f} simulated s per wall s '
           f'(target >= 450: {"met" if process["speed"] >= 450 else "NOT met"}); start-up and exit alone '
           f'(a 1 s trial): {process["startup"]:.2f} s')
+    print(f'  per CPU s of the process: {process["sim"]:.0f} s simulated in {process["cpu"]:.2f} s CPU = '
+          f'{process["cpu_speed"]:.0f}x')
     if not args.no_sweep:
         rows = [measure_sweep(jobs, args.sweep_runs, args.sweep_trials) for jobs in (1, 2)]
         for r in rows:
