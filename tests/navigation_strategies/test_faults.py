@@ -178,3 +178,22 @@ def test_a_marked_trial_is_the_one_in_progress():
             assert runner.mark_channel_gap() == 2
     assert [t.channel_gap for t in runner.trials] == [False, True, False]
     assert runner.mark_channel_gap() is None  # the run is over
+
+
+@pytest.mark.ros
+def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslaunch, tmp_path, python):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=6', 'real_time_factor:=20',
+                       'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1')
+    assert wait_for(launch, r'trial 2/6', 240), launch.log()
+    os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)
+    assert launch.wait(300) == 0, launch.log()
+    (first,) = results.glob('*_qlearning.bag')
+    (second,) = results.glob('*_qlearning_part2.bag')
+    assert not list(results.glob('*.active')), 'a bag was left active'
+    analysis = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(first), str(second),
+                          '--out', str(tmp_path / 'analysis'), '--no-plots', timeout=120)
+    assert analysis.returncode == 0, analysis.stderr
+    (trials_csv,) = (tmp_path / 'analysis').glob('*_Trials_*.csv')
+    recorded = [row.split(',')[0] for row in trials_csv.read_text().splitlines()[1:]]
+    assert recorded[0] == '1' and recorded[-1] == '6'  # both parts: the start of the run and its end
