@@ -8,9 +8,11 @@
   each laser scan of the run, the same 200 rays are cast once more with
   ``Simulator.bare_ray_batch()``; that time is subtracted from the run's wall
   time and gives the yardstick (ray costs depend on where the robot is).
-  The run is done twice, the same trials: casting every scan (the runner
-  before far scans were skipped) and skipping the scans no decision can
-  need; the share of skipped scans is printed.
+  The run is done both ways, the same trials: casting every scan (the
+  runner before far scans were skipped) and skipping the scans no decision
+  can need; the share of skipped scans is printed. The two alternate
+  ``--repeat`` times and the fastest of each is kept (a shared machine's
+  bursts of load hit both alike).
 * The whole ``experiment --trials 30`` process, start-up included (simulated
   seconds per wall second of the process; target >= 450), and the start-up
   alone (a process whose one trial lasts 1 s).
@@ -127,14 +129,22 @@ def main() -> int:
     parser.add_argument('--sweep-trials', type=int, default=5)
     parser.add_argument('--no-sweep', action='store_true')
     parser.add_argument('--process-trials', type=int, default=30)
+    parser.add_argument('--repeat', type=int, default=3, help='runs of each kind, alternated; the best is kept')
     args = parser.parse_args()
 
     load = os.getloadavg()[0]
-    cast = measure_run(args.trials, args.seed, args.timing, skip=False)
-    m = measure_run(args.trials, args.seed, args.timing)
+    runs = {False: [], True: []}
+    for _ in range(args.repeat):
+        for skip in (False, True):
+            runs[skip].append(measure_run(args.trials, args.seed, args.timing, skip=skip))
+    cast, m = (max(runs[skip], key=lambda r: r['speed']) for skip in (False, True))
+    for best, skip in ((cast, False), (m, True)):
+        best['cpu_speed'] = max(r['cpu_speed'] for r in runs[skip])
+        best['cpu_ratio'] = min(r['cpu_ratio'] for r in runs[skip])
     process = measure_process(args.process_trials, args.seed)
     load_after = os.getloadavg()[0]
-    print(f'headless qlearning run ({args.timing} timing), {m["trials"]} trials, {m["sim_time"]:.0f} s simulated '
+    print(f'headless qlearning run ({args.timing} timing), {m["trials"]} trials, {m["sim_time"]:.0f} s simulated, '
+          f'best of {args.repeat} '
           f'(load average {load:.1f} before, {load_after:.1f} after, on {os.cpu_count()} cores)')
     print('                                          every scan cast   far scans skipped')
     print(f'  simulated s per wall s (in-process):    {cast["speed"]:10.0f}   {m["speed"]:10.0f}   '
