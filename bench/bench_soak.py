@@ -197,7 +197,10 @@ def graph_soak(trials: int, factor: float, seed: int) -> None:
     factors = [a for _, a in reports]
     if factors:
         n = len(factors)
-        by_tenth = [factors[n * k // 10:max(n * (k + 1) // 10, n * k // 10 + 1)] for k in range(10)] if n >= 10 else [[f] for f in factors]
+        if n >= 10:
+            by_tenth = [factors[n * k // 10:n * (k + 1) // 10] for k in range(10)]
+        else:
+            by_tenth = [[f] for f in factors]
         means = [sum(chunk) / len(chunk) for chunk in by_tenth if chunk]
         print(f'  achieved real-time factor ({n} reports of the simulator, every 10 s of wall time), by tenth: '
               + ' '.join(f'{m:.1f}' for m in means))
