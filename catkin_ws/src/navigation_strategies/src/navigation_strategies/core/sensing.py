@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from navigation_strategies.core.contract import TICK_HZ
 from navigation_strategies.core.strategies import Perception
 
 SENSOR_TIMEOUT = 1.0  # s of (sim) time after which the last scan is stale
+#: s of sim time without a message on a strategy's channel (10 Hz) that mark the trial: the node died or hangs.
+CHANNEL_GAP = 0.5
 
 
 class SensorLatch:
@@ -47,3 +50,54 @@ class SensorLatch:
         perception = Perception(self.laser, self.radar, self._left, self._right)
         self._left = self._right = False
         return perception
+
+
+class ChannelWatch:
+    """Which strategy channels fell silent: more than ``gap`` s of sim time and ``gap`` x TICK_HZ ticks unheard.
+
+    The gating node feeds it every channel message (:meth:`heard`, any
+    thread) and calls :meth:`tick` at each of its ticks. Counting the
+    gating's own ticks too keeps a jump of the gating's clock (its threads
+    held back a moment on a busy machine, at high real-time factors) from
+    looking like a silence of every channel. :meth:`newly_silent` gives each
+    silence once (for the log), however long it lasts. Silences count from
+    :meth:`start` at the latest.
+    """
+
+    def __init__(self, channels: int, gap: float = CHANNEL_GAP) -> None:
+        self.gap = gap
+        self.quiet_ticks = round(gap * TICK_HZ)
+        self.last: list[float | None] = [None] * channels
+        self._fresh = [False] * channels
+        self._quiet = [0] * channels
+        self._reported = [False] * channels
+
+    def start(self, now: float) -> None:
+        """The run starts at ``now`` (a node that was slow to start before the run is not a fault)."""
+        self.last = [now if t is None else max(t, now) for t in self.last]
+        self._quiet = [0] * len(self.last)
+
+    def heard(self, channel: int, now: float) -> None:
+        self.last[channel] = now
+        self._fresh[channel] = True
+        self._reported[channel] = False
+
+    def tick(self, now: float) -> list[int]:
+        """One gating tick at ``now``: the channels silent now."""
+        silent = []
+        for i, last in enumerate(self.last):
+            if self._fresh[i]:
+                self._fresh[i] = False
+                self._quiet[i] = 0
+            else:
+                self._quiet[i] += 1
+            if last is not None and self._quiet[i] >= self.quiet_ticks and now - last > self.gap:
+                silent.append(i)
+        return silent
+
+    def newly_silent(self, silent: list[int]) -> list[int]:
+        """Those of ``silent`` (from :meth:`tick`) reported for the first time in their silence."""
+        new = [i for i in silent if not self._reported[i]]
+        for i in new:
+            self._reported[i] = True
+        return new

@@ -190,6 +190,6 @@ def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, shoul
 
 
 def write_outputs(out_dir, result: RunResult) -> list:
-    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
+    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts, stalls per trial)."""
     paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
     return [*paths, results.write_trial_details(out_dir, result.info, result.trials)]

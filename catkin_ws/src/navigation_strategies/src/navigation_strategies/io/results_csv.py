@@ -29,6 +29,12 @@ Files written by :func:`write_run_outputs`, with ``<p>`` = :func:`params_tag`:
 * ``<id>_Q-values_nbTrials_<N>_<p>.csv`` (qlearning only)
   State,Wall follower,Guidance; N = number of trials actually completed.
 
+And by :func:`write_trial_details` (ours, not the tutorial's; the headless
+runner and the gating node): ``<id>_TrialDetails_<gating>_<p>.csv``
+Trial,Duration,Number of bumps into walls,Timed out,Stalls,Channel gap
+(``Timed out`` and ``Channel gap`` 0 / 1; ``Channel gap`` 1: a strategy's
+channel was silent for more than 0.5 s of sim time during the trial).
+
 Use from the gating node, at the end of a run::
 
     from navigation_strategies.io import results_csv as results
@@ -63,7 +69,7 @@ TRIALS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls')
 STATS_HEADER = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
 BUMPS_HEADER = ('Trials', 'Average', 'Median', '1st Quartile', '3rd Quartile')
 Q_VALUES_HEADER = ('State', *(name.capitalize() for name in STRATEGY_NAMES))  # State,Wall follower,Guidance
-TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls')
+TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls', 'Channel gap')
 
 
 class ResultsError(ValueError):
@@ -249,9 +255,10 @@ def write_run_outputs(
     return written
 
 
-def trial_details_rows(trials: Sequence[TrialRecord]) -> list[tuple[str, str, str, str, str]]:
-    """Rows of the TrialDetails file (without header): the Trials row, then timed out (0 / 1) and stalls."""
-    return [(*row, str(int(t.timed_out)), str(int(t.stalls))) for row, t in zip(trial_rows(trials), trials)]
+def trial_details_rows(trials: Sequence[TrialRecord]) -> list[tuple[str, ...]]:
+    """Rows of the TrialDetails file (without header): the Trials row, then timed out, stalls and channel gap (0 / 1)."""
+    return [(*row, str(int(t.timed_out)), str(int(t.stalls)), str(int(t.channel_gap)))
+            for row, t in zip(trial_rows(trials), trials)]
 
 
 def write_trial_details(out_dir: str | Path, info: RunInfo, trials: Sequence[TrialRecord]) -> Path:
