@@ -168,7 +168,7 @@ def test_a_marked_trial_is_the_one_in_progress():
     from navigation_strategies.core.trials import TrialRunner  # noqa: PLC0415
 
     runner = TrialRunner(RunInfo('r', 'guidance', nb_trials=3, max_trial_duration=1.0), (500.0, 500.0), (50.0, 50.0),
-                         np.random.default_rng(0))
+                         np.random.default_rng(0), world_goal_radius=30.0)
     runner.begin(0.0)
     perception = Perception(np.full(200, 3000.0), 0)
     k = 0

@@ -152,7 +152,8 @@ def test_headless_lockstep_takes_the_gating_nodes_decisions(gating, tmp_path):
     # The node's CSVs (what it writes at the end of a run) are the headless runner's.
     node_files = graph.gating.write_outputs(tmp_path / 'node')
     results.write_run_outputs(tmp_path / 'headless', result.info, result.trials, result.q_values)
-    assert len(node_files) == (4 if gating == 'qlearning' else 3)
+    results.write_trial_details(tmp_path / 'headless', result.info, result.trials)
+    assert len(node_files) == (5 if gating == 'qlearning' else 4)  # the section 6 CSVs and TrialDetails
     assert csv_files(tmp_path / 'node') == csv_files(tmp_path / 'headless')
 
 

@@ -481,6 +481,7 @@ class HeadlessRun:
         wall_start = time.perf_counter()
         interrupted = False
         if self.bag is not None:
+            self._skip_distance = None  # a bag records real scans at every step (the bag may be set after __init__)
             self.bag.run_info(0.0, self.runner.info)  # the settings used (the world's goal radius if unset)
         try:
             self._teleport(self.runner.begin(0.0))
