@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, VARIANTS
+from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
 
 LAUNCH_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navigation_strategies' / 'launch'
 SHARED = 'navstrat.launch.xml'
@@ -44,6 +44,7 @@ LAUNCH_ARGS = (
     LaunchArg('world', '$(find navstrat_sim)/worlds/entonnoir.yaml', 'world file'),
     LaunchArg('max_trial_duration', _number(RUN_DEFAULTS.max_trial_duration), 's of sim time before a timeout'),
     LaunchArg('gui', 'false', "pybullet's window"),
+    LaunchArg('timing', RUN_DEFAULTS.timing, f'{" | ".join(TIMING_MODELS)} (lockstep: repeatable for a seed, as the headless lockstep runs)'),
     *(LaunchArg(name, getattr(RUN_DEFAULTS, name), ' | '.join(values)) for name, values in VARIANTS.items()),
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius), 'reward radius around the goal (world units)'),
 )

@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.12)
 project(navstrat_sim)
 find_package(catkin REQUIRED COMPONENTS message_generation std_msgs)
 catkin_python_setup()
-add_message_files(FILES TickDone.msg)
+add_message_files(FILES TickDone.msg LockstepTick.msg LockstepSpeeds.msg)
 add_service_files(FILES Teleport.srv)
 generate_messages(DEPENDENCIES std_msgs)
 # Puts the project's venv first on PATH in every shell that sources the

@@ -14,6 +14,7 @@
   <arg name="world"/>
   <arg name="max_trial_duration"/>
   <arg name="gui"/>
+  <arg name="timing"/>
   <arg name="bump_reward"/>
   <arg name="wall_follower"/>
   <arg name="start_heading"/>
@@ -26,13 +27,17 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="gui" value="$(arg gui)"/>
+    <arg name="timing" value="$(arg timing)"/>
   </include>
 
   <group ns="navigation_strategies">
     <node pkg="navigation_strategies" type="wall_follower" name="wall_follower" output="log">
       <param name="wall_follower" value="$(arg wall_follower)"/>
+      <param name="timing" value="$(arg timing)"/>
     </node>
-    <node pkg="navigation_strategies" type="radar_guidance" name="radar_guidance" output="log"/>
+    <node pkg="navigation_strategies" type="radar_guidance" name="radar_guidance" output="log">
+      <param name="timing" value="$(arg timing)"/>
+    </node>
     <node pkg="navigation_strategies" type="strategy_gating" name="strategy_gating" output="screen" required="true">
       <param name="gating_type" value="$(arg gating_type)"/>
       <param name="nb_trials" value="$(arg nb_trials)"/>
@@ -49,6 +54,7 @@
       <param name="start_heading" value="$(arg start_heading)"/>
       <param name="terminal" value="$(arg terminal)"/>
       <param name="reward" value="$(arg reward)"/>
+      <param name="timing" value="$(arg timing)"/>
       <param name="wait_for_recorder" value="$(arg record)"/>
     </node>
     <node if="$(arg record)" pkg="navigation_strategies" type="bag_recorder" name="bag_recorder" output="screen">

@@ -6,7 +6,7 @@ float64 beta
 float64 gamma
 uint32 nb_trials
 int64 seed
-# variants (DESIGN.md section 5); readers accept bags without them
+# variants; readers accept bags without them
 string bump_reward
 string wall_follower
 string start_heading
@@ -15,3 +15,4 @@ string reward
 float64 goal_radius
 float64 max_trial_duration
 string world
+string timing         # ros | lockstep: how the ticks were timed (bags without it: ros)

@@ -4,10 +4,12 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="gui" default="false"/>
   <arg name="use_sim_time" default="true"/>
+  <arg name="timing" default="ros"/>  <!-- ros | lockstep (3 steps per tick, each waiting for the gating's answer) -->
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <node pkg="navstrat_sim" type="simu_fastsim" name="simu_fastsim" output="screen" required="true">
     <param name="world" value="$(arg world)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="gui" value="$(arg gui)"/>
+    <param name="timing" value="$(arg timing)"/>
   </node>
 </launch>

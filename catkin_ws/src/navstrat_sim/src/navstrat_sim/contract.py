@@ -32,6 +32,12 @@ LASER_FIRST_BEAM_DEG = -100  # beam i points at heading + (i - 100) deg
 LASER_INCREMENT_DEG = 1
 LASER_MAX_RANGE = 3000.0
 RADAR_SLICES = 8
+STEPS_PER_TICK = 3  # simulation steps per tick of the 10 Hz nodes (30 Hz / 10 Hz)
+
+#: How the simulator's steps are timed against the nodes (``~timing``): ``ros`` paces on wall time and waits for the
+#: nodes' tick reports (the tick barrier); ``lockstep`` takes exactly ``STEPS_PER_TICK`` steps per tick and waits,
+#: without a time limit, for the gating's speeds of each tick (see :mod:`navstrat_sim.lockstep`).
+TIMINGS = ('ros', 'lockstep')
 
 #: The simulator node, its namespace, its topics and its service (fastsim's names, so the tutorial's scripts run).
 NODE_NAME = 'simu_fastsim'
@@ -45,6 +51,9 @@ SPEED_LEFT_TOPIC = f'{NAMESPACE}/speed_left'
 SPEED_RIGHT_TOPIC = f'{NAMESPACE}/speed_right'
 TELEPORT_SERVICE = f'{NAMESPACE}/teleport'
 TICK_TOPIC = f'{NAMESPACE}/tick_done'
+#: lockstep timing only: the ticks announced (LockstepTick, latched) and the gating's speeds of each (LockstepSpeeds).
+LOCKSTEP_TICK_TOPIC = f'{NAMESPACE}/lockstep/tick'
+LOCKSTEP_SPEEDS_TOPIC = f'{NAMESPACE}/lockstep/speeds'
 #: Every topic the simulator publishes on, in its namespace.
 SENSOR_TOPICS = (LASER_TOPIC, RADAR_TOPIC, LEFT_BUMPER_TOPIC, RIGHT_BUMPER_TOPIC, ODOM_TOPIC)
 

@@ -10,7 +10,8 @@ entonnoir), ``~real_time_factor`` (1.0; 0 or less = as fast as possible),
 stops the wheel), ``~laser_threads`` (0 = pybullet picks), ``~report_period``
 (10 s of wall time between achieved-factor reports, also written to the
 parameter ``~achieved_real_time_factor``) and ``~tick_wait_limit`` (0.5 s
-of wall time a step waits for a node's tick at most).
+of wall time a step waits for a node's tick at most) and ``~timing``
+(``ros``, or ``lockstep``: see below).
 
 Sim time waits for the nodes that tick on it: the tick barrier
 (:mod:`navstrat_sim.tick_barrier`). Nodes that loop with
@@ -21,6 +22,12 @@ step at any real-time factor, as it does at real time. On an idle machine at
 real time this never waits; at high factors the achieved factor is what the
 nodes allow, and is reported. A node that does not answer within
 ``~tick_wait_limit`` is not waited for again until it reports.
+
+With ``~timing`` ``lockstep`` the node takes exactly 3 steps per tick and
+waits, without a time limit, for the gating's speeds of each tick
+(:mod:`navstrat_sim.lockstep`); it then takes its wheel speeds from those
+answers only, not from ``~speed_left`` / ``~speed_right``, and needs no tick
+reports. Its topics are published as usual at every step.
 """
 
 from __future__ import annotations
@@ -33,6 +40,8 @@ from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, sync_publi
 from navstrat_sim.tick_barrier import TickBarrier
 from navstrat_sim.contract import (
     BASE_FRAME,
+    LOCKSTEP_SPEEDS_TOPIC,
+    LOCKSTEP_TICK_TOPIC,
     LASER_BEAMS,
     LASER_FIRST_BEAM_DEG,
     LASER_FRAME,
@@ -41,6 +50,8 @@ from navstrat_sim.contract import (
     NODE_NAME,
     ODOM_FRAME,
     STEP_DT,
+    STEPS_PER_TICK,
+    TIMINGS,
 )
 from navstrat_sim.simulator import Simulator, SimulatorError, StepResult
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
@@ -63,7 +74,17 @@ class WheelCommand:
         self.speed = value
         self.received_at = now
 
+    def set_lockstep(self, value: float, logwarn) -> None:
+        """The speed of a lockstep answer: it holds until the next answer (no watchdog: the sim waits for it)."""
+        if not math.isfinite(value):
+            logwarn(f'{NODE_NAME}: refusing non-finite {self.name} = {value}; using 0')
+            value = 0.0
+        self.speed = value
+        self.received_at = math.inf
+
     def value(self, now: float) -> float:
+        if self.received_at == math.inf:
+            return self.speed
         if self.received_at is None or now - self.received_at > self.watchdog:
             return 0.0
         return self.speed
@@ -94,6 +115,10 @@ class SimNode:
         laser_threads = param('~laser_threads', 0, int)
         self.report_period = param('~report_period', 10.0, float)
         self.tick_wait_limit = param('~tick_wait_limit', 0.5, float)
+        self.timing = param('~timing', TIMINGS[0], str)
+        if self.timing not in TIMINGS:
+            exit_with(f'{NODE_NAME}: unknown timing model {self.timing!r}; valid: {", ".join(TIMINGS)}', 2)
+        self.lockstep = self.timing == 'lockstep'
         self.watchdog = watchdog
         self.use_sim_time = param('/use_sim_time', False, bool)
         try:
@@ -102,7 +127,7 @@ class SimNode:
         except (WorldError, SimulatorError) as err:
             exit_with(f'{NODE_NAME}: {err}')
         rospy.loginfo(f'{NODE_NAME}: world {world.name} ({world.source}), real_time_factor {self.real_time_factor:g}, '
-                      f'sim time {"on" if self.use_sim_time else "off"}')
+                      f'sim time {"on" if self.use_sim_time else "off"}, timing {self.timing}')
 
         self.lock = threading.Lock()  # pybullet calls from the loop and the teleport service
         self.wheels = (WheelCommand('speed_left', watchdog), WheelCommand('speed_right', watchdog))
@@ -119,10 +144,20 @@ class SimNode:
         self.barrier = TickBarrier()
         self.clock_ns = 0  # the last /clock published, in ns as the nodes see it
         self.waited_steps = 0
+        rospy.Service('~teleport', Teleport, self._on_teleport)
+        if self.lockstep:
+            from navstrat_sim.lockstep import Answers, lockstep_publisher  # noqa: PLC0415
+            from navstrat_sim.msg import LockstepTick  # noqa: PLC0415
+
+            self._LockstepTick = LockstepTick
+            self.pub_tick = lockstep_publisher(LOCKSTEP_TICK_TOPIC, LockstepTick)
+            self.gating_answers = Answers([LOCKSTEP_SPEEDS_TOPIC])
+            self.announced = -1  # the last tick announced; the first comes with the first teleport
+            self.bumped_since_tick = [False, False]
+            return
         for wheel in self.wheels:
             rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed,
                              callback_args=(wheel, rospy.resolve_name(f'~{wheel.name}')), queue_size=10)
-        rospy.Service('~teleport', Teleport, self._on_teleport)
         if self.use_sim_time:
             rospy.Subscriber('~tick_done', TickDone, self._on_tick_done, queue_size=100)
 
@@ -155,10 +190,34 @@ class SimNode:
     def _on_teleport(self, req):
         with self.lock:
             ok = self.sim.teleport(req.x, req.y, req.theta)
+            if self.lockstep:  # the start or reset tick, at the same step (also when refused: the gating waits)
+                self.announce()
         if not ok:
             self.rospy.logwarn(f'{NODE_NAME}: teleport to ({req.x:g}, {req.y:g}, {req.theta:g}) refused: '
                                'outside the field or overlapping a wall')
         return self._TeleportResponse(ack=ok)
+
+    # -- lockstep (navstrat_sim.lockstep) -------------------------------------------
+
+    def announce(self) -> None:
+        """Announces the next lockstep tick with what the simulator senses now (call with ``self.lock`` held)."""
+        sim = self.sim
+        x, y, theta = sim.pose
+        msg = self._LockstepTick(tick=self.announced + 1, step=sim.steps, stamp=self.rospy.Time.from_sec(sim.time),
+                                 ranges=sim.laser().tolist(), radars=list(sim.radar()),
+                                 left_bumper=self.bumped_since_tick[0], right_bumper=self.bumped_since_tick[1],
+                                 x=x, y=y, theta=theta)
+        self.bumped_since_tick = [False, False]
+        self.announced += 1
+        self.pub_tick.publish(msg)
+
+    def take_lockstep_speeds(self) -> None:
+        """Waits (no time limit) for the gating's answer to the last tick announced; its speeds drive the next steps."""
+        hint = None if self.announced >= 0 else 'the first lockstep tick (it comes with the gating\'s start teleport)'
+        (answer,) = self.gating_answers.wait(lambda: self.announced, hint)
+        warn = lambda text: self.rospy.logwarn_throttle(5.0, text)  # noqa: E731
+        self.wheels[0].set_lockstep(answer.speed_left, warn)
+        self.wheels[1].set_lockstep(answer.speed_right, warn)
 
     # -- publishing -----------------------------------------------------------------
 
@@ -222,6 +281,9 @@ class SimNode:
         speeds = (self.wheels[0].value(now), self.wheels[1].value(now))
         with self.lock:
             self.last_step = self.sim.step(*speeds)
+            if self.lockstep:
+                self.bumped_since_tick[0] |= self.last_step.left_bumper
+                self.bumped_since_tick[1] |= self.last_step.right_bumper
         self.last_speeds = speeds
         self.publish()
 
@@ -235,7 +297,14 @@ class SimNode:
         report_wall, report_sim = wall_start, self.sim.time
         steps_done = 0
         while not rospy.is_shutdown():
-            self.wait_for_ticks()
+            if self.lockstep:
+                if steps_done % STEPS_PER_TICK == 0:
+                    if steps_done:
+                        with self.lock:
+                            self.announce()
+                    self.take_lockstep_speeds()
+            else:
+                self.wait_for_ticks()
             self.step()
             steps_done += 1
             now = time.monotonic()

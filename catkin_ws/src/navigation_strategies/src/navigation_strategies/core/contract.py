@@ -1,6 +1,6 @@
 """The facts of the practical that every layer shares, each defined once.
 
-Pure (standard library only). The nodes, the headless runner, the CLIs, the
+Pure (standard library and :mod:`navstrat_sim.contract` only). The nodes, the headless runner, the CLIs, the
 bag analysis and the launch files take these from here; a test checks the
 launch files' argument defaults against :data:`RUN_DEFAULTS`.
 
@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
 
+from navstrat_sim.contract import TIMINGS
+
 # --- strategies -------------------------------------------------------------
 
 WALL_FOLLOWER, GUIDANCE = 0, 1
@@ -39,6 +41,8 @@ CHOICE_PERIOD_TICKS = 2 * TICK_HZ  # 2 s between timed choices
 PACKAGE = 'navigation_strategies'
 NAMESPACE = f'/{PACKAGE}'
 CHANNEL_TOPICS = (f'{NAMESPACE}/channel0', f'{NAMESPACE}/channel1')  # by strategy id
+#: timing lockstep only: each strategy's answer to a lockstep tick (navstrat_sim/LockstepSpeeds), by strategy id.
+LOCKSTEP_CHANNEL_TOPICS = (f'{NAMESPACE}/lockstep/channel0', f'{NAMESPACE}/lockstep/channel1')
 TRIAL_TOPIC = f'{NAMESPACE}/trial'
 Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
 CHOICE_TOPIC = f'{NAMESPACE}/choice'
@@ -91,8 +95,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     'terminal': ('tutorial', 'textbook'),
     'reward': ('tutorial', 'distance'),
 }
-#: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep``.
-TIMING_MODELS = ('ros', 'lockstep')
+#: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep`` (the simulator's timings).
+TIMING_MODELS = TIMINGS
 
 
 @dataclass(frozen=True)

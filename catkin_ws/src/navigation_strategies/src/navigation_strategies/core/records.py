@@ -45,6 +45,7 @@ class RunInfo:
     goal_radius: float = RUN_DEFAULTS.goal_radius
     max_trial_duration: float = RUN_DEFAULTS.max_trial_duration
     world: str = ''
+    timing: str = RUN_DEFAULTS.timing  # ros | lockstep: how the run's ticks were timed
 
     @property
     def params_tag(self) -> str:

@@ -40,7 +40,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from navigation_strategies.core.contract import VARIANTS, WALL_FOLLOWER
+from navigation_strategies.core.contract import TIMING_MODELS, VARIANTS, WALL_FOLLOWER
 
 from navigation_strategies.core.gating import Choice, GatingConfig, GatingError, QUpdateRecord, make_gating, state_string
 from navigation_strategies.core.records import RunInfo, TrialRecord
@@ -82,6 +82,13 @@ def _choice(name: str, value: str, valid: tuple[str, ...]) -> None:
         raise RunConfigError(msg)
 
 
+def check_timing(name: str, error: type[ValueError]) -> None:
+    """Raises ``error`` unless ``name`` is one of TIMING_MODELS."""
+    if name not in TIMING_MODELS:
+        msg = f'unknown timing model {name!r}; valid: {", ".join(TIMING_MODELS)}'
+        raise error(msg)
+
+
 def validate_run(info: RunInfo) -> GatingConfig:
     """Checks every setting of a run; returns the gating's configuration."""
     try:
@@ -99,6 +106,7 @@ def validate_run(info: RunInfo) -> GatingConfig:
     _choice('wall_follower', info.wall_follower, WALL_FOLLOWER_VARIANTS)
     _choice('start_heading', info.start_heading, START_HEADING_VARIANTS)
     _choice('reward', info.reward, REWARD_VARIANTS)
+    check_timing(info.timing, RunConfigError)
     for name in ('goal_radius', 'max_trial_duration'):
         value = getattr(info, name)
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):

@@ -90,23 +90,23 @@ import math
 import struct
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
 
 from navstrat_sim import STEP_DT
+from navstrat_sim.contract import STEPS_PER_TICK
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.core.contract import GUIDANCE, TIMING_MODELS, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import RadarGuidance, WallFollower
-from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
+from navigation_strategies.core.trials import TickOutcome, TrialRunner, check_timing, validate_run
 
 #: Bump when a change of this module (or of the cores it runs) changes what a run gives: stored sweep records of an
 #: older model are then recomputed instead of reused.
 MODEL_VERSION = 1
-STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
 # this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks
 # (1 and 5+ steps: 4 %), and the simulator first drove a command 1 step after the recorder saw it in 60 % of the
@@ -163,13 +163,6 @@ class TickSlot(NamedTuple):
     def age(self) -> int:
         """Data age: the first step the tick's command drives minus the step read (1 = fresh)."""
         return self.boundary + 1 - self.read_step
-
-
-def check_timing(name: str, error: type[ValueError]) -> None:
-    """Raises ``error`` unless ``name`` is one of TIMING_MODELS."""
-    if name not in TIMING_MODELS:
-        msg = f'unknown timing model {name!r}; valid: {", ".join(TIMING_MODELS)}'
-        raise error(msg)
 
 
 class TimingModel:
@@ -299,6 +292,8 @@ class HeadlessRun:
         Simulator, SimulatorError = simulator.Simulator, simulator.SimulatorError  # noqa: N806
 
         check_timing(self.timing, HeadlessError)  # before the world is loaded and the simulator started
+        if self.info.timing != self.timing:  # the run info (and a --bag's run_info) says how the run was timed
+            self.info = replace(self.info, timing=self.timing)
         validate_run(self.info)
         if self.world is None:
             try:

@@ -12,6 +12,7 @@ from navstrat_sim.rosutil import param
 from navigation_strategies.core.contract import RUN_DEFAULTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.core.strategies import Perception
 
 
 def subscribe_sensors(latch: SensorLatch) -> None:
@@ -27,11 +28,19 @@ def subscribe_sensors(latch: SensorLatch) -> None:
     rospy.Subscriber(sim.RIGHT_BUMPER_TOPIC, Bool, lambda m: latch.on_bumpers(right=m.data), queue_size=10)
 
 
+def lockstep_perception(tick, latch: SensorLatch) -> Perception:
+    """The perception of a lockstep tick (navstrat_sim/LockstepTick), through ``latch`` as the sensor topics go."""
+    latch.on_laser(tick.ranges, tick.stamp.to_sec())
+    latch.on_radar(tick.radars)
+    latch.on_bumpers(tick.left_bumper, tick.right_bumper)
+    return latch.read()
+
+
 #: The run settings a gating node reads from its private parameters, with their types.
 RUN_PARAMS = {
     'gating_type': str, 'alpha': float, 'beta': float, 'gamma': float, 'nb_trials': int, 'seed': int,
     'bump_reward': str, 'wall_follower': str, 'start_heading': str, 'terminal': str, 'reward': str,
-    'goal_radius': float, 'max_trial_duration': float,
+    'goal_radius': float, 'max_trial_duration': float, 'timing': str,
 }
 
 

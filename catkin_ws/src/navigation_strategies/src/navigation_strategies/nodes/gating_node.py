@@ -6,8 +6,12 @@ run logic the headless runner uses). Private params (DESIGN.md section 5):
 ``~beta`` (8), ``~gamma`` (0.9), ``~seed`` (0), ``~output_dir`` (results),
 ``~max_trial_duration`` (600 s), ``~goal_radius`` (30), ``~world``, the
 variants ``~bump_reward ~wall_follower ~start_heading ~terminal ~reward``,
-``~sim_timeout`` (30 s of wall time to wait for the simulator) and
-``~wait_for_recorder`` (false; true: start only once a bag recorder listens).
+``~sim_timeout`` (30 s of wall time to wait for the simulator),
+``~wait_for_recorder`` (false; true: start only once a bag recorder listens)
+and ``~timing`` (``ros``, or ``lockstep``: the node ticks at each tick the
+simulator announces, on that tick's sensors and the strategies' answers to it,
+and answers with its speeds: :mod:`navstrat_sim.lockstep`; the simulator must
+be started with the same timing and not have stepped yet).
 """
 
 from __future__ import annotations
@@ -20,9 +24,14 @@ from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, 
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
 from navigation_strategies.io import results_csv as results
 from navstrat_sim import contract as sim
-from navigation_strategies.core.contract import GATING_NODE, STRATEGY_NAMES, TICK_HZ
+from navigation_strategies.core.contract import GATING_NODE, LOCKSTEP_CHANNEL_TOPICS, STRATEGY_NAMES, TICK_HZ
 from navigation_strategies.core.sensing import SensorLatch
-from navigation_strategies.nodes.conversions import run_info_from_params, run_info_message, subscribe_sensors
+from navigation_strategies.nodes.conversions import (
+    lockstep_perception,
+    run_info_from_params,
+    run_info_message,
+    subscribe_sensors,
+)
 from navigation_strategies.core.trials import RunConfigError, TrialRunner
 
 NODE_NAME = GATING_NODE
@@ -53,6 +62,15 @@ class GatingNode:
         except (RunConfigError, WorldError) as err:
             exit_with(f'{NODE_NAME}: {err}', 2)
         self.q_record = results.QTable()  # what the q_update / choice messages say, as the analyser replays them
+        self.lockstep = self.info.timing == 'lockstep'
+        if self.lockstep:  # subscribed first: the ticks and answers are latched, none is missed
+            from navstrat_sim.lockstep import Answers, Ticks, lockstep_publisher  # noqa: PLC0415
+            from navstrat_sim.msg import LockstepSpeeds  # noqa: PLC0415
+
+            self.LockstepSpeeds = LockstepSpeeds
+            self.ticks = Ticks()
+            self.channel_answers = Answers(LOCKSTEP_CHANNEL_TOPICS)
+            self.pub_answer = lockstep_publisher(sim.LOCKSTEP_SPEEDS_TOPIC, LockstepSpeeds)
 
         self.latch = SensorLatch()
         subscribe_sensors(self.latch)
@@ -95,7 +113,8 @@ class GatingNode:
                       '(is simu_fastsim running? roslaunch navstrat_sim sim.launch)')
         self.teleport = rospy.ServiceProxy(sim.TELEPORT_SERVICE, Teleport)
         deadline = time.monotonic() + self.sim_timeout
-        while not (self.latch.ready() and self.pose is not None):
+        # (lockstep: the simulator publishes nothing more until the start teleport announces the first tick)
+        while not self.lockstep and not (self.latch.ready() and self.pose is not None):
             if rospy.is_shutdown():
                 raise rospy.ROSInterruptException('shutdown')
             if time.monotonic() > deadline:
@@ -118,6 +137,8 @@ class GatingNode:
             return
         if not ok:
             rospy.logerr(f'{NODE_NAME}: the simulator refused the start pose ({pose.x:g}, {pose.y:g})')
+        if self.lockstep:
+            return  # the simulator announces the tick after the teleport
         # Wait for an odometry showing the new pose and a scan of the same step,
         # so the next tick sees the state (and the pose) after the reset. (The
         # stamps alone can't tell: our /clock may lag the simulator's.)
@@ -151,11 +172,31 @@ class GatingNode:
         self.pub_left.publish(self.Float32(left))
         self.pub_right.publish(self.Float32(right))
 
+    def publish_outcome(self, outcome) -> None:
+        """The tick's Q updates, choice and trial end, on their topics and into the Q-values record."""
+        for update in outcome.updates:
+            self.pub_q_update.publish(self.QUpdate(*update))
+            self.q_record.record_update(update.state, update.action, update.next_state, update.value)
+        if outcome.choice is not None:
+            self.pub_choice.publish(self.Choice(strategy=outcome.choice.strategy, state=outcome.choice.state))
+            self.q_record.record_choice(outcome.choice.state)
+        if outcome.trial_end is not None:
+            t = outcome.trial_end
+            self.pub_trial.publish(self.Trial(trial=t.trial, duration=t.duration, bumps=t.bumps,
+                                              timed_out=t.timed_out, stalls=t.stalls))
+            self.rospy.loginfo(f'{NODE_NAME}: trial {t.trial}/{self.info.nb_trials} '
+                               f'{"timed out" if t.timed_out else "reached the goal"} in {t.duration:.2f} s, '
+                               f'{t.bumps} bumps')
+
     def run(self) -> None:
         rospy = self.rospy
         info = self.info
         rospy.loginfo(f'{NODE_NAME}: run {info.run_id}: {info.gating_type}, {info.nb_trials} trials, '
-                      f'alpha {info.alpha:g} beta {info.beta:g} gamma {info.gamma:g}, seed {info.seed}')
+                      f'alpha {info.alpha:g} beta {info.beta:g} gamma {info.gamma:g}, seed {info.seed}, '
+                      f'timing {info.timing}')
+        if self.lockstep:
+            self.run_lockstep()
+            return
         self.do_teleport(self.runner.begin(rospy.get_time()))
         # The simulator waits for its ticks; each tick acts on a scan and an odometry of the previous step or newer.
         rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: self.latch.laser_time,
@@ -165,18 +206,7 @@ class GatingNode:
             if self.latch.stale(now):
                 rospy.logwarn_throttle(5.0, f'{NODE_NAME}: no fresh laser scan from the simulator')
             outcome = self.runner.tick(now, *self.pose, self.latch.read())
-            for update in outcome.updates:
-                self.pub_q_update.publish(self.QUpdate(*update))
-                self.q_record.record_update(update.state, update.action, update.next_state, update.value)
-            if outcome.choice is not None:
-                self.pub_choice.publish(self.Choice(strategy=outcome.choice.strategy, state=outcome.choice.state))
-                self.q_record.record_choice(outcome.choice.state)
-            if outcome.trial_end is not None:
-                t = outcome.trial_end
-                self.pub_trial.publish(self.Trial(trial=t.trial, duration=t.duration, bumps=t.bumps,
-                                                  timed_out=t.timed_out, stalls=t.stalls))
-                rospy.loginfo(f'{NODE_NAME}: trial {t.trial}/{info.nb_trials} {"timed out" if t.timed_out else "reached the goal"} '
-                              f'in {t.duration:.2f} s, {t.bumps} bumps')
+            self.publish_outcome(outcome)
             if outcome.done:
                 rate.detach()
                 break
@@ -187,6 +217,32 @@ class GatingNode:
                 continue
             self.publish_speeds(*self.channel_speeds(outcome.action, now))
             rate.sleep()
+
+    def run_lockstep(self) -> None:
+        """The run under the lockstep protocol: one tick per tick announced, none skipped, no clock read."""
+        latch = SensorLatch()  # the ticks' own bumpers (OR-ed by the simulator since its previous tick)
+        self.do_teleport(self.runner.begin(0.0))  # the simulator has not stepped: its first tick is step 0
+        first = True
+        while not self.rospy.is_shutdown():
+            tick = self.ticks.next()
+            if first and tick.step != 0:
+                exit_with(f'{NODE_NAME}: timing lockstep needs a simulator that has not stepped yet, but its tick '
+                          f'{tick.tick} is at step {tick.step} (start simu_fastsim with _timing:=lockstep for this '
+                          'run, as timing:=lockstep on the launch files does)')
+            first = False
+            wall_follower, guidance = self.channel_answers.wait(tick.tick)  # the strategies' answers to this tick
+            outcome = self.runner.tick(tick.step * sim.STEP_DT, tick.x, tick.y, lockstep_perception(tick, latch))
+            self.publish_outcome(outcome)
+            if outcome.done:
+                break
+            if outcome.reset_pose is not None:
+                self.publish_speeds(0.0, 0.0)
+                self.do_teleport(outcome.reset_pose)  # the simulator announces the reset tick at the same step
+                continue
+            answer = (wall_follower, guidance)[outcome.action]
+            self.publish_speeds(answer.speed_left, answer.speed_right)
+            self.pub_answer.publish(self.LockstepSpeeds(tick=tick.tick, speed_left=answer.speed_left,
+                                                        speed_right=answer.speed_right))
 
     def finish(self) -> None:
         """Writes the CSVs of the trials completed so far (also after Ctrl-C)."""

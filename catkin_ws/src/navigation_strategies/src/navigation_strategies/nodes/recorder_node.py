@@ -5,7 +5,9 @@ be named as DESIGN.md section 6 says), records the project's topics, and on
 shutdown (the end of the run, or Ctrl-C) stops rosbag with SIGINT and waits
 for it to close the bag, so a ``.bag`` is left, never a ``.bag.active``.
 Private params: ``~output_dir`` (results), ``~topics`` (regex of the topics
-to record; default the simulator's, the strategies' and /tf).
+to record; default the simulator's, the strategies' and /tf) and ``~exclude``
+(regex of topics not to record; default the lockstep protocol's, whose content
+the other topics already hold).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from navstrat_sim.rosutil import init_node_or_exit, param
 
 NODE_NAME = 'bag_recorder'
 DEFAULT_TOPICS = '/navigation_strategies/.*|/simu_fastsim/.*|/tf'
+DEFAULT_EXCLUDE = '.*/lockstep/.*'
 CLOSE_TIMEOUT = 30.0  # s to let rosbag close a large bag
 
 
@@ -34,6 +37,7 @@ def main() -> None:
 
     output_dir = Path(param('~output_dir', 'results', str)).expanduser()
     topics = param('~topics', DEFAULT_TOPICS, str)
+    exclude = param('~exclude', DEFAULT_EXCLUDE, str)
     got: list = []
     rospy.Subscriber('run_info', RunInfo, got.append, queue_size=1)
     while not got and not rospy.is_shutdown():
@@ -45,7 +49,7 @@ def main() -> None:
     path = bag_path(output_dir, info.run_id, info.gating_type)
     rosbag = subprocess.Popen(
         # rosrun execs the recorder itself, so the SIGINT below reaches the process that closes the bag.
-        ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '--lz4', '__name:=rosbag_record'],
+        ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '-x', exclude, '--lz4', '__name:=rosbag_record'],
         start_new_session=True,  # Ctrl-C reaches it through us, after the last messages
     )
     rospy.loginfo(f'{NODE_NAME}: recording {path}')

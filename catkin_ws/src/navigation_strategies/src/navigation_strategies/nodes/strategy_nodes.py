@@ -1,18 +1,61 @@
 """wall_follower / radar_guidance: a strategy's suggested wheel speeds on channel0 / channel1 at 10 Hz.
 
 Thin nodes around :mod:`navigation_strategies.core.strategies`. Private params:
-``~wall_follower`` (variant ``original`` or ``fixed``, wall follower only).
+``~wall_follower`` (variant ``original`` or ``fixed``, wall follower only) and
+``~timing`` (``ros`` or ``lockstep``).
 Until a scan and a radar reading arrive, or when the scan is more than 1 s
 old, the channel says ``activated: false`` with zero speeds.
+
+With ``~timing`` ``lockstep`` a strategy ticks at each tick the simulator
+announces (:mod:`navstrat_sim.lockstep`), on that tick's sensors only, and
+answers on ``lockstep/channel0`` / ``channel1`` as well as on its channel.
 """
 
 from __future__ import annotations
 
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param
-from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ
+from navigation_strategies.core.contract import (
+    GUIDANCE,
+    LOCKSTEP_CHANNEL_TOPICS,
+    RUN_DEFAULTS,
+    TICK_HZ,
+    TIMING_MODELS,
+    WALL_FOLLOWER,
+)
 from navigation_strategies.core.sensing import SensorLatch
-from navigation_strategies.nodes.conversions import subscribe_sensors
+from navigation_strategies.nodes.conversions import lockstep_perception, subscribe_sensors
 from navigation_strategies.core.strategies import RadarGuidance, StrategyError, WallFollower
+
+
+def timing_param(node: str) -> str:
+    """``~timing``; an unknown model ends the node with one line (exit 2)."""
+    timing = param('~timing', RUN_DEFAULTS.timing, str)
+    if timing not in TIMING_MODELS:
+        exit_with(f'{node}: unknown timing model {timing!r}; valid: {", ".join(TIMING_MODELS)}', 2)
+    return timing
+
+
+def run_strategy_lockstep(index: int, strategy) -> None:
+    """Answers every lockstep tick with ``strategy``'s speeds on that tick's sensors, until shutdown."""
+    import rospy  # noqa: PLC0415
+
+    from navigation_strategies.msg import Channel  # noqa: PLC0415
+    from navstrat_sim.lockstep import Ticks, lockstep_publisher  # noqa: PLC0415
+    from navstrat_sim.msg import LockstepSpeeds  # noqa: PLC0415
+
+    latch = SensorLatch()
+    pub = rospy.Publisher(f'channel{index}', Channel, queue_size=10)  # as with ros timing: the recorder, the user's tools
+    answer = lockstep_publisher(LOCKSTEP_CHANNEL_TOPICS[index], LockstepSpeeds)
+    ticks = Ticks()
+    try:
+        while not rospy.is_shutdown():
+            tick = ticks.next()
+            speed_left, speed_right = strategy.command(lockstep_perception(tick, latch))
+            pub.publish(Channel(activated=True, speed_left=speed_left, speed_right=speed_right))
+            answer.publish(LockstepSpeeds(tick=tick.tick, speed_left=speed_left, speed_right=speed_right))
+    except (rospy.ROSInterruptException, KeyboardInterrupt):
+        pass
+
 
 def run_strategy(channel: str, strategy) -> None:
     """Publishes ``strategy``'s speeds on ``channel`` at 10 Hz until shutdown (node already initialised)."""
@@ -37,15 +80,22 @@ def run_strategy(channel: str, strategy) -> None:
         pass
 
 
+def _run(node: str, index: int, strategy) -> None:
+    if timing_param(node) == 'lockstep':
+        run_strategy_lockstep(index, strategy)
+    else:
+        run_strategy(f'channel{index}', strategy)
+
+
 def main_wall_follower() -> None:
     init_node_or_exit('wall_follower')
     try:
         strategy = WallFollower(param('~wall_follower', RUN_DEFAULTS.wall_follower, str))
     except StrategyError as err:
         exit_with(f'wall_follower: {err}')
-    run_strategy('channel0', strategy)
+    _run('wall_follower', WALL_FOLLOWER, strategy)
 
 
 def main_radar_guidance() -> None:
     init_node_or_exit('radar_guidance')
-    run_strategy('channel1', RadarGuidance())
+    _run('radar_guidance', GUIDANCE, RadarGuidance())
