@@ -1,0 +1,1 @@
+../../navigation_strategies/msg/Channel.msg
