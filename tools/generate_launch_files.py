@@ -50,6 +50,14 @@ LAUNCH_ARGS = (
 )
 
 
+def timing_check() -> str:
+    """``$(eval ...)`` giving ``timing`` if it is a timing model; otherwise roslaunch stops before starting anything,
+    with an error naming the value and the valid ones (a KeyError's message is its key)."""
+    models = ', '.join(f"'{m}'" for m in TIMING_MODELS)
+    message = f"'timing:=' + timing + ' is not a timing model; valid: {', '.join(TIMING_MODELS)}'"
+    return f'$(eval timing if timing in ({models}) else {{}}[{message}])'
+
+
 def gating_launch_file(gating_type: str) -> str:
     """The text of ``<gating_type>.launch``."""
     lines = [
@@ -64,6 +72,7 @@ def gating_launch_file(gating_type: str) -> str:
     lines += [
         f'  <include file="$(find navigation_strategies)/launch/{SHARED}" pass_all_args="true">',
         f'    <arg name="gating_type" value="{gating_type}"/>',
+        f'    <arg name="timing" value="{timing_check()}"/>  <!-- an unknown timing stops roslaunch at once -->',
         '  </include>',
         '</launch>',
         '',

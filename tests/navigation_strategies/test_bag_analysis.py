@@ -116,13 +116,15 @@ def test_legacy_definitions_without_variant_fields_and_stalls(tmp_path):
     (run,) = analyse_bags([path]).runs
     assert run.info == info  # the variant fields take the tutorial's defaults
     assert run.info.bump_reward == 'tick' and run.info.goal_radius == 30.0
+    assert run.info.timing == 'ros'  # bags recorded before RunInfo had the timing: the graph's own
     assert [t.stalls for t in run.trials] == [0, 0]
     assert run.info.params_tag == 'a_0.6_b_1.0_g_0.5'
 
 
 def test_variant_fields_are_read(tmp_path):
     path = tmp_path / 'variants.bag'
-    info = qlearning_info(nb_trials=1, bump_reward='onset', goal_radius=50.0, world='entonnoir', terminal='textbook')
+    info = qlearning_info(nb_trials=1, bump_reward='onset', goal_radius=50.0, world='entonnoir', terminal='textbook',
+                          timing='lockstep')
     write_run_bag(path, info, trial_records([2.5], [0]))
     (run,) = analyse_bags([path]).runs
     assert run.info == info

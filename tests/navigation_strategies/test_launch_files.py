@@ -37,7 +37,9 @@ def test_every_gating_launch_file_defaults_to_the_run_defaults(gating_type):
     assert float(defaults['real_time_factor']) == RUN_DEFAULTS.real_time_factor
     include = root.find('include')
     assert include.get('pass_all_args') == 'true'
-    assert {a.get('name'): a.get('value') for a in include.findall('arg')} == {'gating_type': gating_type}
+    passed = {a.get('name'): a.get('value') for a in include.findall('arg')}
+    assert set(passed) == {'gating_type', 'timing'} and passed['gating_type'] == gating_type
+    assert passed['timing'] == _generator().timing_check()
 
 
 def test_the_shared_file_takes_every_argument_and_passes_each_run_setting_to_the_gating_node():

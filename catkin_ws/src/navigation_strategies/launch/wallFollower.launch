@@ -21,5 +21,6 @@
   <arg name="goal_radius" default="30"/>                                   <!-- reward radius around the goal (world units) -->
   <include file="$(find navigation_strategies)/launch/navstrat.launch.xml" pass_all_args="true">
     <arg name="gating_type" value="wallFollower"/>
+    <arg name="timing" value="$(eval timing if timing in ('ros', 'lockstep') else {}['timing:=' + timing + ' is not a timing model; valid: ros, lockstep'])"/>  <!-- an unknown timing stops roslaunch at once -->
   </include>
 </launch>

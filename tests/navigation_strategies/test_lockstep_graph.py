@@ -1,0 +1,67 @@
+"""Integration: timing:=lockstep makes the ROS graph repeat the headless lockstep runner byte for byte."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from navigation_strategies.io.run_assembly import analyse_bags
+
+from .test_launch import outputs
+
+pytestmark = pytest.mark.ros
+
+KINDS = ('Trials', 'Stats', 'Bumps', 'Q-values')
+# Seed 3 with trials of at most 60 s: a timeout, two goals (reset ticks) and 40 bumps in 157 s of sim time.
+RUN = {'seed': '3', 'trials': '3', 'max_trial_duration': '60'}
+
+
+@pytest.fixture(scope='module')
+def headless_lockstep(tmp_path_factory):
+    """The CSVs of ``experiment --timing lockstep`` for RUN, by kind."""
+    out = tmp_path_factory.mktemp('headless')
+    subprocess.run([sys.executable, '-m', 'navigation_strategies.cli.experiment', '--gating', 'qlearning',
+                    '--seed', RUN['seed'], '--trials', RUN['trials'], '--max-trial-duration', RUN['max_trial_duration'],
+                    '--timing', 'lockstep', '--out', str(out), '--quiet'], check=True, timeout=120)
+    return {kind: path.read_bytes() for kind, path in outputs(out).items() if kind in KINDS}
+
+
+@pytest.mark.parametrize('real_time_factor, record', [(5, 'false'), (50, 'true')])
+def test_lockstep_graph_writes_the_headless_lockstep_csvs(roslaunch, tmp_path, headless_lockstep, real_time_factor,
+                                                           record):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'timing:=lockstep', f'seed:={RUN["seed"]}',
+                       f'nb_trials:={RUN["trials"]}', f'max_trial_duration:={RUN["max_trial_duration"]}',
+                       f'real_time_factor:={real_time_factor}', f'record:={record}', f'output_dir:={results}')
+    assert launch.wait(300) == 0, launch.log()
+    assert 'Traceback' not in launch.log()
+    found = outputs(results)
+    assert set(headless_lockstep) == set(KINDS)
+    for kind in KINDS:
+        assert found[kind].read_bytes() == headless_lockstep[kind], kind
+    if record == 'true':  # the bag says which timing the run had
+        (run,) = analyse_bags([found['bag']]).runs
+        assert run.info.timing == 'lockstep' and len(run.trials) == 3
+
+
+def test_an_unknown_timing_stops_roslaunch_before_anything_starts(roslaunch, tmp_path):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'timing:=bogus', f'output_dir:={results}')
+    assert launch.wait(60) not in (None, 0)
+    log = launch.log()
+    assert "'timing:=bogus is not a timing model; valid: ros, lockstep'" in log, log
+    assert 'process[' not in log  # no node was started
+    assert not results.exists()
+
+
+@pytest.mark.parametrize('package, node', [('navstrat_sim', 'simu_fastsim'),
+                                           ('navigation_strategies', 'strategy_gating'),
+                                           ('navigation_strategies', 'wall_follower')])
+def test_an_unknown_timing_param_stops_each_node_with_one_line(roscore, tmp_path, package, node):
+    result = roscore.run('rosrun', package, node, '_timing:=bogus', f'_output_dir:={tmp_path}/r', timeout=60)
+    assert result.returncode == 2
+    assert f"{node}: unknown timing model 'bogus'; valid: ros, lockstep" in result.stderr
+    assert 'Traceback' not in result.stderr
+    assert not (tmp_path / 'r').exists()
