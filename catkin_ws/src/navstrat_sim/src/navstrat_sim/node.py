@@ -144,7 +144,6 @@ class SimNode:
         self.barrier = TickBarrier()
         self.clock_ns = 0  # the last /clock published, in ns as the nodes see it
         self.waited_steps = 0
-        rospy.Service('~teleport', Teleport, self._on_teleport)
         if self.lockstep:
             from navstrat_sim.lockstep import Answers, lockstep_publisher  # noqa: PLC0415
             from navstrat_sim.msg import LockstepTick  # noqa: PLC0415
@@ -154,12 +153,13 @@ class SimNode:
             self.gating_answers = Answers([LOCKSTEP_SPEEDS_TOPIC])
             self.announced = -1  # the last tick announced; the first comes with the first teleport
             self.bumped_since_tick = [False, False]
-            return
-        for wheel in self.wheels:
-            rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed,
-                             callback_args=(wheel, rospy.resolve_name(f'~{wheel.name}')), queue_size=10)
-        if self.use_sim_time:
-            rospy.Subscriber('~tick_done', TickDone, self._on_tick_done, queue_size=100)
+        else:
+            for wheel in self.wheels:
+                rospy.Subscriber(f'~{wheel.name}', Float32, self._on_speed,
+                                 callback_args=(wheel, rospy.resolve_name(f'~{wheel.name}')), queue_size=10)
+            if self.use_sim_time:
+                rospy.Subscriber('~tick_done', TickDone, self._on_tick_done, queue_size=100)
+        rospy.Service('~teleport', Teleport, self._on_teleport)  # last: its callback uses all of the above
 
     # -- callbacks -------------------------------------------------------------
 
