@@ -9,7 +9,7 @@ import pytest
 
 from navigation_strategies.io.run_assembly import analyse_bags
 
-from .test_launch import outputs
+from .test_launch import outputs, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -44,6 +44,19 @@ def test_lockstep_graph_writes_the_headless_lockstep_csvs(roslaunch, tmp_path, h
     if record == 'true':  # the bag says which timing the run had
         (run,) = analyse_bags([found['bag']]).runs
         assert run.info.timing == 'lockstep' and len(run.trials) == 3
+
+
+def test_ctrl_c_ends_a_lockstep_run_with_its_finished_trials_and_a_closed_bag(roslaunch, tmp_path):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'timing:=lockstep', 'nb_trials:=50',
+                       'max_trial_duration:=20', 'real_time_factor:=50', f'output_dir:={results}')
+    assert wait_for(launch, r'trial 1/50', 240), launch.log()
+    launch.interrupt()  # while every node waits on another: the waits end at shutdown
+    assert launch.wait(60) is not None, 'roslaunch did not end on Ctrl-C'
+    found = outputs(results)
+    assert found['bag'].name.endswith('.bag'), 'bag left active'
+    rows = found['Trials'].read_text().splitlines()
+    assert 2 <= len(rows) < 51
 
 
 def test_an_unknown_timing_stops_roslaunch_before_anything_starts(roslaunch, tmp_path):
