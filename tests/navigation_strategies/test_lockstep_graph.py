@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -41,9 +42,12 @@ def test_lockstep_graph_writes_the_headless_lockstep_csvs(roslaunch, tmp_path, h
     assert set(headless_lockstep) == set(KINDS)
     for kind in KINDS:
         assert found[kind].read_bytes() == headless_lockstep[kind], kind
-    if record == 'true':  # the bag says which timing the run had
+    if record == 'true':  # the bag says which timing the run had, and gives the same CSVs again
         (run,) = analyse_bags([found['bag']]).runs
         assert run.info.timing == 'lockstep' and len(run.trials) == 3
+        analysed = outputs(Path(run.write_outputs(tmp_path / 'analysis')[0]).parent)
+        for kind in KINDS:
+            assert analysed[kind].read_bytes() == headless_lockstep[kind], kind
 
 
 def test_ctrl_c_ends_a_lockstep_run_with_its_finished_trials_and_a_closed_bag(roslaunch, tmp_path):
