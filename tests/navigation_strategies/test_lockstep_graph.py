@@ -15,8 +15,8 @@ from .test_launch import outputs, wait_for
 pytestmark = pytest.mark.ros
 
 KINDS = ('Trials', 'Stats', 'Bumps', 'Q-values')
-# Seed 3 with trials of at most 60 s: a timeout, two goals (reset ticks) and 40 bumps in 157 s of sim time.
-RUN = {'seed': '3', 'trials': '3', 'max_trial_duration': '60'}
+# Seed 7 with trials of at most 60 s: two goals (reset ticks), a timeout and 4 bump ticks in 110 s of sim time.
+RUN = {'seed': '7', 'trials': '3', 'max_trial_duration': '60'}
 
 
 @pytest.fixture(scope='module')

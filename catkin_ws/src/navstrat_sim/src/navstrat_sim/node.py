@@ -142,7 +142,8 @@ class SimNode:
         self.pub_right_bumper = sync_publisher('~right_bumper', Bool)
         self.pub_odom = sync_publisher('~odom', Odometry)
         self.pub_tf = sync_publisher('/tf', TFMessage)
-        self.pub_clock = sync_publisher('/clock', Clock) if self.use_sim_time else None
+        # lockstep: latched, as the clock may stand still for long (at step 0, until the first tick is answered)
+        self.pub_clock = sync_publisher('/clock', Clock, latch=self.lockstep) if self.use_sim_time else None
         self.barrier = TickBarrier()
         self.clock_ns = 0  # the last /clock published, in ns as the nodes see it
         self.waited_steps = 0
@@ -236,7 +237,12 @@ class SimNode:
         stamp = self._stamp()
         self.clock_ns = stamp.to_nsec()
         if self.pub_clock is not None:
-            self.pub_clock.publish(m['Clock'](clock=stamp))
+            clock = stamp
+            if self.lockstep and stamp.is_zero():
+                # roscpp nodes (rosbag record) take time 0 for "no clock yet" and wait for a valid one, which a
+                # lockstep simulator gives only once the run has begun: its step 0 says 1 ns instead.
+                clock = self.rospy.Time(0, 1)
+            self.pub_clock.publish(m['Clock'](clock=clock))
 
         scan = m['LaserScan']()
         scan.header.stamp = stamp

@@ -122,10 +122,13 @@ class GatingNode:
             time.sleep(0.05)
         self.pub_run_info.publish(self._run_info_msg)  # latched; the recorder names the bag from it
         if self.wait_for_recorder:
+            # Every topic the CSVs are rebuilt from: rosbag subscribes them one by one, and a choice or Q update
+            # of the first tick, published before it listens, would be missing from the bag's Q-values.
+            outputs = (self.pub_trial, self.pub_q_update, self.pub_choice)
             deadline = time.monotonic() + RECORDER_WAIT
-            while self.pub_trial.get_num_connections() == 0 and time.monotonic() < deadline:
+            while not all(p.get_num_connections() for p in outputs) and time.monotonic() < deadline:
                 time.sleep(0.1)
-            if self.pub_trial.get_num_connections() == 0:
+            if not all(p.get_num_connections() for p in outputs):
                 rospy.logwarn(f'{NODE_NAME}: no bag recorder subscribed after {RECORDER_WAIT:g} s; starting anyway')
 
     def do_teleport(self, pose) -> None:
