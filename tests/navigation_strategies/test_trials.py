@@ -21,7 +21,7 @@ OPEN = np.full(200, 100.0)  # no wall near: state '000k'
 
 def runner(**kwargs) -> TrialRunner:
     info = RunInfo(run_id='t', **{'gating_type': 'qlearning', 'nb_trials': 3, **kwargs})
-    return TrialRunner(info, GOAL, START, np.random.default_rng(0))
+    return TrialRunner(info, GOAL, START, np.random.default_rng(0), world_goal_radius=30.0)
 
 
 def see(radar=2, left=False, right=False):
@@ -74,8 +74,10 @@ def test_timeout_ends_the_trial_without_goal_reward():
     r = runner(max_trial_duration=5.0)
     r.begin(0.0)
     r.tick(0.1, 300, 100, see())
-    out = r.tick(5.0, 300, 100, see())
-    assert out.trial_end.timed_out and out.trial_end.duration == pytest.approx(5.0)
+    out = r.tick(4.95, 300, 100, see())
+    assert out.trial_end is None  # not yet
+    out = r.tick(5.0333, 300, 100, see())  # the first tick at or after the limit ends it ...
+    assert out.trial_end.timed_out and out.trial_end.duration == 5.0  # ... and the trial lasted the limit
     assert r.tick(5.1, 300, 40, see(radar=3)).reward == 0
 
 
@@ -124,7 +126,8 @@ def test_original_start_heading_is_zero_or_pi():
     ('wall_follower', 'clever', "unknown wall_follower 'clever'"),
     ('start_heading', 'north', "unknown start_heading 'north'"),
     ('reward', 'money', "unknown reward 'money'"),
-    ('goal_radius', -3.0, 'goal_radius must be a number > 0'),
+    ('goal_radius', -3.0, "goal_radius must be a number > 0 (or 0: the world file's), got -3.0"),
+    ('seed', -1, 'seed must be an integer >= 0, got -1'),
 ])
 def test_bad_settings_are_refused_with_a_clear_message(field, value, words):
     info = RunInfo(run_id='t', gating_type='qlearning', nb_trials=3)

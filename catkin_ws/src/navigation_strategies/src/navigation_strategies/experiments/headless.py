@@ -99,14 +99,12 @@ from navstrat_sim import STEP_DT
 from navstrat_sim.contract import STEPS_PER_TICK
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
+from navigation_strategies.core.settings import check_setting
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import RadarGuidance, WallFollower
-from navigation_strategies.core.trials import TickOutcome, TrialRunner, check_timing, validate_run
+from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
 
-#: Bump when a change of this module (or of the cores it runs) changes what a run gives: stored sweep records of an
-#: older model are then recomputed instead of reused.
-MODEL_VERSION = 1
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
 # this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks
 # (1 and 5+ steps: 4 %), and the simulator first drove a command 1 step after the recorder saw it in 60 % of the
@@ -163,6 +161,11 @@ class TickSlot(NamedTuple):
     def age(self) -> int:
         """Data age: the first step the tick's command drives minus the step read (1 = fresh)."""
         return self.boundary + 1 - self.read_step
+
+
+def check_timing(name: str, error: type[ValueError]) -> None:
+    """Raises ``error`` (with the shared message) unless ``name`` is one of TIMING_MODELS."""
+    check_setting('timing', name, error)
 
 
 class TimingModel:
@@ -241,7 +244,11 @@ class TickTrace(NamedTuple):
 
 @dataclass
 class RunResult:
-    """What a headless run produced."""
+    """What a headless run produced.
+
+    ``info``: the run's settings as asked (what names it and keys its sweep record); ``used_info``: as run,
+    with the goal radius actually used (the world file's when ``info`` left it unset).
+    """
 
     info: RunInfo
     timing: str
@@ -252,6 +259,11 @@ class RunResult:
     ticks: int
     scans: int
     interrupted: bool = False
+    used_info: RunInfo | None = None
+
+    def __post_init__(self) -> None:
+        if self.used_info is None:
+            self.used_info = self.info
 
     @property
     def complete(self) -> bool:
@@ -301,7 +313,8 @@ class HeadlessRun:
             except WorldError as err:
                 raise HeadlessError(str(err)) from err
         seed = int(self.info.seed)
-        self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed))
+        self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed),
+                                  world_goal_radius=self.world.goal_radius)
         self.model = TimingModel(self.timing, np.random.default_rng([seed, 1]) if self.timing == 'ros' else None,
                                  self.p_late, self.p_old)
         try:
@@ -448,7 +461,7 @@ class HeadlessRun:
         wall_start = time.perf_counter()
         interrupted = False
         if self.bag is not None:
-            self.bag.run_info(0.0, self.info)
+            self.bag.run_info(0.0, self.runner.info)  # the settings used (the world's goal radius if unset)
         try:
             self._teleport(self.runner.begin(0.0))
             slot = self.model.first()
@@ -468,4 +481,4 @@ class HeadlessRun:
             interrupted = True
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
-                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted)
+                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted, self.runner.info)

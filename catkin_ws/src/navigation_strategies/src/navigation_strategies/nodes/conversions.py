@@ -6,13 +6,13 @@ The nodes never import each other: what two of them convert the same way lives h
 from __future__ import annotations
 
 import time
+from dataclasses import fields
 
 from navstrat_sim import contract as sim
 from navstrat_sim.rosutil import param
 from navigation_strategies.core.contract import RUN_DEFAULTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.sensing import SensorLatch
-from navigation_strategies.core.strategies import Perception
 
 
 def subscribe_sensors(latch: SensorLatch) -> None:
@@ -28,20 +28,15 @@ def subscribe_sensors(latch: SensorLatch) -> None:
     rospy.Subscriber(sim.RIGHT_BUMPER_TOPIC, Bool, lambda m: latch.on_bumpers(right=m.data), queue_size=10)
 
 
-def lockstep_perception(tick, latch: SensorLatch) -> Perception:
-    """The perception of a lockstep tick (navstrat_sim/LockstepTick), through ``latch`` as the sensor topics go."""
+def latch_lockstep_tick(tick, latch: SensorLatch) -> None:
+    """Feeds a lockstep tick (navstrat_sim/LockstepTick) into ``latch``, as the sensor topics would."""
     latch.on_laser(tick.ranges, tick.stamp.to_sec())
     latch.on_radar(tick.radars)
     latch.on_bumpers(tick.left_bumper, tick.right_bumper)
-    return latch.read()
 
 
-#: The run settings a gating node reads from its private parameters, with their types.
-RUN_PARAMS = {
-    'gating_type': str, 'alpha': float, 'beta': float, 'gamma': float, 'nb_trials': int, 'seed': int,
-    'bump_reward': str, 'wall_follower': str, 'start_heading': str, 'terminal': str, 'reward': str,
-    'goal_radius': float, 'max_trial_duration': float, 'timing': str,
-}
+#: The run settings a gating node reads from its private parameters, with their types (those of the defaults).
+RUN_PARAMS = {f.name: type(getattr(RUN_DEFAULTS, f.name)) for f in fields(RunInfo) if hasattr(RUN_DEFAULTS, f.name)}
 
 
 def run_info_from_params(world: str) -> RunInfo:

@@ -15,46 +15,24 @@ from __future__ import annotations
 
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param
 from navigation_strategies.core.contract import (
+    CHANNELS,
     GUIDANCE,
     LOCKSTEP_CHANNEL_TOPICS,
     RUN_DEFAULTS,
     TICK_HZ,
-    TIMING_MODELS,
     WALL_FOLLOWER,
 )
 from navigation_strategies.core.sensing import SensorLatch
-from navigation_strategies.nodes.conversions import lockstep_perception, subscribe_sensors
+from navigation_strategies.core.settings import RunConfigError, check_setting
+from navigation_strategies.nodes.conversions import latch_lockstep_tick, subscribe_sensors
 from navigation_strategies.core.strategies import RadarGuidance, StrategyError, WallFollower
 
-
-def timing_param(node: str) -> str:
-    """``~timing``; an unknown model ends the node with one line (exit 2)."""
-    timing = param('~timing', RUN_DEFAULTS.timing, str)
-    if timing not in TIMING_MODELS:
-        exit_with(f'{node}: unknown timing model {timing!r}; valid: {", ".join(TIMING_MODELS)}', 2)
-    return timing
-
-
-def run_strategy_lockstep(index: int, strategy) -> None:
-    """Answers every lockstep tick with ``strategy``'s speeds on that tick's sensors, until shutdown."""
-    import rospy  # noqa: PLC0415
-
-    from navigation_strategies.msg import Channel  # noqa: PLC0415
-    from navstrat_sim.lockstep import Ticks, lockstep_publisher  # noqa: PLC0415
-    from navstrat_sim.msg import LockstepSpeeds  # noqa: PLC0415
-
-    latch = SensorLatch()
-    pub = rospy.Publisher(f'channel{index}', Channel, queue_size=10)  # as with ros timing: the recorder, the user's tools
-    answer = lockstep_publisher(LOCKSTEP_CHANNEL_TOPICS[index], LockstepSpeeds)
-    ticks = Ticks()
-    try:
-        while not rospy.is_shutdown():
-            tick = ticks.next()
-            speed_left, speed_right = strategy.command(lockstep_perception(tick, latch))
-            pub.publish(Channel(activated=True, speed_left=speed_left, speed_right=speed_right))
-            answer.publish(LockstepSpeeds(tick=tick.tick, speed_left=speed_left, speed_right=speed_right))
-    except (rospy.ROSInterruptException, KeyboardInterrupt):
-        pass
+def strategy_tick(latch: SensorLatch, strategy, now: float) -> tuple[bool, float, float]:
+    """One tick of a strategy node: (activated, speed_left, speed_right) of its Channel message."""
+    if latch.ready() and not latch.stale(now):
+        speed_left, speed_right = strategy.command(latch.read())
+        return True, speed_left, speed_right
+    return False, 0.0, 0.0
 
 
 def run_strategy(channel: str, strategy) -> None:
@@ -69,13 +47,40 @@ def run_strategy(channel: str, strategy) -> None:
     rate = TickRate(TICK_HZ, inputs=[lambda: latch.laser_time])  # the simulator waits for its ticks
     try:
         while not rospy.is_shutdown():
-            now = rospy.get_time()
-            if latch.ready() and not latch.stale(now):
-                speed_left, speed_right = strategy.command(latch.read())
-                pub.publish(Channel(activated=True, speed_left=speed_left, speed_right=speed_right))
-            else:
-                pub.publish(Channel(activated=False, speed_left=0.0, speed_right=0.0))
+            activated, speed_left, speed_right = strategy_tick(latch, strategy, rospy.get_time())
+            pub.publish(Channel(activated=activated, speed_left=speed_left, speed_right=speed_right))
             rate.sleep()
+    except (rospy.ROSInterruptException, KeyboardInterrupt):
+        pass
+
+
+def timing_param(node: str) -> str:
+    """``~timing``; an unknown model ends the node with one line (exit 2)."""
+    try:
+        return check_setting('timing', param('~timing', RUN_DEFAULTS.timing, str))
+    except RunConfigError as err:
+        exit_with(f'{node}: {err}', 2)
+
+
+def run_strategy_lockstep(index: int, strategy) -> None:
+    """Answers every lockstep tick with ``strategy``'s speeds on that tick's sensors, until shutdown."""
+    import rospy  # noqa: PLC0415
+
+    from navigation_strategies.msg import Channel  # noqa: PLC0415
+    from navstrat_sim.lockstep import Ticks, lockstep_publisher  # noqa: PLC0415
+    from navstrat_sim.msg import LockstepSpeeds  # noqa: PLC0415
+
+    latch = SensorLatch()
+    pub = rospy.Publisher(CHANNELS[index], Channel, queue_size=10)  # as with ros timing: the recorder, your tools
+    answer = lockstep_publisher(LOCKSTEP_CHANNEL_TOPICS[index], LockstepSpeeds)
+    ticks = Ticks()
+    try:
+        while not rospy.is_shutdown():
+            tick = ticks.next()
+            latch_lockstep_tick(tick, latch)
+            speed_left, speed_right = strategy.command(latch.read())
+            pub.publish(Channel(activated=True, speed_left=speed_left, speed_right=speed_right))
+            answer.publish(LockstepSpeeds(tick=tick.tick, speed_left=speed_left, speed_right=speed_right))
     except (rospy.ROSInterruptException, KeyboardInterrupt):
         pass
 
@@ -84,7 +89,7 @@ def _run(node: str, index: int, strategy) -> None:
     if timing_param(node) == 'lockstep':
         run_strategy_lockstep(index, strategy)
     else:
-        run_strategy(f'channel{index}', strategy)
+        run_strategy(CHANNELS[index], strategy)
 
 
 def main_wall_follower() -> None:
@@ -92,7 +97,7 @@ def main_wall_follower() -> None:
     try:
         strategy = WallFollower(param('~wall_follower', RUN_DEFAULTS.wall_follower, str))
     except StrategyError as err:
-        exit_with(f'wall_follower: {err}')
+        exit_with(f'wall_follower: {err}', 2)
     _run('wall_follower', WALL_FOLLOWER, strategy)
 
 
