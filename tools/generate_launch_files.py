@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, VARIANTS, WORLD_GOAL_RADIUS
+from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS, WORLD_GOAL_RADIUS
 
 LAUNCH_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navigation_strategies' / 'launch'
 SHARED = 'navstrat.launch.xml'
@@ -44,10 +44,19 @@ LAUNCH_ARGS = (
     LaunchArg('world', '$(find navstrat_sim)/worlds/entonnoir.yaml', 'world file'),
     LaunchArg('max_trial_duration', _number(RUN_DEFAULTS.max_trial_duration), 's of sim time before a timeout'),
     LaunchArg('gui', 'false', "pybullet's window"),
+    LaunchArg('timing', RUN_DEFAULTS.timing, f'{" | ".join(TIMING_MODELS)} (lockstep: repeatable for a seed, as the headless lockstep runs)'),
     *(LaunchArg(name, getattr(RUN_DEFAULTS, name), ' | '.join(values)) for name, values in VARIANTS.items()),
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius),
               f"reward radius around the goal (world units); {_number(WORLD_GOAL_RADIUS)}: the world file's goal.radius"),
 )
+
+
+def timing_check() -> str:
+    """``$(eval ...)`` giving ``timing`` if it is a timing model; otherwise roslaunch stops before starting anything,
+    with an error naming the value and the valid ones (a KeyError's message is its key)."""
+    models = ', '.join(f"'{m}'" for m in TIMING_MODELS)
+    message = f"'timing:=' + timing + ' is not a timing model; valid: {', '.join(TIMING_MODELS)}'"
+    return f'$(eval timing if timing in ({models}) else {{}}[{message}])'
 
 
 def gating_launch_file(gating_type: str) -> str:
@@ -64,6 +73,7 @@ def gating_launch_file(gating_type: str) -> str:
     lines += [
         f'  <include file="$(find navigation_strategies)/launch/{SHARED}" pass_all_args="true">',
         f'    <arg name="gating_type" value="{gating_type}"/>',
+        f'    <arg name="timing" value="{timing_check()}"/>  <!-- an unknown timing stops roslaunch at once -->',
         '  </include>',
         '</launch>',
         '',
