@@ -305,3 +305,10 @@ def test_nothing_is_imported_for_rendering_until_a_frame_is_asked_for():
     lines = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, check=True).stdout.split('\n')
     assert lines[0] == '[]'
     assert lines[1] == "['PIL', 'matplotlib', 'navigation_strategies.envs.render']"
+
+
+def test_wheels_observations_hold_real_scans_far_from_the_walls():
+    env = make(WHEELS_ENV_ID, world=open_world(), timing='lockstep')
+    observation, _ = env.reset(seed=0)  # (50, 50) in a 200 x 200 field: every wall farther than the runner's skip
+    assert observation['laser'].max() < 300  # the walls are seen, not the far scan a skipped one reads
+    env.close()

@@ -152,7 +152,8 @@ def test_headless_lockstep_takes_the_gating_nodes_decisions(gating, tmp_path):
     # The node's CSVs (what it writes at the end of a run) are the headless runner's.
     node_files = graph.gating.write_outputs(tmp_path / 'node')
     results.write_run_outputs(tmp_path / 'headless', result.info, result.trials, result.q_values)
-    assert len(node_files) == (4 if gating == 'qlearning' else 3)
+    results.write_trial_details(tmp_path / 'headless', result.info, result.trials)
+    assert len(node_files) == (5 if gating == 'qlearning' else 4)  # the section 6 CSVs and TrialDetails
     assert csv_files(tmp_path / 'node') == csv_files(tmp_path / 'headless')
 
 
@@ -331,3 +332,30 @@ def test_a_run_refused_at_start_writes_no_file(tmp_path, problem):
     with pytest.raises(ValueError):
         run_spec(spec, out_dir=tmp_path / 'out', bag_path=tmp_path / 'run.bag')
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
+def test_skipping_far_scans_changes_no_decision(timing):
+    """5 seeds x 10 trials: every tick (slot, pose, state, bumpers, outcome, speeds) as when every scan is cast."""
+    skipped = 0
+    for seed in range(5):
+        runs = {}
+        for skip in (False, True):
+            ticks = []
+            run = HeadlessRun(RunSpec(gating='qlearning', trials=10, seed=seed, timing=timing).run_info(), timing,
+                              trace=ticks.append, skip_far_scans=skip)
+            try:
+                runs[skip] = (run.run(), ticks)
+            finally:
+                run.close()
+        (cast, cast_ticks), (skipping, skipping_ticks) = runs[False], runs[True]
+        assert skipping_ticks == cast_ticks
+        assert (skipping.trials, skipping.q_values, skipping.ticks) == (cast.trials, cast.q_values, cast.ticks)
+        assert cast.skipped_scans == 0 and skipping.scans + skipping.skipped_scans == cast.scans
+        skipped += skipping.skipped_scans
+    assert skipped > 0
+
+
+def test_a_run_writing_a_bag_casts_every_scan(tmp_path):
+    result = run_spec(RunSpec(gating='guidance', seed=1, **TINY), bag_path=tmp_path / 'run.bag')
+    assert result.skipped_scans == 0 and result.scans > 0

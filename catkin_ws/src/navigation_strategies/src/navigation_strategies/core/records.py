@@ -24,6 +24,7 @@ class TrialRecord:
     bumps: int  # ticks at which a bumper read true
     timed_out: bool = False  # ended by max_trial_duration, not by the goal
     stalls: int = 0  # stall episodes
+    channel_gap: bool = False  # a strategy's channel fell silent for more than CHANNEL_GAP s during the trial (graph)
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,7 @@ class RunInfo:
     goal_radius: float = RUN_DEFAULTS.goal_radius
     max_trial_duration: float = RUN_DEFAULTS.max_trial_duration
     world: str = ''
+    timing: str = RUN_DEFAULTS.timing  # ros | lockstep: how the run's ticks were timed
 
     @property
     def params_tag(self) -> str:

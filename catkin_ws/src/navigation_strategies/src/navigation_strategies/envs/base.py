@@ -80,6 +80,8 @@ class NavstratEnv(gymnasium.Env):
     """The base of Gating-v0 and Wheels-v0 (see the module docstring); subclasses define the spaces and ``step``."""
 
     metadata = {'render_modes': list(RENDER_MODES), 'render_fps': TICK_HZ}
+    #: The runner skips the laser scans no decision needs (far from every wall); an observation of ranges needs them.
+    skip_far_scans = True
 
     def __init__(
         self,
@@ -135,7 +137,7 @@ class NavstratEnv(gymnasium.Env):
     def _new_run(self) -> None:
         """A new run on the simulator, its trial logic drawing from np_random and its gating the agent's."""
         self.sim.steps = 0  # the timing models count steps from the run's start
-        run = HeadlessRun(self.info, self.timing, world=self.world, _sim=self.sim)
+        run = HeadlessRun(self.info, self.timing, world=self.world, skip_far_scans=self.skip_far_scans, _sim=self.sim)
         runner = TrialRunner(self.info, self.world.goal, self.world.start, self.np_random,
                              world_goal_radius=self.world.goal_radius)
         self.gating = runner.gating = AgentGating(runner.gating_config, self.np_random)

@@ -77,6 +77,8 @@ class StrategyPolicy:
 class WheelsEnv(NavstratEnv):
     """Wheel speeds in, sensors out (see the module docstring; settings in :class:`~.base.NavstratEnv`)."""
 
+    skip_far_scans = False  # the observation holds the real ranges at every tick
+
     def __init__(self, **settings) -> None:
         super().__init__(**settings)
         self.observation_space = spaces.Dict({

@@ -28,6 +28,13 @@ def subscribe_sensors(latch: SensorLatch) -> None:
     rospy.Subscriber(sim.RIGHT_BUMPER_TOPIC, Bool, lambda m: latch.on_bumpers(right=m.data), queue_size=10)
 
 
+def latch_lockstep_tick(tick, latch: SensorLatch) -> None:
+    """Feeds a lockstep tick (navstrat_sim/LockstepTick) into ``latch``, as the sensor topics would."""
+    latch.on_laser(tick.ranges, tick.stamp.to_sec())
+    latch.on_radar(tick.radars)
+    latch.on_bumpers(tick.left_bumper, tick.right_bumper)
+
+
 #: The run settings a gating node reads from its private parameters, with their types (those of the defaults).
 RUN_PARAMS = {f.name: type(getattr(RUN_DEFAULTS, f.name)) for f in fields(RunInfo) if hasattr(RUN_DEFAULTS, f.name)}
 
