@@ -3,11 +3,13 @@
 ``data/headless_reference/<timing>/`` holds the TrialDetails and Q-values CSVs that
 ``experiment --trials 5 --seeds 3 --timing <timing>`` wrote before the run loop was
 split into ``start`` / ``tick`` / ``next_slot`` (the Gymnasium environments' steps);
-any change of what a run gives shows up here (and must bump ``MODEL_VERSION``).
+any change of what a run gives shows up here (and must bump ``MODEL_VERSION``); columns
+added to the files since are not compared.
 """
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import pytest
@@ -24,4 +26,6 @@ def test_headless_run_gives_the_reference_trials(tmp_path, timing, seed):
     expected = sorted((REFERENCE / timing).glob(f'qlearning*-s{seed}_*.csv'))
     assert len(expected) == 2  # TrialDetails, Q-values
     for path in expected:
-        assert (tmp_path / path.name).read_text() == path.read_text(), path.name
+        reference, produced = (list(csv.DictReader(p.open(newline=''))) for p in (path, tmp_path / path.name))
+        columns = list(reference[0])  # the reference's (a column added to the file since is not a change of the run)
+        assert [{c: row[c] for c in columns} for row in produced] == reference, path.name

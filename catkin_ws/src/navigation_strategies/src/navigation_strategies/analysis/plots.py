@@ -95,8 +95,6 @@ def field_from_world(world) -> FieldPicture:
             walls.append(_box_corners(wall.xmin, wall.ymin, wall.xmax, wall.ymax))
         elif all(hasattr(wall, a) for a in ('x1', 'y1', 'x2', 'y2', 'thickness')):
             walls.append(_segment_corners(wall.x1, wall.y1, wall.x2, wall.y2, wall.thickness))
-        elif hasattr(wall, 'outline'):  # a convex polygon
-            walls.append(tuple((float(x), float(y)) for x, y in wall.outline()))
         else:
             msg = f'world {getattr(world, "name", "")!r}: a wall of unknown shape ({wall!r})'
             raise PlotError(msg)

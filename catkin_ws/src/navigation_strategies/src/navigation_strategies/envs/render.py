@@ -1,7 +1,7 @@
 """``rgb_array`` frames: the field, the goal, the episode's trail and the robot, drawn from the World.
 
-The field is the analysis pictures' (:func:`~navigation_strategies.analysis.plots.field_from_world`)
-and so are the strategy colours (wall follower orange, guidance blue); drawn with Pillow,
+The walls are the World's outlines (boxes, thick segments, convex polygons), the strategy
+colours the analysis pictures' (wall follower orange, guidance blue); drawn with Pillow,
 a frame costs well under a millisecond. Imported only when a frame is asked for.
 """
 
@@ -14,7 +14,7 @@ from matplotlib.colors import to_rgb
 from PIL import Image, ImageDraw
 
 from navstrat_sim.contract import ROBOT_RADIUS
-from navigation_strategies.analysis.plots import STRATEGY_COLOURS, field_from_world
+from navigation_strategies.analysis.plots import STRATEGY_COLOURS
 
 FRAME_SIZE = 600  # pixels along the field's longer side
 _BACKGROUND = (255, 255, 255)
@@ -43,16 +43,15 @@ class FieldRenderer:
     """Draws frames of one world (the background once, the moving parts per frame)."""
 
     def __init__(self, world, goal_radius: float) -> None:
-        self.field = field_from_world(world).with_goal_radius(goal_radius)
         self.scale = _scale(world)
         self.height, self.width, _ = frame_shape(world)
         self.colours = {strategy: _rgb(colour) for strategy, colour in STRATEGY_COLOURS.items()}
         image = Image.new('RGB', (self.width, self.height), _BACKGROUND)
         draw = ImageDraw.Draw(image)
-        for corners in self.field.walls:
-            draw.polygon([self._pixel(x, y) for x, y in corners], fill=_WALL)
-        self._disc(draw, self.field.goal, self.field.goal_radius, fill=_GOAL, outline=_GOAL_EDGE)
-        sx, sy = self._pixel(*self.field.start)
+        for outline in world.outlines():
+            draw.polygon([self._pixel(x, y) for x, y in outline], fill=_WALL)
+        self._disc(draw, world.goal, goal_radius, fill=_GOAL, outline=_GOAL_EDGE)
+        sx, sy = self._pixel(*world.start)
         draw.regular_polygon((sx, sy, 6), 3, fill=_START)
         self.background = image
 
