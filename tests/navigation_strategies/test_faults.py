@@ -130,12 +130,21 @@ def test_a_nearly_full_disk_is_refused_with_a_clear_message(tmp_path, monkeypatc
         prepare_output_dir(tmp_path / 'out')
     assert experiment.experiment_main(['--trials', '1', '--out', str(tmp_path / 'cli')]) == 1
     assert 'experiment: the disk of the output directory' in capsys.readouterr().err
-    assert list((tmp_path / 'cli').iterdir()) == []  # nothing written, not even the probe
+    assert not (tmp_path / 'cli').exists()  # nothing written, not even the directory or the probe
 
 
-def test_a_writable_dir_with_room_is_accepted_and_left_empty(tmp_path):
+def test_a_writable_dir_with_room_is_accepted_and_nothing_is_created(tmp_path):
     assert prepare_output_dir(tmp_path / 'a' / 'b') == tmp_path / 'a' / 'b'
-    assert list((tmp_path / 'a' / 'b').iterdir()) == []
+    assert list(tmp_path.iterdir()) == []  # checked through its existing parent
+    (tmp_path / 'c').mkdir()
+    assert prepare_output_dir(tmp_path / 'c') == tmp_path / 'c'
+    assert list((tmp_path / 'c').iterdir()) == []  # the probe file is gone
+
+
+def test_a_file_in_the_way_of_the_output_dir_is_named(tmp_path):
+    (tmp_path / 'f').write_text('')
+    with pytest.raises(OutputDirError, match=f'cannot create the output directory {tmp_path}/f/out: {tmp_path}/f is not'):
+        prepare_output_dir(tmp_path / 'f' / 'out')
 
 
 def test_channel_watch_reports_a_silence_once_and_not_a_jump_of_the_gating_clock():

@@ -145,7 +145,9 @@ def test_sim_time_waits_for_the_ticks_of_slow_nodes(roslaunch, python):
         following = min(s for s in stamps if s > woke)
         assert following - woke == pytest.approx(step_ns, abs=1e3)
         assert odom[following] == pytest.approx(speed * 30, rel=1e-3), (woke, speed)
-    # A node that hangs is waited for tick_wait_limit (0.5 s), then forgotten: 2 s at factor 50.
+    # A node that hangs is waited for tick_wait_limit (0.5 s), then forgotten: in 2 s of wall time at factor 50 sim
+    # time runs on for many ticks (a simulator still waiting for it would stop within one tick, 0.1 s; a loaded
+    # machine achieves less than 50, so the bound is far below 1.5 s x 50).
     hang_start, hang_end = out['hang']
-    assert (hang_end - hang_start) / 1e9 > 30
+    assert (hang_end - hang_start) / 1e9 > 3
     assert 'did not finish its tick' in launch.log()

@@ -291,10 +291,12 @@ def _list(items, limit: int = 12) -> str:
 def _output_dir(prog: str, path: str) -> Path | None:
     """The output directory, created and checked (writable, room on its disk); None (after one line) if not."""
     try:
-        return prepare_output_dir(path)
-    except OutputDirError as err:
+        out = prepare_output_dir(path)
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:  # OutputDirError, or a directory that vanished or filled up since the check
         print(f'{prog}: {err}', file=sys.stderr)
         return None
+    return out
 
 
 def experiment_main(argv: Sequence[str]) -> int:

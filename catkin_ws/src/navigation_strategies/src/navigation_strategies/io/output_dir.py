@@ -1,7 +1,7 @@
 """The output directory of a run, checked before the first trial: it exists, takes a file, has room.
 
 Pure (standard library only). The gating node and the ``experiment`` / ``sweep``
-CLIs call :func:`prepare_output_dir` at start, so an unwritable directory or a
+CLIs call :func:`prepare_output_dir` at start (it creates nothing), so an unwritable directory or a
 nearly full disk stops the run with one clear line instead of losing its
 results at the end.
 """
@@ -32,24 +32,27 @@ def _megabytes(size: int) -> str:
 
 
 def prepare_output_dir(path: str | Path, min_free: int = MIN_FREE_BYTES) -> Path:
-    """Creates ``path`` if needed and checks that a file can be written there and that the disk has room.
+    """Checks that the run's results can be written in ``path`` (or that it can be created) and that the disk has room.
 
-    Returns the directory; raises :class:`OutputDirError` naming the problem. Leaves nothing behind but the
-    (possibly new, empty) directory: the probe file is removed.
+    Returns the directory; raises :class:`OutputDirError` naming the problem. Creates nothing (a run refused later,
+    e.g. for a missing simulator, leaves no trace): a directory that does not exist yet is checked through its
+    nearest existing parent, with a probe file that is removed at once.
     """
     out = Path(path).expanduser()
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    action = 'write in' if existing == out else 'create'
+    if not existing.is_dir():
+        msg = f'cannot {action} the output directory {out}: {existing} is not a directory'
+        raise OutputDirError(msg)
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        msg = f'cannot create the output directory {out}: {err.strerror or err}'
-        raise OutputDirError(msg) from err
-    try:
-        with tempfile.NamedTemporaryFile(dir=out, prefix='.navstrat-probe-'):
+        with tempfile.NamedTemporaryFile(dir=existing, prefix='.navstrat-probe-'):
             pass
     except OSError as err:
-        msg = f'cannot write in the output directory {out}: {err.strerror or err}'
+        msg = f'cannot {action} the output directory {out}: {err.strerror or err}'
         raise OutputDirError(msg) from err
-    free = free_bytes(out)
+    free = free_bytes(existing)
     if free < min_free:
         msg = (f'the disk of the output directory {out} is (nearly) full: {_megabytes(free)} free, '
                f'a run needs at least {_megabytes(min_free)}')
