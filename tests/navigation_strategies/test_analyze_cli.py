@@ -156,8 +156,10 @@ def test_active_bag_is_analysed_and_reported(tmp_path, capsys):
     write_run(bag, RunInfo('act', 'random', nb_trials=3), trial_records([2.5, 3.5, 2.25], [1, 2, 3]))
     bag.abort()
     status, out, err = run_cli(capsys, path, '--out', tmp_path / 'out', '--trajectories', 'none')
-    assert status == 1
-    one_error_line(err, 'run.bag.active', 'not indexed', 'rosbag reindex')
+    assert status == 0  # every record was read: the analysis is complete, the damaged index a warning
+    assert ': error: ' not in err
+    (warning,) = [line for line in err.splitlines() if ': warning: ' in line]
+    assert 'run.bag.active' in warning and 'not indexed' in warning and 'rosbag reindex' in warning
     trials_csv = tmp_path / 'out' / 'act_Trials_random_a_0.4_b_8.0_g_0.9.csv'
     assert trials_csv.read_text().splitlines() == [
         'Trial,Duration,Number of bumps into walls', '1,2.5,1', '2,3.5,2', '3,2.25,3',
@@ -273,6 +275,56 @@ def test_compare_runs_entry_point(tmp_path, capsys):
     path = tmp_path / 'r.bag'
     write_run_bag(path, RunInfo('r', 'guidance', nb_trials=1), trial_records([3.5], [2]))
     assert analyze_cli.main_compare([str(path), '--out', str(tmp_path / 'c'), '--no-plots']) == 0
-    assert 'guidance' in capsys.readouterr().out
+    assert '\nr         1               3.5' in capsys.readouterr().out  # one run: labelled by its id
     assert analyze_cli.main_compare([str(tmp_path / 'nothing.bag'), '--out', str(tmp_path / 'c')]) == 1
     assert 'nothing to compare' in capsys.readouterr().err
+
+
+def test_compare_default_labels_name_what_differs_or_the_run_id(tmp_path, capsys):
+    seeds = []
+    for seed in (1, 2):
+        path = tmp_path / f'seed{seed}.bag'
+        write_run_bag(path, RunInfo(f's{seed}', 'qlearning', seed=seed, nb_trials=1), trial_records([3.0], [1]))
+        seeds.append(path)
+    status, out, err = run_cli(capsys, 'compare', *seeds, '--out', tmp_path / 'a', '--no-plots')
+    assert (status, err) == (0, '')
+    assert [r.split(',')[0] for r in (tmp_path / 'a' / 'comparison_Compare.csv').read_text().splitlines()[1:]] == \
+        ['seed=1', 'seed=2']
+    same = []
+    for run_id in ('20261212-090000', '20261212-100000'):
+        path = tmp_path / f'{run_id}.bag'
+        write_run_bag(path, RunInfo(run_id, 'qlearning', nb_trials=1), trial_records([3.0], [1]))
+        same.append(path)
+    status, out, err = run_cli(capsys, 'compare', *same, same[0], '--out', tmp_path / 'b', '--no-plots')
+    labels = [r.split(',')[0] for r in (tmp_path / 'b' / 'comparison_Compare.csv').read_text().splitlines()[1:]]
+    assert labels == ['20261212-090000', '20261212-100000', '20261212-090000 #2']
+
+
+def test_compare_warns_when_labels_do_not_match_the_runs(tmp_path, capsys):
+    paths = []
+    for alpha in (0.4, 0.8):
+        path = tmp_path / f'a{alpha}.bag'
+        write_run_bag(path, RunInfo(f'a{alpha}', 'qlearning', alpha=alpha, nb_trials=1), trial_records([3.0], [1]))
+        paths.append(path)
+    status, out, err = run_cli(capsys, 'compare', *paths, '--labels', 'slow', '--out', tmp_path / 'c', '--no-plots')
+    assert status == 0
+    (warning,) = err.splitlines()
+    assert warning == 'analyze_bag compare: warning: --labels gives 1 label(s) for 2 run(s): ' \
+                      'the last run(s) get default labels'
+    rows = (tmp_path / 'c' / 'comparison_Compare.csv').read_text().splitlines()[1:]
+    assert [r.split(',')[0] for r in rows] == ['slow', 'alpha=0.8']
+    status, out, err = run_cli(capsys, 'compare', *paths, '--labels', 'x,y,z', '--out', tmp_path / 'd', '--no-plots')
+    assert 'the last 1 label(s) are not used' in err
+
+
+def test_trajectory_pictures_say_bumps_and_timed_out(run_bag, tmp_path, capsys, monkeypatch):
+    from navigation_strategies.analysis import plots
+
+    titles = []
+    original = plots.plot_trajectory
+    monkeypatch.setattr(plots, 'plot_trajectory', lambda f, t, title='': titles.append(title) or original(f, t, title))
+    path, expected = run_bag
+    status, out, err = run_cli(capsys, path, '--out', tmp_path / 'out', '--trajectories', '1,7')
+    assert status == 0, err
+    assert titles == [f'20261212-093000 trial 1: {DURATIONS[0]:.1f} s, {BUMPS[0]} bumps',
+                      f'20261212-093000 trial 7: {DURATIONS[6]:.1f} s, {BUMPS[6]} bumps, timed out']

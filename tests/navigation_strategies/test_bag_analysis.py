@@ -298,8 +298,9 @@ def test_unindexed_active_bag_is_read_by_scanning(tmp_path):
     expected = write_run(bag, qlearning_info(nb_trials=4), trial_records([2.5, 3.5, 2.25, 2.75], [1, 2, 3, 4]))
     bag.abort()  # a killed recorder: no index
     analysis = analyse_bags([path])
-    (error,) = errors(analysis)
-    assert 'is not indexed' in error and 'rosbag reindex' in error
+    assert errors(analysis) == []  # every record was read: the damaged index is only a warning
+    (warning,) = warnings(analysis)
+    assert 'is not indexed' in warning and 'rosbag reindex' in warning
     (run,) = analysis.runs
     assert run.trials == expected.trials
     assert run.q_values == expected.q_values
@@ -315,8 +316,9 @@ def test_bag_of_a_killed_recorder_with_its_open_chunk(tmp_path):
     assert bag.writer.chunks[-1].data.tell() > 0, 'the test needs an open chunk'
     bag.kill()
     analysis = analyse_bags([path])
-    (error,) = errors(analysis)
-    assert 'is not indexed' in error
+    assert errors(analysis) == []
+    (warning,) = warnings(analysis)
+    assert 'is not indexed' in warning
     (run,) = analysis.runs
     assert run.trials == expected.trials  # the last trial is in the open chunk
     assert run.q_values == expected.q_values

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from navigation_strategies.analysis import plots
+from navstrat_sim.world import load_world
 from navigation_strategies.io.run_assembly import Trajectory
 from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
 from navigation_strategies.core.records import TrialRecord
@@ -93,12 +94,12 @@ def test_trajectory_on_the_field_coloured_by_strategy():
     from matplotlib.colors import to_rgba
     from matplotlib.patches import Circle, Polygon
 
-    field = plots.default_field()
+    field = plots.load_field()
     strategies = [GUIDANCE] * 5 + [WALL_FOLLOWER] * 4 + [GUIDANCE] * 3
     figure = plots.plot_trajectory(field, make_trajectory(strategies, jump_at=10), 'trial 3')
     (ax,) = figure.axes
     walls = [p for p in ax.patches if isinstance(p, Polygon)]
-    assert len(walls) == 7  # 4 borders, 2 arms, the bottom bar
+    assert len(walls) == len(load_world().walls)
     (goal,) = [p for p in ax.patches if isinstance(p, Circle)]
     assert goal.center == (300.0, 480.0) and goal.radius == 30.0
     (path,) = [c for c in ax.collections if isinstance(c, LineCollection)]
@@ -115,21 +116,70 @@ def test_trajectory_on_the_field_coloured_by_strategy():
 
 
 def test_trajectory_before_any_choice_is_grey_and_in_the_legend():
-    figure = plots.plot_trajectory(plots.default_field(), make_trajectory([-1, -1, GUIDANCE, GUIDANCE]))
+    figure = plots.plot_trajectory(plots.load_field(), make_trajectory([-1, -1, GUIDANCE, GUIDANCE]))
     legend = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
     assert 'no choice yet' in legend
 
 
-def test_world_file_and_default_field_agree():
-    pytest.importorskip('navstrat_sim.world')
-    from_world = plots.load_field()
-    default = plots.default_field()
-    assert (from_world.width, from_world.height, from_world.goal, from_world.goal_radius, from_world.start) == (
-        default.width, default.height, default.goal, default.goal_radius, default.start,
-    )
-    assert len(from_world.walls) == len(default.walls)
-    for mine, theirs in zip(sorted(default.walls), sorted(from_world.walls)):
-        assert np.allclose(sorted(mine), sorted(theirs), atol=1e-6)
+def test_the_field_picture_is_the_worlds_walls_by_their_outlines(tmp_path):
+    world = tmp_path / 'w.yaml'
+    world.write_text('field: {width: 400, height: 300}\n'
+                     'walls: [{box: [0, 0, 10, 300]}, {segment: [100, 100, 200, 100], thickness: 10}]\n'
+                     'goal: {x: 350, y: 250, radius: 25}\nstart: {x: 50, y: 50}\n')
+    field = plots.load_field(world)
+    assert (field.width, field.height, field.goal, field.goal_radius, field.start) == (
+        400.0, 300.0, (350.0, 250.0), 25.0, (50.0, 50.0))
+    box, segment = (sorted(w.outline) for w in field.walls)
+    assert np.allclose(box, [(0, 0), (0, 300), (10, 0), (10, 300)])
+    assert np.allclose(segment, [(100, 95), (100, 105), (200, 95), (200, 105)])
+    figure = plots.plot_trajectory(field, make_trajectory([GUIDANCE] * 3))
+    assert figure.axes[0].get_xlim() == (0.0, 400.0)
+
+
+def test_the_legend_is_beside_the_field_not_over_the_path():
+    figure = plots.plot_trajectory(plots.load_field(), make_trajectory([GUIDANCE] * 5 + [WALL_FOLLOWER] * 5))
+    figure.canvas.draw()
+    (ax,) = figure.axes
+    legend_box = ax.get_legend().get_window_extent()
+    assert legend_box.x0 >= ax.get_window_extent().x1  # right of the field
+    assert legend_box.x1 <= figure.bbox.x1 + 1  # and inside the picture
+
+
+def test_trajectory_titles_say_time_bumps_and_timed_out():
+    trajectory = make_trajectory([GUIDANCE] * 4)
+    assert plots.trajectory_title('r1', TrialRecord(3, 600.0, 12, timed_out=True), trajectory) == \
+        'r1 trial 3: 600.0 s, 12 bumps, timed out'
+    assert plots.trajectory_title('r1', TrialRecord(3, 42.06, 1), trajectory) == 'r1 trial 3: 42.1 s, 1 bump'
+    assert plots.trajectory_title('r1', None, trajectory) == 'r1 trial 3: 0.1 s (not finished)'
+
+
+def test_the_gif_draws_the_heading(tmp_path):
+    from PIL import Image
+
+    def last_frame(theta: float) -> np.ndarray:
+        trajectory = make_trajectory([GUIDANCE] * 4)
+        trajectory.theta[:] = theta
+        gif = plots.animate_trajectory(plots.load_field(), trajectory, tmp_path / f'{theta}.gif', max_frames=2)
+        with Image.open(gif) as image:
+            image.seek(image.n_frames - 1)
+            return np.asarray(image.convert('L'), dtype=int)
+
+    # the same path, heading east vs west: only the heading line differs
+    assert (np.abs(last_frame(0.0) - last_frame(np.pi)) > 60).sum() > 10
+
+
+def test_comparison_labels_are_wrapped_and_one_run_keeps_a_readable_figure():
+    long = 'qlearning alpha=0.4 beta=8.0 gamma=0.9 seed=12'
+    figure = plots.plot_comparison([(long, make_trials(12))], 'one')
+    assert figure.get_figwidth() >= 7.0
+    (label,) = figure.axes[0].get_xticklabels()
+    assert label.get_text() == plots.wrapped_label(long) and max(map(len, label.get_text().splitlines())) <= 18
+    many = plots.plot_comparison([(f'{long} {i}', make_trials(12)) for i in range(6)], 'many')
+    many.canvas.draw()
+    assert many.axes[0].get_xticklabels()[0].get_rotation() == 30
+    boxes = [t.get_window_extent() for t in many.axes[0].get_xticklabels()]
+    assert all(a.x1 <= b.x1 for a, b in zip(boxes, boxes[1:]))  # in order, inside the figure
+    assert many.get_figwidth() > figure.get_figwidth()
 
 
 def test_unreadable_world_is_a_plot_error(tmp_path):
@@ -138,16 +188,16 @@ def test_unreadable_world_is_a_plot_error(tmp_path):
     bad.write_text('field: [1, 2]\n')
     with pytest.raises(plots.PlotError, match='cannot read world'):
         plots.load_field(bad)
-    assert plots.default_field().with_goal_radius(50).goal_radius == 50.0
+    assert plots.load_field().with_goal_radius(50).goal_radius == 50.0
 
 
 def test_figures_are_saved_and_animated_gif_has_frames(tmp_path):
     from PIL import Image
 
     trajectory = make_trajectory([GUIDANCE] * 20 + [WALL_FOLLOWER] * 20)
-    png = plots.save_figure(plots.plot_trajectory(plots.default_field(), trajectory), tmp_path / 'sub' / 't.png')
+    png = plots.save_figure(plots.plot_trajectory(plots.load_field(), trajectory), tmp_path / 'sub' / 't.png')
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
-    gif = plots.animate_trajectory(plots.default_field(), trajectory, tmp_path / 't.gif', max_frames=8)
+    gif = plots.animate_trajectory(plots.load_field(), trajectory, tmp_path / 't.gif', max_frames=8)
     with Image.open(gif) as image:
         assert image.format == 'GIF'
         assert image.n_frames == 8
@@ -155,4 +205,4 @@ def test_figures_are_saved_and_animated_gif_has_frames(tmp_path):
 
 def test_a_single_pose_cannot_be_animated(tmp_path):
     with pytest.raises(plots.PlotError, match='too few poses'):
-        plots.animate_trajectory(plots.default_field(), make_trajectory([GUIDANCE]), tmp_path / 'one.gif')
+        plots.animate_trajectory(plots.load_field(), make_trajectory([GUIDANCE]), tmp_path / 'one.gif')

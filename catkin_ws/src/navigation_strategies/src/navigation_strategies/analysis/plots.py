@@ -5,31 +5,44 @@ Agg canvas (no pyplot, no global state, no display needed), for the caller
 to inspect or to :func:`save_figure`. matplotlib is imported inside the
 functions only, so importing this module costs nothing.
 
-Statistics shown are the section 6 ones (see :mod:`results`): durations are
+Statistics shown are the CSVs' (see :mod:`results`): durations are
 truncated as in the CSVs; boxes are the trials ``1 to 10``, ``<N-9> to <N>``
 and ``All`` (only ``All`` when there are 10 trials or fewer).
 """
 
 from __future__ import annotations
 
-import math
+import textwrap
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from navigation_strategies.io import results_csv as results
-from navigation_strategies.core.contract import GUIDANCE, STRATEGY_NAMES, WALL_FOLLOWER
-
-#: Colours of the path by active strategy (and before any choice).
+from navstrat_sim.contract import ROBOT_RADIUS
+from navigation_strategies.analysis.scene import (
+    GOAL_COLOUR,
+    START_COLOUR,
+    STRATEGY_RGBA,
+    WALL_COLOUR,
+    FieldScene,
+    field_scene,
+    strategy_name,
+)
+from navigation_strategies.core.contract import GUIDANCE, NO_STRATEGY, TELEPORT_JUMP, WALL_FOLLOWER
 from navigation_strategies.core.records import TrialRecord
+from navigation_strategies.io import results_csv as results
 
-#: Colours of the path by active strategy (and before any choice).
-STRATEGY_COLOURS = {WALL_FOLLOWER: 'tab:orange', GUIDANCE: 'tab:blue', -1: 'tab:gray'}
-STRATEGY_LABELS = {WALL_FOLLOWER: STRATEGY_NAMES[WALL_FOLLOWER], GUIDANCE: STRATEGY_NAMES[GUIDANCE], -1: 'no choice yet'}
-#: A step longer than this between two poses is a teleport: the path is not drawn across it.
-TELEPORT_JUMP = 30.0
+#: Colours of the path by active strategy (and before any choice): the colours of every view.
+STRATEGY_COLOURS = {strategy: colour.hex() for strategy, colour in STRATEGY_RGBA.items()}
+STRATEGY_LABELS = {strategy: strategy_name(strategy) for strategy in (WALL_FOLLOWER, GUIDANCE, NO_STRATEGY)}
+
+#: The field a picture shows: the world's walls (their outlines), goal with its radius, start.
+FieldPicture = FieldScene
+
+
+HEADING_LENGTH = 1.8 * ROBOT_RADIUS  # the robot's heading line in the GIF
+#: Box labels longer than this are wrapped onto several lines.
+LABEL_WIDTH = 18
 
 
 class PlotError(Exception):
@@ -39,96 +52,28 @@ class PlotError(Exception):
 # --------------------------------------------------------------------------- field
 
 
-@dataclass(frozen=True)
-class FieldPicture:
-    """What the field picture shows: size, walls as polygons, goal, start (world units, x right, y up)."""
-
-    width: float
-    height: float
-    walls: tuple[tuple[tuple[float, float], ...], ...]  # each wall: its corners
-    goal: tuple[float, float]
-    goal_radius: float
-    start: tuple[float, float]
-    name: str = ''
-
-    def with_goal_radius(self, radius: float) -> FieldPicture:
-        return FieldPicture(self.width, self.height, self.walls, self.goal, float(radius), self.start, self.name)
-
-
-def _box_corners(xmin: float, ymin: float, xmax: float, ymax: float) -> tuple[tuple[float, float], ...]:
-    return ((xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax))
-
-
-def _segment_corners(x1: float, y1: float, x2: float, y2: float, thickness: float) -> tuple[tuple[float, float], ...]:
-    """The rectangle of a thick segment with flat ends, along its centre line."""
-    length = math.hypot(x2 - x1, y2 - y1)
-    nx, ny = -(y2 - y1) / length * thickness / 2, (x2 - x1) / length * thickness / 2
-    return ((x1 + nx, y1 + ny), (x2 + nx, y2 + ny), (x2 - nx, y2 - ny), (x1 - nx, y1 - ny))
-
-
-def default_field() -> FieldPicture:
-    """The tutorial's field (DESIGN.md section 4), for when no world file can be read."""
-    return FieldPicture(
-        width=600.0,
-        height=600.0,
-        walls=(
-            _box_corners(0, 0, 3, 600),
-            _box_corners(594, 0, 600, 600),
-            _box_corners(0, 0, 600, 4),
-            _box_corners(0, 595, 600, 600),
-            _segment_corners(143, 161, 240, 297, 12),
-            _segment_corners(450, 160, 362, 297, 12),
-            _box_corners(229, 291, 372, 302),
-        ),
-        goal=(300.0, 480.0),
-        goal_radius=30.0,
-        start=(300.0, 40.0),
-        name='entonnoir',
-    )
-
-
 def field_from_world(world) -> FieldPicture:
-    """A FieldPicture of a ``navstrat_sim.world.World`` (walls as boxes or thick segments)."""
-    walls = []
-    for wall in world.walls:
-        if all(hasattr(wall, a) for a in ('xmin', 'ymin', 'xmax', 'ymax')):
-            walls.append(_box_corners(wall.xmin, wall.ymin, wall.xmax, wall.ymax))
-        elif all(hasattr(wall, a) for a in ('x1', 'y1', 'x2', 'y2', 'thickness')):
-            walls.append(_segment_corners(wall.x1, wall.y1, wall.x2, wall.y2, wall.thickness))
-        else:
-            msg = f'world {getattr(world, "name", "")!r}: a wall of unknown shape ({wall!r})'
-            raise PlotError(msg)
-    return FieldPicture(
-        width=float(world.width),
-        height=float(world.height),
-        walls=tuple(walls),
-        goal=(float(world.goal[0]), float(world.goal[1])),
-        goal_radius=float(world.goal_radius),
-        start=(float(world.start[0]), float(world.start[1])),
-        name=str(getattr(world, 'name', '')),
-    )
+    """The field picture of a ``navstrat_sim.world.World`` (every kind of wall, by its outline)."""
+    try:
+        return field_scene(world)
+    except ValueError as err:
+        msg = f'world {getattr(world, "name", "")!r}: {err}'
+        raise PlotError(msg) from err
 
 
 def load_field(world: str | Path | None = None) -> FieldPicture:
-    """The field of a world file (or name), read with ``navstrat_sim.world.load_world``.
+    """The field of a world file (or name), read with ``navstrat_sim.world.load_world``; None: the default world.
 
-    With ``world`` None: the default world, or :func:`default_field` when
-    navstrat_sim is not importable or its default world cannot be read. A
-    world that is named but cannot be loaded raises :class:`PlotError`.
+    A world that cannot be loaded raises :class:`PlotError`.
     """
+    from navstrat_sim.world import DEFAULT_WORLD, load_world  # noqa: PLC0415
+
     try:
-        from navstrat_sim.world import load_world  # noqa: PLC0415
-    except ImportError as err:
-        if world is None:
-            return default_field()
-        msg = f'cannot read world {world}: navstrat_sim is not importable ({err})'
-        raise PlotError(msg) from err
-    try:
-        return field_from_world(load_world() if world is None else load_world(world))
+        return field_from_world(load_world(DEFAULT_WORLD if world is None else world))
+    except PlotError:
+        raise
     except Exception as err:  # WorldError, or a world module that differs from what is expected
-        if world is None:
-            return default_field()
-        msg = f'cannot read world {world}: {err}'
+        msg = f'cannot read world {DEFAULT_WORLD if world is None else world}: {err}'
         raise PlotError(msg) from err
 
 
@@ -191,10 +136,22 @@ def box_groups(trials: Sequence[TrialRecord]) -> list[tuple[str, list[TrialRecor
     return [(label, blocks[label]) for label in ordered if label in blocks]
 
 
+def wrapped_label(label: str, width: int = LABEL_WIDTH) -> str:
+    """A box label on lines of at most ``width`` characters (words kept whole where they fit)."""
+    return '\n'.join(textwrap.wrap(label, width, break_on_hyphens=False)) or label
+
+
 def _duration_and_bump_boxes(groups: Sequence[tuple[str, Sequence[TrialRecord]]], title: str, xlabel: str):
-    """Two panels, durations (truncated as the CSVs) and bumps, one box per labelled group of trials."""
-    figure, axes = _figure(3 + 1.6 * len(groups), 4.5, 1, 2)
-    labels = [label for label, _ in groups]
+    """Two panels, durations (truncated as the CSVs) and bumps, one box per labelled group of trials.
+
+    Long labels are wrapped and, with many boxes, turned; the figure widens with the boxes and their labels
+    (never narrower than a readable two-panel figure, even for one box).
+    """
+    labels = [wrapped_label(label) for label, _ in groups]
+    longest = max(len(line) for label in labels for line in label.splitlines())
+    turned = len(groups) > 4 or (len(groups) > 2 and longest > 10)
+    per_box = 0.6 + (0.05 if turned else 0.085) * max(longest, 8)
+    figure, axes = _figure(max(7.0, 2.0 + 2 * per_box * len(groups)), 4.5 + (0.04 * longest if turned else 0), 1, 2)
     durations = [results.truncated_durations(t.duration for t in trials) for _, trials in groups]
     bumps = [[t.bumps for t in trials] for _, trials in groups]
     for ax, data, ylabel in ((axes[0, 0], durations, 'trial duration (s)'), (axes[0, 1], bumps, 'bumps into walls')):
@@ -203,7 +160,11 @@ def _duration_and_bump_boxes(groups: Sequence[tuple[str, Sequence[TrialRecord]]]
         if xlabel:
             ax.set_xlabel(xlabel)
         ax.grid(True, axis='y', alpha=0.3)
-        ax.tick_params(axis='x', labelrotation=20 if len(groups) > 3 else 0)
+        if turned:
+            ax.tick_params(axis='x', labelrotation=30)
+            for tick in ax.get_xticklabels():
+                tick.set_horizontalalignment('right')
+                tick.set_rotation_mode('anchor')
     if title:
         figure.suptitle(title)
     return figure
@@ -229,11 +190,12 @@ def plot_comparison(runs: Sequence[tuple[str, Sequence[TrialRecord]]], title: st
 def _draw_field(ax, field: FieldPicture) -> None:
     from matplotlib.patches import Circle, Polygon  # noqa: PLC0415
 
-    for corners in field.walls:
-        ax.add_patch(Polygon(corners, closed=True, facecolor='0.35', edgecolor='0.2', linewidth=0.5))
-    ax.add_patch(Circle(field.goal, field.goal_radius, facecolor='gold', alpha=0.35, edgecolor='goldenrod'))
+    for wall in field.walls:
+        ax.add_patch(Polygon(wall.outline, closed=True, facecolor=WALL_COLOUR.hex(), edgecolor='0.2', linewidth=0.5))
+    ax.add_patch(Circle(field.goal, field.goal_radius, facecolor=GOAL_COLOUR.hex(), alpha=GOAL_COLOUR.a,
+                        edgecolor='goldenrod'))
     ax.plot(*field.goal, '*', color='goldenrod', markersize=12, label='goal')
-    ax.plot(*field.start, '^', color='tab:green', markersize=9, label='start')
+    ax.plot(*field.start, '^', color=START_COLOUR.hex(), markersize=9, label='start')
     ax.set_xlim(0, field.width)
     ax.set_ylim(0, field.height)
     ax.set_aspect('equal')
@@ -252,21 +214,32 @@ def path_segments(trajectory) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _strategy_legend(ax, strategies: np.ndarray) -> None:
+    """The legend beside the field (never over the path): goal, start, end and the strategies' colours."""
     from matplotlib.lines import Line2D  # noqa: PLC0415
 
     handles, labels = ax.get_legend_handles_labels()
-    for strategy in (WALL_FOLLOWER, GUIDANCE, -1):
-        if strategy in strategies or strategy != -1:
+    for strategy in (WALL_FOLLOWER, GUIDANCE, NO_STRATEGY):
+        if strategy in strategies or strategy != NO_STRATEGY:
             handles.append(Line2D([], [], color=STRATEGY_COLOURS[strategy], linewidth=2.5))
             labels.append(STRATEGY_LABELS[strategy])
-    ax.legend(handles, labels, loc='upper left', fontsize='small', framealpha=0.8)
+    ax.legend(handles, labels, loc='upper left', bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize='small')
+
+
+def trajectory_title(run_id: str, record: TrialRecord | None, trajectory) -> str:
+    """``<run> trial 7: 42.1 s, 3 bumps`` (``, timed out`` when it did); the recorded time without a Trial."""
+    if record is None:
+        duration = trajectory.t[-1] if len(trajectory) else 0.0
+        return f'{run_id} trial {trajectory.trial}: {duration:.1f} s (not finished)'
+    bumps = f'{record.bumps} bump{"" if record.bumps == 1 else "s"}'
+    ending = ', timed out' if record.timed_out else ''
+    return f'{run_id} trial {record.trial}: {record.duration:.1f} s, {bumps}{ending}'
 
 
 def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
     """The path of one trial on the field, coloured by the active strategy (wall follower vs guidance)."""
     from matplotlib.collections import LineCollection  # noqa: PLC0415
 
-    figure, axes = _figure(6.5, 6.5)
+    figure, axes = _figure(8.5, 6.5)
     ax = axes[0, 0]
     _draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
@@ -282,7 +255,7 @@ def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
 def animate_trajectory(
     field: FieldPicture, trajectory, path: str | Path, *, title: str = '', fps: int = 12, max_frames: int = 90
 ) -> Path:
-    """An animated GIF of the trial: the path grows, coloured by strategy, the robot drawn as a disc.
+    """An animated GIF of the trial: the path grows, coloured by strategy, the robot drawn as a disc with its heading.
 
     The field is drawn once; each frame redraws only the path, the robot and
     the title on it (Agg blitting), and Pillow writes the frames.
@@ -294,7 +267,7 @@ def animate_trajectory(
     if len(trajectory) < 2:
         msg = f'trial {trajectory.trial}: too few poses to animate'
         raise PlotError(msg)
-    figure, axes = _figure(5, 5)
+    figure, axes = _figure(6.5, 5)
     figure.set_dpi(80)
     ax = axes[0, 0]
     _draw_field(ax, field)
@@ -305,8 +278,10 @@ def animate_trajectory(
     ax.set_title(f'{base_title}  t = {trajectory.t[-1]:.1f} s')
     lines = LineCollection([], linewidths=2.0, animated=True)
     ax.add_collection(lines)
-    robot = Circle((trajectory.x[0], trajectory.y[0]), 10, facecolor='white', edgecolor='black', animated=True)
+    robot = Circle((trajectory.x[0], trajectory.y[0]), ROBOT_RADIUS, facecolor='white', edgecolor='black',
+                   animated=True)
     ax.add_patch(robot)
+    (heading,) = ax.plot([], [], '-', color='black', linewidth=1.5, animated=True)
     ax.title.set_animated(True)
     canvas = figure.canvas
     canvas.draw()  # the layout, once, and the static background
@@ -321,9 +296,11 @@ def animate_trajectory(
         count = drawn[end - 1]
         lines.set_segments(segments[:count])
         lines.set_colors(colours[:count])
-        robot.center = (trajectory.x[end - 1], trajectory.y[end - 1])
+        x, y, theta = trajectory.x[end - 1], trajectory.y[end - 1], trajectory.theta[end - 1]
+        robot.center = (x, y)
+        heading.set_data([x, x + HEADING_LENGTH * np.cos(theta)], [y, y + HEADING_LENGTH * np.sin(theta)])
         ax.title.set_text(f'{base_title}  t = {trajectory.t[end - 1]:.1f} s')
-        for artist in (lines, robot, ax.title):
+        for artist in (lines, robot, heading, ax.title):
             ax.draw_artist(artist)
         width, height = canvas.get_width_height()
         frame = Image.frombuffer('RGBA', (width, height), bytes(canvas.buffer_rgba()), 'raw', 'RGBA', 0, 1)
@@ -356,7 +333,6 @@ __all__ = [
     'PlotError',
     'animate_trajectory',
     'box_groups',
-    'default_field',
     'field_from_world',
     'load_field',
     'path_segments',
@@ -366,4 +342,5 @@ __all__ = [
     'plot_trajectory',
     'save_figure',
     'summary_title',
+    'trajectory_title',
 ]

@@ -21,10 +21,12 @@ optionally labelled ``LABEL=PATH`` (or with ``--labels``), prints the table
 of average duration and bumps per run, and writes ``<NAME>_Compare.csv``
 and ``<NAME>_Compare.png`` (boxplots side by side) into DIR.
 
-Exit status: 0 when everything was read and written; 1 when some input was
-bad (missing file, unindexed or truncated bag, no project topics, unknown
-trial, ...): whatever could be analysed still is, and each problem is one
-line on stderr; 2 for a usage error.
+Exit status: 0 when everything was read and written (warnings, e.g. a bag
+whose index was damaged but whose every record was read, are printed and
+leave it 0); 1 when some input was bad (missing file, truncated bag,
+unreadable records, no project topics, unknown trial, ...): whatever could
+be analysed still is, and each problem is one line on stderr; 2 for a usage
+error.
 """
 
 from __future__ import annotations
@@ -193,7 +195,8 @@ def _write_run(run: RunRecording, args, trajectories: list[int] | str, reporter:
         if len(trajectory) == 0:
             reporter.warning(f'run {run.info.run_id}, trial {number}: no odometry recorded, no trajectory picture')
             continue
-        title = f'{run.info.run_id} trial {number}: {trajectory.t[-1]:.1f} s'
+        record = next((t for t in run.trials if t.trial == number), None)
+        title = plots.trajectory_title(run.info.run_id, record, trajectory)
         stem = _output_stem(run, f'Trajectory_{number}')
         written.append(plots.save_figure(plots.plot_trajectory(field, trajectory, title), out_dir / f'{stem}.png'))
         if args.gif:
@@ -250,6 +253,7 @@ class LabelledRun(NamedTuple):
     label: str
     trials: list[TrialRecord]
     info: results.RunInfo | None
+    from_csv_name: bool = False  # info from a Trials CSV's name: only id, gating type, alpha, beta, gamma
 
 
 _TRIALS_CSV_NAME = re.compile(r'^(?P<id>.*)_Trials_(?P<gating>.+)_a_(?P<a>[^_]+)_b_(?P<b>[^_]+)_g_(?P<g>[^_]+)\.csv$')
@@ -286,7 +290,7 @@ def _load_compared(arguments: Sequence[str], labels: list[str] | None, reporter:
             except ResultsError as err:
                 reporter.error(str(err))
                 continue
-            runs.append(LabelledRun(label or '', trials, _info_from_csv_name(path)))
+            runs.append(LabelledRun(label or '', trials, _info_from_csv_name(path), from_csv_name=True))
             continue
         analysis = analyse_bags([path])
         for problem in analysis.problems:
@@ -297,22 +301,42 @@ def _load_compared(arguments: Sequence[str], labels: list[str] | None, reporter:
     return _default_labels(runs)
 
 
+#: The settings a default label may name, in the order they are named; then the run id.
+LABEL_SETTINGS = ('gating_type', 'alpha', 'beta', 'gamma', 'seed', 'nb_trials', 'bump_reward', 'wall_follower',
+                  'start_heading', 'terminal', 'reward', 'goal_radius', 'max_trial_duration', 'world')
+
+
+def _setting_text(info: results.RunInfo, name: str) -> str:
+    value = getattr(info, name)
+    if name == 'gating_type':
+        return str(value)
+    if name == 'world':
+        return f'world={Path(str(value)).stem}'
+    return f'{name}={float(value) if name in ("alpha", "beta", "gamma") else value}'
+
+
 def _default_labels(runs: list[LabelledRun]) -> list[LabelledRun]:
-    """Unlabelled runs are named by what differs between the runs: gating type, alpha, beta, gamma."""
+    """Unlabelled runs are named by the settings that differ between the runs (gating type, alpha, ..., seed,
+    variants); when those do not tell them apart, by run id; every label is distinct (``#2`` ... if needed)."""
     infos = [r.info for r in runs if r.info is not None]
-    differing = [
-        name for name in ('gating_type', 'alpha', 'beta', 'gamma') if len({getattr(i, name) for i in infos}) > 1
-    ] or ['gating_type', 'alpha', 'beta', 'gamma']
-    symbols = {'gating_type': '', 'alpha': 'alpha=', 'beta': 'beta=', 'gamma': 'gamma='}
-    labelled = []
-    for index, run in enumerate(runs, start=1):
-        label = run.label
-        if not label and run.info is not None:
-            label = ' '.join(
-                f'{symbols[n]}{getattr(run.info, n) if n == "gating_type" else float(getattr(run.info, n))}'
-                for n in differing
-            )
-        labelled.append(run._replace(label=label or f'run {index}'))
+    known = LABEL_SETTINGS[:4] if any(r.from_csv_name for r in runs) else LABEL_SETTINGS
+    differing = [name for name in known if len({getattr(i, name) for i in infos}) > 1]
+
+    def label_of(info: results.RunInfo) -> str:
+        return ' '.join(_setting_text(info, n) for n in differing) if differing else info.run_id
+
+    by_settings = [label_of(r.info) if not r.label and r.info is not None else r.label for r in runs]
+    ambiguous = {label for label in by_settings if label and by_settings.count(label) > 1}
+    labelled, seen = [], set()
+    for index, (run, label) in enumerate(zip(runs, by_settings), start=1):
+        if not run.label and run.info is not None and label in ambiguous and run.info.run_id not in label:
+            label = f'{label} {run.info.run_id}'.strip()
+        label = label or f'run {index}'
+        base, copy = label, 2
+        while label in seen:
+            label, copy = f'{base} #{copy}', copy + 1
+        seen.add(label)
+        labelled.append(run._replace(label=label))
     return labelled
 
 
@@ -329,6 +353,10 @@ def compare_main(argv: Sequence[str], reporter: _Reporter, prog: str = f'{PROG} 
     parser.add_argument('--no-plots', action='store_true', help='table and CSV only')
     args = parser.parse_args(argv)
     labels = [label.strip() for label in args.labels.split(',')] if args.labels else None
+    if labels is not None and len(labels) != len(args.runs):
+        what = ('the last run(s) get default labels' if len(labels) < len(args.runs)
+                else f'the last {len(labels) - len(args.runs)} label(s) are not used')
+        reporter.warning(f'--labels gives {len(labels)} label(s) for {len(args.runs)} run(s): {what}')
 
     runs = _load_compared(args.runs, labels, reporter)
     runs_with_trials = [r for r in runs if r.trials]

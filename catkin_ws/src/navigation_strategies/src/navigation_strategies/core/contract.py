@@ -30,6 +30,9 @@ WALL_FOLLOWER, GUIDANCE = 0, 1
 N_STRATEGIES = 2
 STRATEGY_NAMES = ('wall follower', 'guidance')  # the tutorial's i2strat
 NO_STRATEGY = -1  # before the first choice of a run (analysis pictures)
+#: Each strategy's colour in every view (RViz, the pybullet window, the pictures), as ``#rrggbb``:
+#: wall follower orange, guidance blue (matplotlib's tab:orange, tab:blue), grey before any choice.
+STRATEGY_COLOURS = {WALL_FOLLOWER: '#ff7f0e', GUIDANCE: '#1f77b4', NO_STRATEGY: '#7f7f7f'}
 
 TICK_HZ = 10
 CHOICE_PERIOD_TICKS = 2 * TICK_HZ  # 2 s between timed choices
@@ -44,6 +47,12 @@ Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
 CHOICE_TOPIC = f'{NAMESPACE}/choice'
 RUN_INFO_TOPIC = f'{NAMESPACE}/run_info'
 GATING_NODE = 'strategy_gating'
+#: The live view (node ``viz``): the field (latched), the robot, its trail and the status line, frame odom.
+VIZ_NODE = 'viz'
+VIZ_FIELD_TOPIC = f'{NAMESPACE}/viz/field'
+VIZ_ROBOT_TOPIC = f'{NAMESPACE}/viz/robot'
+VIZ_TRAIL_TOPIC = f'{NAMESPACE}/viz/trail'
+VIZ_STATUS_TOPIC = f'{NAMESPACE}/viz/status'
 
 # --- laser sectors ----------------------------------------------------------
 

@@ -14,7 +14,9 @@ Reading (:class:`BagFile`, :func:`iter_bag_messages`):
   order (:class:`_RecordScanner`); unreadable records (corruption) are
   skipped up to the next readable chunk; an indexed bag that turns out
   corrupt in a chunk is read on past it the same way; what could be read
-  is analysed, and the problem reported as one error line;
+  is analysed, and the problem reported as one line: a warning when only
+  the index was damaged (every record was read), an error when records
+  were lost (cut short, unreadable records);
 * a message that does not decode (or an odometry pose that is not finite)
   is skipped, and counted in one error line per topic;
 * only the topics the analysis needs are decoded (see ``DECODED_TOPICS``).
@@ -509,9 +511,11 @@ class BagFile:
         problem = f'{self.path} {" and ".join(what)}{failure}: read by scanning its records'
         if scanner.truncated_at is not None or failure:
             problem += f', messages up to {_describe_time(scanner.last_time_ns)} are analysed'
-        if self._reader is None and not scanner.corrupt_at and scanner.truncated_at is None and not failure:
+        lost = bool(scanner.corrupt_at) or scanner.truncated_at is not None or bool(failure)
+        if self._reader is None and not lost:
             problem += f'; `rosbag reindex {self.path}` repairs the file'
-        self.problems.insert(0, error_problem(problem))
+        # Only a damaged index, every record read: the analysis is complete, so it is a warning.
+        self.problems.insert(0, error_problem(problem) if lost else warning_problem(problem))
 
     def messages(self, topics: Iterable[str] = DECODED_TOPICS) -> Iterator[BagMessage]:
         """The decoded messages on ``topics``; a message that does not decode is skipped and reported."""
