@@ -44,6 +44,7 @@ LAUNCH_ARGS = (
     LaunchArg('world', '$(find navstrat_sim)/worlds/entonnoir.yaml', 'world file'),
     LaunchArg('max_trial_duration', _number(RUN_DEFAULTS.max_trial_duration), 's of sim time before a timeout'),
     LaunchArg('gui', 'false', "pybullet's window"),
+    LaunchArg('rviz', 'false', 'RViz view: field, robot, laser, trail, status'),
     *(LaunchArg(name, getattr(RUN_DEFAULTS, name), ' | '.join(values)) for name, values in VARIANTS.items()),
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius), 'reward radius around the goal (world units)'),
 )

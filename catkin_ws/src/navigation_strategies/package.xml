@@ -12,5 +12,10 @@
   <depend>std_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>navstrat_sim</depend>
+  <depend>nav_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>visualization_msgs</depend>
   <exec_depend>rosbag</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>rviz</exec_depend>
 </package>

@@ -1,5 +1,6 @@
 <launch>
-  <!-- Shared by every gating launch file: the sim, both strategies, the gating node, a bag recorder.
+  <!-- Shared by every gating launch file: the sim, both strategies, the gating node, a bag recorder (and the
+       live view with rviz:=true).
        Ends by itself after nb_trials (the gating node is required). Every argument is given by the
        including file (qlearning.launch, ...: their defaults are the run defaults). -->
   <arg name="gating_type"/>
@@ -14,6 +15,7 @@
   <arg name="world"/>
   <arg name="max_trial_duration"/>
   <arg name="gui"/>
+  <arg name="rviz"/>
   <arg name="bump_reward"/>
   <arg name="wall_follower"/>
   <arg name="start_heading"/>
@@ -26,6 +28,12 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="gui" value="$(arg gui)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+  <!-- pybullet's window alone: the viz node colours its trail by strategy -->
+  <include if="$(eval arg('gui') and not arg('rviz'))" file="$(find navigation_strategies)/launch/rviz.launch.xml">
+    <arg name="rviz" value="false"/>
+    <arg name="world" value="$(arg world)"/>
   </include>
 
   <group ns="navigation_strategies">

@@ -12,6 +12,7 @@
   <arg name="world" default="$(find navstrat_sim)/worlds/entonnoir.yaml"/> <!-- world file -->
   <arg name="max_trial_duration" default="600"/>                           <!-- s of sim time before a timeout -->
   <arg name="gui" default="false"/>                                        <!-- pybullet's window -->
+  <arg name="rviz" default="false"/>                                       <!-- RViz view: field, robot, laser, trail, status -->
   <arg name="bump_reward" default="tick"/>                                 <!-- tick | onset -->
   <arg name="wall_follower" default="original"/>                           <!-- original | fixed -->
   <arg name="start_heading" default="uniform"/>                            <!-- uniform | original -->

@@ -45,6 +45,8 @@ SPEED_LEFT_TOPIC = f'{NAMESPACE}/speed_left'
 SPEED_RIGHT_TOPIC = f'{NAMESPACE}/speed_right'
 TELEPORT_SERVICE = f'{NAMESPACE}/teleport'
 TICK_TOPIC = f'{NAMESPACE}/tick_done'
+#: std_msgs/ColorRGBA: the colour of the pybullet window's trail from now on (whoever knows what it means sends it).
+TRAIL_COLOUR_TOPIC = f'{NAMESPACE}/trail_colour'
 #: Every topic the simulator publishes on, in its namespace.
 SENSOR_TOPICS = (LASER_TOPIC, RADAR_TOPIC, LEFT_BUMPER_TOPIC, RIGHT_BUMPER_TOPIC, ODOM_TOPIC)
 

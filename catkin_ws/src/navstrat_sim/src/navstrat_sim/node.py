@@ -6,7 +6,8 @@ publishes ``/clock`` when ``/use_sim_time`` is true.
 
 Private parameters: ``~world`` (path or name in worlds/, default
 entonnoir), ``~real_time_factor`` (1.0; 0 or less = as fast as possible),
-``~gui`` (false), ``~watchdog`` (1.0 s of sim time without a speed command
+``~gui`` (false; true: pybullet's window, its trail in the colour last
+received on ``~trail_colour``), ``~watchdog`` (1.0 s of sim time without a speed command
 stops the wheel), ``~laser_threads`` (0 = pybullet picks), ``~report_period``
 (10 s of wall time between achieved-factor reports, also written to the
 parameter ``~achieved_real_time_factor``) and ``~tick_wait_limit`` (0.5 s
@@ -41,6 +42,7 @@ from navstrat_sim.contract import (
     NODE_NAME,
     ODOM_FRAME,
     STEP_DT,
+    TRAIL_COLOUR_TOPIC,
 )
 from navstrat_sim.simulator import Simulator, SimulatorError, StepResult
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
@@ -125,6 +127,10 @@ class SimNode:
         rospy.Service('~teleport', Teleport, self._on_teleport)
         if self.use_sim_time:
             rospy.Subscriber('~tick_done', TickDone, self._on_tick_done, queue_size=100)
+        if self.sim.gui:  # the window's trail takes the colour it is sent (the viz node: the active strategy's)
+            from std_msgs.msg import ColorRGBA  # noqa: PLC0415
+
+            rospy.Subscriber(TRAIL_COLOUR_TOPIC, ColorRGBA, self._on_trail_colour, queue_size=10)
 
     # -- callbacks -------------------------------------------------------------
 
@@ -132,6 +138,10 @@ class SimNode:
         wheel, topic = args
         wheel.on_message(msg, self.sim.time, lambda text: self.rospy.logwarn_throttle(5.0, text))
         self.barrier.heard(topic, self.clock_ns)
+
+    def _on_trail_colour(self, msg) -> None:
+        with self.lock:
+            self.sim.set_trail_colour((msg.r, msg.g, msg.b))
 
     def _on_tick_done(self, msg) -> None:
         self.barrier.report(msg.node, msg.tick.to_nsec(), msg.next_tick.to_nsec(), msg.published)

@@ -79,6 +79,44 @@ _HIT_FRACTION = operator.itemgetter(2)  # of a rayTestBatch result
 _BEAM_REACH = LASER_MAX_RANGE * np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
 
 
+# The pybullet window (gui=True): colours, and the trail drawn behind the robot.
+GUI_FIELD_OF_VIEW_DEG = 88.0  # vertical, of the debug camera (measured on a 1024x768 window)
+GUI_WALL_RGBA = [0.35, 0.35, 0.35, 1.0]
+GUI_FLOOR_RGBA = [0.95, 0.95, 0.95, 1.0]
+GUI_GOAL_RGBA = [1.0, 0.84, 0.0, 0.5]
+GUI_START_RGBA = [0.17, 0.63, 0.17, 0.8]
+GUI_ROBOT_RGBA = [0.1, 0.1, 0.1, 1.0]
+GUI_TRAIL_RGB = (0.5, 0.5, 0.5)  # until someone sets the colour (the viz node: the active strategy's)
+GUI_TRAIL_SPACING = 3.0  # world units between two trail points
+GUI_TRAIL_MAX_LINES = 4000  # per trial: pybullet's debug lines cost GUI time
+
+
+class GuiTrail:
+    """The robot's path in the pybullet window since the last teleport, as debug lines."""
+
+    def __init__(self) -> None:
+        self.colour = GUI_TRAIL_RGB
+        self.last: tuple[float, float] | None = None
+        self.lines: list[int] = []
+
+    def clear(self, client: int) -> None:
+        for line in self.lines:
+            pybullet.removeUserDebugItem(line, physicsClientId=client)
+        self.lines = []
+        self.last = None
+
+    def extend(self, client: int, x: float, y: float) -> None:
+        if self.last is None:
+            self.last = (x, y)
+            return
+        if math.dist(self.last, (x, y)) < GUI_TRAIL_SPACING or len(self.lines) >= GUI_TRAIL_MAX_LINES:
+            return
+        z = WALL_HALF_HEIGHT + 1.0
+        self.lines.append(pybullet.addUserDebugLine([*self.last, z], [x, y, z], self.colour, lineWidth=3,
+                                                    physicsClientId=client))
+        self.last = (x, y)
+
+
 class SimulatorError(RuntimeError):
     """The simulator cannot do what was asked (e.g. a start pose in a wall)."""
 
@@ -156,6 +194,7 @@ class Simulator:
         self.laser_threads = laser_threads
         self._client = self._connect(gui)
         self._build_walls()
+        self._trail = GuiTrail()
         shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=ROBOT_RADIUS, physicsClientId=self._client)
         self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
         pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP, physicsClientId=self._client)
@@ -165,6 +204,8 @@ class Simulator:
         self._known_clearance: float | None = None
         start = pose if pose is not None else Pose(*world.start, 0.0)
         self.pose = Pose(float('nan'), float('nan'), 0.0)
+        if self.gui:
+            self._decorate_gui()
         if not self.teleport(*start):
             msg = f'start pose ({start.x:g}, {start.y:g}) is outside the field or overlaps a wall in {world.source or world.name}'
             raise SimulatorError(msg)
@@ -178,17 +219,42 @@ class Simulator:
         if client < 0:
             msg = 'cannot start a pybullet client'
             raise SimulatorError(msg)
-        if self.gui:  # look down on the field
-            w, h = self.world.width, self.world.height
-            pybullet.resetDebugVisualizerCamera(max(w, h), 0, -89.9, [w / 2, h / 2, 0], physicsClientId=client)
         return client
 
-    def _show(self) -> None:
-        """In the GUI, draws the robot where it is (queries move the shape around)."""
+    def _decorate_gui(self) -> None:
+        """The window: no side panels, camera straight down on the whole field, walls, goal disc and start drawn."""
+        cid, world = self._client, self.world
+        for option in (pybullet.COV_ENABLE_GUI, pybullet.COV_ENABLE_SHADOWS, pybullet.COV_ENABLE_MOUSE_PICKING):
+            pybullet.configureDebugVisualizer(option, 0, physicsClientId=cid)
+        w, h = world.width, world.height
+        # At this distance the whole field fills about 90 % of the window's height.
+        distance = 1.1 * max(w, h) / (2 * math.tan(math.radians(GUI_FIELD_OF_VIEW_DEG / 2)))
+        pybullet.resetDebugVisualizerCamera(distance, 0, -89.999, [w / 2, h / 2, 0], physicsClientId=cid)
+        for body in range(pybullet.getNumBodies(physicsClientId=cid)):  # the collision bodies: walls grey
+            pybullet.changeVisualShape(body, -1, rgbaColor=GUI_WALL_RGBA, physicsClientId=cid)
+        floor = pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=[w / 2, h / 2, 0.5],
+                                           rgbaColor=GUI_FLOOR_RGBA, physicsClientId=cid)
+        pybullet.createMultiBody(0, -1, floor, [w / 2, h / 2, -WALL_HALF_HEIGHT - 1], physicsClientId=cid)
+        for (x, y), radius, rgba in ((world.goal, world.goal_radius, GUI_GOAL_RGBA),
+                                     (world.start, ROBOT_RADIUS, GUI_START_RGBA)):
+            disc = pybullet.createVisualShape(pybullet.GEOM_CYLINDER, radius=radius, length=1.0, rgbaColor=rgba,
+                                              physicsClientId=cid)
+            pybullet.createMultiBody(0, -1, disc, [x, y, -WALL_HALF_HEIGHT + 0.5], physicsClientId=cid)
+        pybullet.changeVisualShape(self._robot, -1, rgbaColor=GUI_ROBOT_RGBA, physicsClientId=cid)
+
+    def set_trail_colour(self, rgb: tuple[float, float, float]) -> None:
+        """The colour of the window's trail from the next point on (e.g. the active strategy's)."""
+        self._trail.colour = tuple(float(c) for c in rgb[:3])
+
+    def _show(self, teleported: bool = False) -> None:
+        """In the GUI, draws the robot where it is (queries move the shape around) and its trail."""
         if self.gui:
             x, y, theta = self.pose
             orientation = pybullet.getQuaternionFromEuler([0, 0, theta])
             pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], orientation, physicsClientId=self._client)
+            if teleported:
+                self._trail.clear(self._client)
+            self._trail.extend(self._client, x, y)
 
     def _build_walls(self) -> None:
         cid = self._client
@@ -319,7 +385,7 @@ class Simulator:
             return False
         self.pose = Pose(float(x), float(y), wrap_angle(float(theta)))
         self._known_clearance = None
-        self._show()
+        self._show(teleported=True)
         return True
 
     # -- sensors -----------------------------------------------------------------

@@ -64,14 +64,14 @@ WALL_COLOUR = Colour.from_hex('#595959')
 FLOOR_COLOUR = Colour.from_hex('#f2f2f2')
 GOAL_COLOUR = Colour.from_hex('#ffd700', 0.4)  # gold, translucent: the reward radius
 START_COLOUR = Colour.from_hex('#2ca02c', 0.8)  # matplotlib's tab:green
-TEXT_COLOUR = Colour.from_hex('#000000')
+TEXT_COLOUR = Colour.from_hex('#ffffff')  # above the field, on RViz's dark background
 HEADING_COLOUR = Colour.from_hex('#000000')
 
 WALL_HEIGHT = 20.0  # drawn height of the walls (world units); the view is from above
 TRAIL_SPACING = 2.0  # world units between two trail points
 TRAIL_WIDTH = 2.5
-STATUS_HEIGHT = 16.0  # text height (world units)
-STATUS_MARGIN = 22.0  # the status line's distance above the field's top edge
+STATUS_HEIGHT = 13.0  # text height (world units)
+STATUS_MARGIN = 36.0  # the status text's centre above the field's top edge (it has up to three lines)
 
 
 def strategy_colour(strategy: int | None) -> Colour:
@@ -303,13 +303,17 @@ class LiveView:
         return 0.0 if self.trial_start is None else max(0.0, self.now - self.trial_start)
 
     def status_text(self) -> str:
-        """``trial 3/50  t 42.1 s  bumps 5  wall follower  state 1117  Q 0.120 / -0.030`` (and the last trial)."""
-        total = f'/{self.nb_trials}' if self.nb_trials else ''
-        trial = min(self.trial, self.nb_trials) if self.nb_trials else self.trial
-        parts = [f'trial {trial}{total}', f't {self.trial_time():.1f} s', f'bumps {self.bumps}',
-                 strategy_name(self.strategy)]
+        """Up to three lines: ``trial 3/50   t 42.1 s   bumps 5   wall follower``, the state and its Q-values,
+        and how the last trial ended."""
+        if self.nb_trials and self.trial > self.nb_trials:
+            lines = [f'run finished: {self.nb_trials} trials']
+        else:
+            total = f'/{self.nb_trials}' if self.nb_trials else ''
+            lines = ['   '.join((f'trial {self.trial}{total}', f't {self.trial_time():.1f} s', f'bumps {self.bumps}',
+                                 strategy_name(self.strategy)))]
         if self.state:
             wall, guidance = self.q_values.get(self.state, [0.0] * N_STRATEGIES)
-            parts.append(f'state {self.state}  Q wall {wall:.3f} / guidance {guidance:.3f}')
-        line = '   '.join(parts)
-        return f'{line}\n{self.last_trial_end}' if self.last_trial_end else line
+            lines.append(f'state {self.state}   Q wall follower {wall:.3f}   guidance {guidance:.3f}')
+        if self.last_trial_end:
+            lines.append(f'last: {self.last_trial_end}')
+        return '\n'.join(lines)

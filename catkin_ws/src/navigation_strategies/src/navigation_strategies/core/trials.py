@@ -76,6 +76,14 @@ class TickOutcome(NamedTuple):
     done: bool  # nb_trials are complete
 
 
+class TrialProgress(NamedTuple):
+    """The running trial so far (the gating node's progress line)."""
+
+    trial: int  # 1-based
+    elapsed: float  # s of sim time since the trial started
+    bumps: int
+
+
 def _choice(name: str, value: str, valid: tuple[str, ...]) -> None:
     if value not in valid:
         msg = f'unknown {name} {value!r}; valid: {", ".join(valid)}'
@@ -151,6 +159,12 @@ class TrialRunner:
     @property
     def done(self) -> bool:
         return len(self.trials) >= self.info.nb_trials
+
+    def progress(self, now: float) -> TrialProgress | None:
+        """The running trial's number, time and bumps so far (None before begin() and once the run is done)."""
+        if self._counters is None or self.done:
+            return None
+        return TrialProgress(len(self.trials) + 1, now - self._counters.start_time, self._counters.bumps)
 
     def begin(self, now: float) -> Pose2D:
         """Starts the first trial; returns the start pose to teleport to."""

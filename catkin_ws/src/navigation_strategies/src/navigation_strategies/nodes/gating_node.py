@@ -1,7 +1,8 @@
 """strategy_gating: gates the two strategies' channels at 10 Hz, learns, runs the trials and writes the CSVs.
 
 Thin node around :class:`navigation_strategies.core.trials.TrialRunner` (the same
-run logic the headless runner uses). Private params (DESIGN.md section 5):
+run logic the headless runner uses); logs a progress line every 30 s of sim
+time inside a trial. Private params:
 ``~gating_type`` (qlearning), ``~nb_trials`` (50), ``~alpha`` (0.4),
 ``~beta`` (8), ``~gamma`` (0.9), ``~seed`` (0), ``~output_dir`` (results),
 ``~max_trial_duration`` (600 s), ``~goal_radius`` (30), ``~world``, the
@@ -30,6 +31,13 @@ CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy 
 RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
+PROGRESS_PERIOD = 30.0  # s of sim time between two progress lines inside a trial
+
+
+def progress_line(info, progress, strategy: int) -> str:
+    """``trial 3/50: 60 s, 4 bumps, wall follower`` (the running trial, for the log)."""
+    return (f'{NODE_NAME}: trial {progress.trial}/{info.nb_trials}: {progress.elapsed:.0f} s, {progress.bumps} bumps, '
+            f'{STRATEGY_NAMES[strategy]}')
 
 
 class GatingNode:
@@ -160,11 +168,20 @@ class GatingNode:
         # The simulator waits for its ticks; each tick acts on a scan and an odometry of the previous step or newer.
         rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: self.latch.laser_time,
                                                                        lambda: self.odom_time])
+        progress_trial, progress_due, action = 0, PROGRESS_PERIOD, None  # the next progress line's trial time
         while not rospy.is_shutdown():
             now = rospy.get_time()
+            progress = self.runner.progress(now)
+            if progress is not None:
+                if progress.trial != progress_trial:
+                    progress_trial, progress_due = progress.trial, PROGRESS_PERIOD
+                if progress.elapsed >= progress_due and action is not None:
+                    rospy.loginfo(progress_line(info, progress, action))
+                    progress_due += PROGRESS_PERIOD * (1 + (progress.elapsed - progress_due) // PROGRESS_PERIOD)
             if self.latch.stale(now):
                 rospy.logwarn_throttle(5.0, f'{NODE_NAME}: no fresh laser scan from the simulator')
             outcome = self.runner.tick(now, *self.pose, self.latch.read())
+            action = outcome.action
             for update in outcome.updates:
                 self.pub_q_update.publish(self.QUpdate(*update))
                 self.q_record.record_update(update.state, update.action, update.next_state, update.value)
