@@ -1,7 +1,7 @@
 <launch>
   <!-- RViz on a run: roslaunch navigation_strategies view.launch [bag:=FILE rate:=R]
        Without bag: the view of the graph running on this ROS master (start it with rviz:=false).
-       With bag: replays it (rosbag play --clock, at rate R) into the same view; the run's world is read from
+       With bag: replays it (rosbag play, publishing the clock, at rate R) into the same view; the run's world is read from
        its run_info. -->
   <arg name="bag" default=""/>                <!-- a recorded bag to replay (empty: the running graph) -->
   <arg name="rate" default="1"/>              <!-- replay speed factor, e.g. 20 for long runs -->

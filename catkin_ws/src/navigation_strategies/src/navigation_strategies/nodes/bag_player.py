@@ -13,10 +13,14 @@ import math
 import os
 import shutil
 import sys
+import time
 from pathlib import Path
 
 NODE_NAME = 'play_bag'
 BAG_MAGIC = b'#ROSBAG V2.0\n'
+# On an error, the launch ends with this node (it is required): it waits so that the view's nodes, started
+# beside it, are up and shut down cleanly rather than in the middle of their imports.
+ERROR_EXIT_DELAY = 3.0  # s
 ADVERTISE_DELAY = 0.2  # s after each topic is advertised: the view subscribes before the first messages
 
 
@@ -52,6 +56,7 @@ def main() -> None:
     problem = bag_problem(bag)
     if problem is not None:
         print(f'{NODE_NAME}: error: {problem}', file=sys.stderr, flush=True)
+        time.sleep(ERROR_EXIT_DELAY)
         sys.exit(1)
     rosbag = shutil.which('rosbag')
     if rosbag is None:
