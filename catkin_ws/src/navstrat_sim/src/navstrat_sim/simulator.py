@@ -44,6 +44,7 @@ import math
 import operator
 import os
 import sys
+import time
 from contextlib import contextmanager
 from typing import NamedTuple
 
@@ -79,42 +80,115 @@ _HIT_FRACTION = operator.itemgetter(2)  # of a rayTestBatch result
 _BEAM_REACH = LASER_MAX_RANGE * np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
 
 
-# The pybullet window (gui=True): colours, and the trail drawn behind the robot.
+# The pybullet window (gui=True): colours, redraw rate, and the trail drawn behind the robot.
 GUI_FIELD_OF_VIEW_DEG = 88.0  # vertical, of the debug camera (measured on a 1024x768 window)
 GUI_WALL_RGBA = [0.35, 0.35, 0.35, 1.0]
 GUI_FLOOR_RGBA = [0.95, 0.95, 0.95, 1.0]
 GUI_GOAL_RGBA = [1.0, 0.84, 0.0, 0.5]
 GUI_START_RGBA = [0.17, 0.63, 0.17, 0.8]
 GUI_ROBOT_RGBA = [0.1, 0.1, 0.1, 1.0]
+GUI_ROBOT_HEIGHT = 6.0
 GUI_TRAIL_RGB = (0.5, 0.5, 0.5)  # until someone sets the colour (the viz node: the active strategy's)
-GUI_TRAIL_SPACING = 3.0  # world units between two trail points
-GUI_TRAIL_MAX_LINES = 4000  # per trial: pybullet's debug lines cost GUI time
+GUI_TRAIL_SPACING = 2.0  # world units between two trail points
+GUI_REDRAW_PERIOD = 1 / 12  # s of wall time: every call to the window waits for its render loop
 
 
-class GuiTrail:
-    """The robot's path in the pybullet window since the last teleport, as debug lines."""
+class GuiView:
+    """pybullet's window on a world: floor, walls, goal disc, start, the robot with its heading, its trail.
 
-    def __init__(self) -> None:
+    The robot is drawn dark with a white bar along its heading; the trail in the colour last set (grey until
+    then; the viz node sets the active strategy's).
+
+    A client of its own: the simulation's queries go to the headless client (a GUI client answers each call
+    only between two frames, hundreds of times slower), and the window is redrawn at most every
+    ``GUI_REDRAW_PERIOD`` of wall time, the trail points gathered in between drawn in one call. No side
+    panels; the camera looks straight down on the whole field. The trail restarts at each teleport.
+    """
+
+    def __init__(self, world: World):
+        with _quiet_stdout():
+            self.client = pybullet.connect(pybullet.GUI)
+        if self.client < 0:
+            msg = 'cannot open the pybullet window'
+            raise SimulatorError(msg)
+        cid = self.client
+        for option in (pybullet.COV_ENABLE_GUI, pybullet.COV_ENABLE_SHADOWS, pybullet.COV_ENABLE_MOUSE_PICKING):
+            pybullet.configureDebugVisualizer(option, 0, physicsClientId=cid)
+        w, h = world.width, world.height
+        # At this distance the whole field fills about 90 % of the window's height.
+        distance = 1.1 * max(w, h) / (2 * math.tan(math.radians(GUI_FIELD_OF_VIEW_DEG / 2)))
+        pybullet.resetDebugVisualizerCamera(distance, 0, -89.999, [w / 2, h / 2, 0], physicsClientId=cid)
+        self._body(pybullet.GEOM_BOX, GUI_FLOOR_RGBA, [w / 2, h / 2, -WALL_HALF_HEIGHT - 0.5],
+                   halfExtents=[w / 2, h / 2, 0.5])
+        for wall in world.walls:
+            self._wall(wall)
+        for (x, y), radius, rgba in ((world.goal, world.goal_radius, GUI_GOAL_RGBA),
+                                     (world.start, ROBOT_RADIUS, GUI_START_RGBA)):
+            self._body(pybullet.GEOM_CYLINDER, rgba, [x, y, -WALL_HALF_HEIGHT + 1.0], radius=radius, length=1.0)
+        # The robot: a disc and, on top, a white bar along its heading (one body: one call moves both).
+        robot = pybullet.createVisualShapeArray(
+            [pybullet.GEOM_CYLINDER, pybullet.GEOM_BOX],
+            radii=[ROBOT_RADIUS, 0], lengths=[GUI_ROBOT_HEIGHT, 0],
+            halfExtents=[[0, 0, 0], [0.4 * ROBOT_RADIUS, 1.5, 0.5]],
+            rgbaColors=[GUI_ROBOT_RGBA, [1, 1, 1, 1]],
+            visualFramePositions=[[0, 0, 0], [0.5 * ROBOT_RADIUS, 0, GUI_ROBOT_HEIGHT / 2 + 0.5]],
+            physicsClientId=cid,
+        )
+        self.robot = pybullet.createMultiBody(0, -1, robot, physicsClientId=cid)
         self.colour = GUI_TRAIL_RGB
-        self.last: tuple[float, float] | None = None
-        self.lines: list[int] = []
+        self.pending: list[tuple[float, float]] = []  # trail points not drawn yet
+        self.pending_colours: list[tuple[float, float, float]] = []
+        self.drawn: list[int] = []  # the trail's debug items
+        self.last_point: tuple[float, float] | None = None
+        self.last_redraw = -math.inf
 
-    def clear(self, client: int) -> None:
-        for line in self.lines:
-            pybullet.removeUserDebugItem(line, physicsClientId=client)
-        self.lines = []
-        self.last = None
+    def _body(self, shape: int, rgba, position, yaw: float = 0.0, **sizes) -> int:
+        visual = pybullet.createVisualShape(shape, rgbaColor=rgba, physicsClientId=self.client, **sizes)
+        return pybullet.createMultiBody(0, -1, visual, position, pybullet.getQuaternionFromEuler([0, 0, yaw]),
+                                        physicsClientId=self.client)
 
-    def extend(self, client: int, x: float, y: float) -> None:
-        if self.last is None:
-            self.last = (x, y)
+    def _wall(self, wall) -> None:
+        rectangle = getattr(wall, 'rectangle', None)
+        if rectangle is not None:
+            r = rectangle()
+            self._body(pybullet.GEOM_BOX, GUI_WALL_RGBA, [r.cx, r.cy, 0.0], r.yaw,
+                       halfExtents=[r.half_length, r.half_width, WALL_HALF_HEIGHT])
             return
-        if math.dist(self.last, (x, y)) < GUI_TRAIL_SPACING or len(self.lines) >= GUI_TRAIL_MAX_LINES:
+        outline = list(wall.outline())  # any other convex wall: a prism on its outline
+        n = len(outline)
+        vertices = [[x, y, z] for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT) for x, y in outline]
+        indices = [i for k in range(1, n - 1) for i in (n, n + k, n + k + 1)]  # the top, fanned
+        for i in range(n):
+            j = (i + 1) % n
+            indices += [i, j, n + j, i, n + j, n + i]
+        self._body(pybullet.GEOM_MESH, GUI_WALL_RGBA, [0, 0, 0], vertices=vertices, indices=indices)
+
+    def show(self, pose: Pose, teleported: bool = False) -> None:
+        x, y, theta = pose
+        if teleported:
+            for item in self.drawn:
+                pybullet.removeUserDebugItem(item, physicsClientId=self.client)
+            self.drawn, self.pending, self.pending_colours, self.last_point = [], [], [], None
+        if self.last_point is None or math.dist(self.last_point, (x, y)) >= GUI_TRAIL_SPACING:
+            self.pending.append((x, y))
+            self.pending_colours.append(self.colour)
+            self.last_point = (x, y)
+        now = time.monotonic()
+        if not teleported and now - self.last_redraw < GUI_REDRAW_PERIOD:
             return
-        z = WALL_HALF_HEIGHT + 1.0
-        self.lines.append(pybullet.addUserDebugLine([*self.last, z], [x, y, z], self.colour, lineWidth=3,
-                                                    physicsClientId=client))
-        self.last = (x, y)
+        self.last_redraw = now
+        cid = self.client
+        z = -WALL_HALF_HEIGHT + GUI_ROBOT_HEIGHT / 2 + 0.5  # on the floor
+        pybullet.resetBasePositionAndOrientation(self.robot, [x, y, z], pybullet.getQuaternionFromEuler([0, 0, theta]),
+                                                 physicsClientId=cid)
+        z = -WALL_HALF_HEIGHT + 1.5  # the trail, just above the floor and the goal disc
+        if self.pending:
+            self.drawn.append(pybullet.addUserDebugPoints([[px, py, z] for px, py in self.pending],
+                                                          self.pending_colours, pointSize=4, physicsClientId=cid))
+            self.pending, self.pending_colours = [], []
+
+    def close(self) -> None:
+        pybullet.disconnect(physicsClientId=self.client)
 
 
 class SimulatorError(RuntimeError):
@@ -194,7 +268,7 @@ class Simulator:
         self.laser_threads = laser_threads
         self._client = self._connect(gui)
         self._build_walls()
-        self._trail = GuiTrail()
+        self._view = GuiView(world) if self.gui else None
         shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=ROBOT_RADIUS, physicsClientId=self._client)
         self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
         pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP, physicsClientId=self._client)
@@ -204,8 +278,6 @@ class Simulator:
         self._known_clearance: float | None = None
         start = pose if pose is not None else Pose(*world.start, 0.0)
         self.pose = Pose(float('nan'), float('nan'), 0.0)
-        if self.gui:
-            self._decorate_gui()
         if not self.teleport(*start):
             msg = f'start pose ({start.x:g}, {start.y:g}) is outside the field or overlaps a wall in {world.source or world.name}'
             raise SimulatorError(msg)
@@ -215,46 +287,21 @@ class Simulator:
         if gui and not self.gui:
             print('navstrat_sim: no display, running without the pybullet GUI', file=sys.stderr)
         with _quiet_stdout():
-            client = pybullet.connect(pybullet.GUI if self.gui else pybullet.DIRECT)
+            client = pybullet.connect(pybullet.DIRECT)  # the window, if any, is a client of its own (GuiView)
         if client < 0:
             msg = 'cannot start a pybullet client'
             raise SimulatorError(msg)
         return client
 
-    def _decorate_gui(self) -> None:
-        """The window: no side panels, camera straight down on the whole field, walls, goal disc and start drawn."""
-        cid, world = self._client, self.world
-        for option in (pybullet.COV_ENABLE_GUI, pybullet.COV_ENABLE_SHADOWS, pybullet.COV_ENABLE_MOUSE_PICKING):
-            pybullet.configureDebugVisualizer(option, 0, physicsClientId=cid)
-        w, h = world.width, world.height
-        # At this distance the whole field fills about 90 % of the window's height.
-        distance = 1.1 * max(w, h) / (2 * math.tan(math.radians(GUI_FIELD_OF_VIEW_DEG / 2)))
-        pybullet.resetDebugVisualizerCamera(distance, 0, -89.999, [w / 2, h / 2, 0], physicsClientId=cid)
-        for body in range(pybullet.getNumBodies(physicsClientId=cid)):  # the collision bodies: walls grey
-            pybullet.changeVisualShape(body, -1, rgbaColor=GUI_WALL_RGBA, physicsClientId=cid)
-        floor = pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=[w / 2, h / 2, 0.5],
-                                           rgbaColor=GUI_FLOOR_RGBA, physicsClientId=cid)
-        pybullet.createMultiBody(0, -1, floor, [w / 2, h / 2, -WALL_HALF_HEIGHT - 1], physicsClientId=cid)
-        for (x, y), radius, rgba in ((world.goal, world.goal_radius, GUI_GOAL_RGBA),
-                                     (world.start, ROBOT_RADIUS, GUI_START_RGBA)):
-            disc = pybullet.createVisualShape(pybullet.GEOM_CYLINDER, radius=radius, length=1.0, rgbaColor=rgba,
-                                              physicsClientId=cid)
-            pybullet.createMultiBody(0, -1, disc, [x, y, -WALL_HALF_HEIGHT + 0.5], physicsClientId=cid)
-        pybullet.changeVisualShape(self._robot, -1, rgbaColor=GUI_ROBOT_RGBA, physicsClientId=cid)
-
     def set_trail_colour(self, rgb: tuple[float, float, float]) -> None:
         """The colour of the window's trail from the next point on (e.g. the active strategy's)."""
-        self._trail.colour = tuple(float(c) for c in rgb[:3])
+        if self._view is not None:
+            self._view.colour = tuple(float(c) for c in rgb[:3])
 
     def _show(self, teleported: bool = False) -> None:
-        """In the GUI, draws the robot where it is (queries move the shape around) and its trail."""
-        if self.gui:
-            x, y, theta = self.pose
-            orientation = pybullet.getQuaternionFromEuler([0, 0, theta])
-            pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], orientation, physicsClientId=self._client)
-            if teleported:
-                self._trail.clear(self._client)
-            self._trail.extend(self._client, x, y)
+        """In the GUI, draws the robot where it is, and its trail."""
+        if self._view is not None:
+            self._view.show(self.pose, teleported)
 
     def _build_walls(self) -> None:
         cid = self._client
@@ -296,6 +343,9 @@ class Simulator:
         if self._client is not None:
             pybullet.disconnect(physicsClientId=self._client)
             self._client = None
+        if self._view is not None:
+            self._view.close()
+            self._view = None
 
     def __enter__(self) -> Simulator:
         return self
