@@ -11,8 +11,8 @@
   <depend>rospy</depend>
   <depend>std_msgs</depend>
   <depend>sensor_msgs</depend>
-  <depend>navstrat_sim</depend>
   <depend>nav_msgs</depend>
+  <depend>navstrat_sim</depend>
   <depend>geometry_msgs</depend>
   <depend>visualization_msgs</depend>
   <exec_depend>rosbag</exec_depend>

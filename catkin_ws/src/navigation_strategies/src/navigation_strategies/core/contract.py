@@ -41,7 +41,9 @@ CHOICE_PERIOD_TICKS = 2 * TICK_HZ  # 2 s between timed choices
 
 PACKAGE = 'navigation_strategies'
 NAMESPACE = f'/{PACKAGE}'
-CHANNEL_TOPICS = (f'{NAMESPACE}/channel0', f'{NAMESPACE}/channel1')  # by strategy id
+#: The strategies' channels by strategy id, relative to the package's namespace (where the launch files put the nodes).
+CHANNELS = tuple(f'channel{strategy}' for strategy in range(N_STRATEGIES))
+CHANNEL_TOPICS = tuple(f'{NAMESPACE}/{channel}' for channel in CHANNELS)
 TRIAL_TOPIC = f'{NAMESPACE}/trial'
 Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
 CHOICE_TOPIC = f'{NAMESPACE}/choice'
@@ -102,6 +104,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
 }
 #: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep``.
 TIMING_MODELS = ('ros', 'lockstep')
+#: ``goal_radius`` 0 (the default) means: the world file's ``goal.radius``; another value overrides it.
+WORLD_GOAL_RADIUS = 0.0
 
 
 @dataclass(frozen=True)
@@ -115,7 +119,7 @@ class RunDefaults:
     gamma: float = 0.9
     seed: int = 0
     max_trial_duration: float = 600.0  # s of sim time
-    goal_radius: float = 30.0  # world units (the default world's goal radius)
+    goal_radius: float = WORLD_GOAL_RADIUS  # world units; 0: the world file's goal.radius
     bump_reward: str = VARIANTS['bump_reward'][0]
     wall_follower: str = VARIANTS['wall_follower'][0]
     start_heading: str = VARIANTS['start_heading'][0]

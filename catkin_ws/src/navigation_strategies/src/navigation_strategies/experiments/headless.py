@@ -97,15 +97,13 @@ import numpy as np
 
 from navstrat_sim import STEP_DT
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.core.contract import GUIDANCE, TIMING_MODELS, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
+from navigation_strategies.core.settings import check_setting
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import RadarGuidance, WallFollower
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
 
-#: Bump when a change of this module (or of the cores it runs) changes what a run gives: stored sweep records of an
-#: older model are then recomputed instead of reused.
-MODEL_VERSION = 1
 STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
 # this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks
@@ -166,10 +164,8 @@ class TickSlot(NamedTuple):
 
 
 def check_timing(name: str, error: type[ValueError]) -> None:
-    """Raises ``error`` unless ``name`` is one of TIMING_MODELS."""
-    if name not in TIMING_MODELS:
-        msg = f'unknown timing model {name!r}; valid: {", ".join(TIMING_MODELS)}'
-        raise error(msg)
+    """Raises ``error`` (with the shared message) unless ``name`` is one of TIMING_MODELS."""
+    check_setting('timing', name, error)
 
 
 class TimingModel:
@@ -248,7 +244,11 @@ class TickTrace(NamedTuple):
 
 @dataclass
 class RunResult:
-    """What a headless run produced."""
+    """What a headless run produced.
+
+    ``info``: the run's settings as asked (what names it and keys its sweep record); ``used_info``: as run,
+    with the goal radius actually used (the world file's when ``info`` left it unset).
+    """
 
     info: RunInfo
     timing: str
@@ -259,6 +259,11 @@ class RunResult:
     ticks: int
     scans: int
     interrupted: bool = False
+    used_info: RunInfo | None = None
+
+    def __post_init__(self) -> None:
+        if self.used_info is None:
+            self.used_info = self.info
 
     @property
     def complete(self) -> bool:
@@ -306,7 +311,8 @@ class HeadlessRun:
             except WorldError as err:
                 raise HeadlessError(str(err)) from err
         seed = int(self.info.seed)
-        self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed))
+        self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed),
+                                  world_goal_radius=self.world.goal_radius)
         self.model = TimingModel(self.timing, np.random.default_rng([seed, 1]) if self.timing == 'ros' else None,
                                  self.p_late, self.p_old)
         try:
@@ -453,7 +459,7 @@ class HeadlessRun:
         wall_start = time.perf_counter()
         interrupted = False
         if self.bag is not None:
-            self.bag.run_info(0.0, self.info)
+            self.bag.run_info(0.0, self.runner.info)  # the settings used (the world's goal radius if unset)
         try:
             self._teleport(self.runner.begin(0.0))
             slot = self.model.first()
@@ -473,4 +479,4 @@ class HeadlessRun:
             interrupted = True
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
-                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted)
+                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted, self.runner.info)

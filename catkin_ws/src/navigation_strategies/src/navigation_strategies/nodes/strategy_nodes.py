@@ -9,10 +9,18 @@ old, the channel says ``activated: false`` with zero speeds.
 from __future__ import annotations
 
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param
-from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ
+from navigation_strategies.core.contract import CHANNELS, GUIDANCE, RUN_DEFAULTS, TICK_HZ, WALL_FOLLOWER
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.nodes.conversions import subscribe_sensors
 from navigation_strategies.core.strategies import RadarGuidance, StrategyError, WallFollower
+
+def strategy_tick(latch: SensorLatch, strategy, now: float) -> tuple[bool, float, float]:
+    """One tick of a strategy node: (activated, speed_left, speed_right) of its Channel message."""
+    if latch.ready() and not latch.stale(now):
+        speed_left, speed_right = strategy.command(latch.read())
+        return True, speed_left, speed_right
+    return False, 0.0, 0.0
+
 
 def run_strategy(channel: str, strategy) -> None:
     """Publishes ``strategy``'s speeds on ``channel`` at 10 Hz until shutdown (node already initialised)."""
@@ -26,12 +34,8 @@ def run_strategy(channel: str, strategy) -> None:
     rate = TickRate(TICK_HZ, inputs=[lambda: latch.laser_time])  # the simulator waits for its ticks
     try:
         while not rospy.is_shutdown():
-            now = rospy.get_time()
-            if latch.ready() and not latch.stale(now):
-                speed_left, speed_right = strategy.command(latch.read())
-                pub.publish(Channel(activated=True, speed_left=speed_left, speed_right=speed_right))
-            else:
-                pub.publish(Channel(activated=False, speed_left=0.0, speed_right=0.0))
+            activated, speed_left, speed_right = strategy_tick(latch, strategy, rospy.get_time())
+            pub.publish(Channel(activated=activated, speed_left=speed_left, speed_right=speed_right))
             rate.sleep()
     except (rospy.ROSInterruptException, KeyboardInterrupt):
         pass
@@ -42,10 +46,10 @@ def main_wall_follower() -> None:
     try:
         strategy = WallFollower(param('~wall_follower', RUN_DEFAULTS.wall_follower, str))
     except StrategyError as err:
-        exit_with(f'wall_follower: {err}')
-    run_strategy('channel0', strategy)
+        exit_with(f'wall_follower: {err}', 2)
+    run_strategy(CHANNELS[WALL_FOLLOWER], strategy)
 
 
 def main_radar_guidance() -> None:
     init_node_or_exit('radar_guidance')
-    run_strategy('channel1', RadarGuidance())
+    run_strategy(CHANNELS[GUIDANCE], RadarGuidance())
