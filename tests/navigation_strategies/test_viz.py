@@ -6,7 +6,9 @@ Real roslaunch processes on free ports, a real X server (Xvfb) on a free display
 from __future__ import annotations
 
 import json
+import os
 import re
+import shutil
 import subprocess
 import time
 from pathlib import Path
@@ -145,6 +147,12 @@ def screenshot(display: str, path: Path) -> np.ndarray:
     return np.asarray(Image.open(path).convert('RGB'), dtype=int)
 
 
+def keep_screenshot(path: Path) -> None:
+    """With NAVSTRAT_SCREENSHOTS=DIR, the test's screenshots are copied there (to look at them)."""
+    if os.environ.get('NAVSTRAT_SCREENSHOTS'):
+        shutil.copy(path, Path(os.environ['NAVSTRAT_SCREENSHOTS']) / path.name)
+
+
 def windows(display: str) -> str:
     return subprocess.run(['xwininfo', '-display', display, '-root', '-tree'], capture_output=True, text=True,
                           timeout=30).stdout
@@ -155,7 +163,11 @@ def near(image: np.ndarray, rgb: tuple[int, int, int], tolerance: int = 4) -> in
 
 
 def wall_area() -> float:
-    return sum(4 * r.half_length * r.half_width for r in (w.rectangle() for w in load_world().walls))
+    """The default world's walls' area (shoelace on each outline), world units squared."""
+    def area(outline):
+        return abs(sum(x1 * y2 - x2 * y1 for (x1, y1), (x2, y2) in zip(outline, outline[1:] + outline[:1]))) / 2
+
+    return sum(area(tuple(w.outline())) for w in load_world().walls)
 
 
 def wait_for_pixels(display: str, path: Path, rgb: tuple[int, int, int], count: int, timeout: float) -> np.ndarray:
@@ -174,6 +186,7 @@ def test_rviz_shows_the_field_during_a_run_and_the_gating_logs_its_progress(rosl
     expected_walls = wall_area() * scale ** 2
     wall_grey = (0x59, 0x59, 0x59)  # scene.WALL_COLOUR, lit from straight above
     image = wait_for_pixels(xvfb, tmp_path / 'rviz.png', wall_grey, int(0.6 * expected_walls), timeout=90)
+    keep_screenshot(tmp_path / 'rviz.png')
     assert 'RViz' in windows(xvfb), launch.log()
     walls = near(image, wall_grey)
     assert 0.6 * expected_walls < walls < 1.4 * expected_walls, (walls, expected_walls)
@@ -190,6 +203,7 @@ def test_the_pybullet_window_shows_the_field_goal_and_a_coloured_trail(roslaunch
                        'max_trial_duration:=60', 'real_time_factor:=2', f'output_dir:={tmp_path}/r')
     guidance_blue = (0x1f, 0x77, 0xb4)  # the trail, coloured through the viz node
     image = wait_for_pixels(xvfb, tmp_path / 'pybullet.png', guidance_blue, 50, timeout=90)
+    keep_screenshot(tmp_path / 'pybullet.png')
     assert 'Bullet Physics' in windows(xvfb), launch.log()
     floor = near(image, (216, 216, 216))  # the floor, lit from above
     assert floor > 0.25 * image.shape[0] * image.shape[1]  # the camera frames the field: it fills the window
