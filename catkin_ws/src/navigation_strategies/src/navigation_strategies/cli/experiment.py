@@ -45,8 +45,9 @@ value, alpha outside (0, 1], gamma outside [0, 1), zero trials, a world that
 does not load, a grid with no runs, a scheduler address that is malformed or
 does not answer, workers that cannot run the project's code); 130 interrupted
 by Ctrl-C (the CSVs of the completed trials are written, and a sweep's
-finished runs kept); 1 when the outputs cannot be written or a run fails (the
-finished runs are kept).
+finished runs kept); 1 when the outputs cannot be written (an output directory
+that cannot be created or written, or whose disk is nearly full, is found
+before the first run) or a run fails (the finished runs are kept).
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ from typing import NamedTuple
 from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
+from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 from navigation_strategies.experiments.headless import HeadlessError, RunResult
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.io import results_csv as results
@@ -287,14 +289,12 @@ def _list(items, limit: int = 12) -> str:
 
 
 def _output_dir(prog: str, path: str) -> Path | None:
-    """The output directory, created; None (after one line on stderr) if it cannot be."""
-    out = Path(path).expanduser()
+    """The output directory, created and checked (writable, room on its disk); None (after one line) if not."""
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        print(f'{prog}: cannot create {out}: {err.strerror or err}', file=sys.stderr)
+        return prepare_output_dir(path)
+    except OutputDirError as err:
+        print(f'{prog}: {err}', file=sys.stderr)
         return None
-    return out
 
 
 def experiment_main(argv: Sequence[str]) -> int:

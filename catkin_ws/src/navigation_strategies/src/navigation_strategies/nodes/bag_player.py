@@ -4,7 +4,9 @@ Usage (as view.launch runs it): ``play_bag BAG RATE``. A missing or
 unreadable file, or one that is not a ROS1 bag, is an error (exit 1; the
 launch, which requires this node, ends). Otherwise it replaces itself with
 ``rosbag play --clock -k -r RATE BAG``: ``-k`` keeps the last view on screen
-after the end of the bag (Ctrl-C ends it).
+after the end of the bag (Ctrl-C ends it). It first waits (at most
+``VIEW_WAIT``) until the view listens to the trials, so that a view slow to
+start misses none of the first trial's messages.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ BAG_MAGIC = b'#ROSBAG V2.0\n'
 # On an error, the launch ends with this node (it is required): it waits so that the view's nodes, started
 # beside it, are up and shut down cleanly rather than in the middle of their imports.
 ERROR_EXIT_DELAY = 3.0  # s
+VIEW_WAIT = 30.0  # s of wall time
 ADVERTISE_DELAY = 0.2  # s after each topic is advertised: the view subscribes before the first messages
 
 
@@ -38,6 +41,25 @@ def bag_problem(path: Path) -> str | None:
     if magic != BAG_MAGIC:
         return f'{path} is not a ROS1 bag (it does not start with "#ROSBAG V2.0")'
     return None
+
+
+def wait_for_the_view(timeout: float = VIEW_WAIT) -> bool:
+    """True once some node subscribes to the trials on this ROS master (the viz node), False after ``timeout``."""
+    import rosgraph  # noqa: PLC0415
+
+    from navigation_strategies.core.contract import TRIAL_TOPIC  # noqa: PLC0415
+
+    master = rosgraph.Master(f'/{NODE_NAME}')
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            _, subscribers, _ = master.getSystemState()
+        except OSError:  # the master is still starting
+            subscribers = []
+        if any(topic == TRIAL_TOPIC and nodes for topic, nodes in subscribers):
+            return True
+        time.sleep(0.2)
+    return False
 
 
 def main() -> None:
@@ -62,5 +84,8 @@ def main() -> None:
     if rosbag is None:
         print(f'{NODE_NAME}: error: rosbag is not installed', file=sys.stderr, flush=True)
         sys.exit(1)
+    if not wait_for_the_view():
+        print(f'{NODE_NAME}: warning: no view listens after {VIEW_WAIT:g} s; replaying anyway', file=sys.stderr,
+              flush=True)
     print(f'{NODE_NAME}: replaying {bag} at {rate:g}x', flush=True)
     os.execv(rosbag, [rosbag, 'play', '--clock', '-k', '-d', f'{ADVERTISE_DELAY:g}', '-r', f'{rate:g}', str(bag)])

@@ -13,6 +13,14 @@ file's), ``~world`` (the default world), ``~output_dir`` (results),
 :class:`GatingNode` is the node's logic (what arrives, what one tick does, what
 the run writes) without rospy: :func:`main` wires it to the topics, the
 teleport service and the tick rate.
+
+Faults: an output directory that cannot be written (or a nearly full disk)
+ends the node before the first trial. A strategy channel silent for more than
+``CHANNEL_GAP`` (0.5 s of sim time; its node died and is being respawned)
+marks the trial it happens in (``Channel gap`` in TrialDetails, a warning,
+the count in the final summary). At shutdown (the end of the run, Ctrl-C, or
+roslaunch stopping everything because the simulator died) the CSVs of the
+completed trials are written.
 """
 
 from __future__ import annotations
@@ -32,14 +40,16 @@ from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world
 from navigation_strategies.core.contract import CHANNELS, GATING_NODE, N_STRATEGIES, STRATEGY_NAMES, TICK_HZ
 from navigation_strategies.core.gating import Choice, QTable, QUpdateRecord
 from navigation_strategies.core.records import RunInfo, TrialRecord
-from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.core.sensing import CHANNEL_GAP, ChannelWatch, SensorLatch
 from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
 from navigation_strategies.io import results_csv as results
+from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 from navigation_strategies.nodes.conversions import run_info_from_params, run_info_message, subscribe_sensors
 
 NODE_NAME = GATING_NODE
 CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy is treated as stopped
 RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
+STRATEGY_WAIT = 10.0  # s of wall time to wait for the strategies' first channel messages before starting anyway
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
 PROGRESS_PERIOD = 30.0  # s of sim time between two progress lines inside a trial
@@ -84,6 +94,7 @@ class GatingNode:
         self.odom_time = 0.0
         self.channels: list[tuple[ChannelMessage, float] | None] = [None] * N_STRATEGIES  # (message, receive time)
         self._stale_warned = [False] * N_STRATEGIES
+        self.channel_watch = ChannelWatch(N_STRATEGIES)  # silences of a strategy channel mark their trial
         self.started = False  # a trial began: from then on the run has results to write
         self._progress_due = (0, PROGRESS_PERIOD)  # (trial, its time at which the next progress line is due)
         self._action: int | None = None  # the strategy driving since the last tick
@@ -96,6 +107,7 @@ class GatingNode:
 
     def on_channel(self, index: int, message: ChannelMessage, received: float) -> None:
         self.channels[index] = (message, received)
+        self.channel_watch.heard(index, received)
 
     # -- the run ------------------------------------------------------------------------
 
@@ -105,7 +117,9 @@ class GatingNode:
         self.outputs.info(f'{NODE_NAME}: run {self.info.run_id}: {self.info.gating_type}, {self.info.nb_trials} '
                           f'trials, alpha {self.info.alpha:g} beta {self.info.beta:g} gamma {self.info.gamma:g}, '
                           f'seed {self.info.seed}')
-        return self.runner.begin(now)
+        pose = self.runner.begin(now)
+        self.channel_watch.start(now)
+        return pose
 
     def channel_speeds(self, action: int, now: float) -> tuple[float, float]:
         entry = self.channels[action]
@@ -119,6 +133,17 @@ class GatingNode:
         msg = entry[0]
         return (msg.speed_left, msg.speed_right) if msg.activated else (0.0, 0.0)
 
+    def watch_channels(self, now: float) -> None:
+        """Marks the current trial while a strategy channel is silent (a dead or respawning node); warns once per silence."""
+        silent = self.channel_watch.tick(now)
+        if not silent:
+            return
+        trial = self.runner.mark_channel_gap()
+        for index in self.channel_watch.newly_silent(silent):
+            self.outputs.warn(f'{NODE_NAME}: the {STRATEGY_NAMES[index]} ({CHANNELS[index]}) has been silent for more '
+                              f'than {CHANNEL_GAP:g} s of sim time at {now:.1f} s: trial {trial} is marked '
+                              '(Channel gap in TrialDetails)')
+
     def tick(self, now: float) -> TickOutcome:
         """One tick at sim time ``now``: the run logic on the latched sensors, its messages, the wheel speeds.
 
@@ -126,6 +151,7 @@ class GatingNode:
         again at once, on the sensors after the teleport); after the last trial (``done``) nothing is sent.
         """
         out = self.outputs
+        self.watch_channels(now)
         self._log_progress(now)
         outcome = self.runner.tick(now, *self.pose, self.latch.read())
         self._action = outcome.action
@@ -167,7 +193,15 @@ class GatingNode:
         if not self.started:
             return []
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
-        return results.write_run_outputs(output_dir, self.info, self.runner.trials, q_values)
+        paths = results.write_run_outputs(output_dir, self.info, self.runner.trials, q_values)
+        return [*paths, results.write_trial_details(output_dir, self.info, self.runner.trials)]
+
+    def summary(self) -> str:
+        """The run's last line: trials done, and those a silent strategy channel affected."""
+        trials = self.runner.trials
+        gaps = [str(t.trial) for t in trials if t.channel_gap]
+        affected = f'{len(gaps)} with a silent strategy channel' + (f' (trials {" ".join(gaps)})' if gaps else '')
+        return f'{NODE_NAME}: {len(trials)}/{self.info.nb_trials} trials, {affected}'
 
 
 # --------------------------------------------------------------------------- the ROS wiring
@@ -189,6 +223,10 @@ class _RosGating:
         self.rospy = rospy
         info = run_info_from_params(str(DEFAULT_WORLD))
         self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
+        try:
+            prepare_output_dir(self.output_dir)
+        except OutputDirError as err:
+            exit_with(f'{NODE_NAME}: {err}')
         self.sim_timeout = param('~sim_timeout', 30.0, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
 
@@ -250,6 +288,14 @@ class _RosGating:
             if time.monotonic() > deadline:
                 exit_with(f'{NODE_NAME}: the simulator publishes no laser/radar/odom within {self.sim_timeout:g} s')
             time.sleep(0.05)
+        # The first trial starts with both strategies up (nodes still starting would make it a silent-channel trial).
+        deadline = time.monotonic() + STRATEGY_WAIT
+        while None in node.channels and time.monotonic() < deadline and not rospy.is_shutdown():
+            time.sleep(0.05)
+        for index, entry in enumerate(node.channels):
+            if entry is None:
+                rospy.logwarn(f'{NODE_NAME}: no message from the {STRATEGY_NAMES[index]} ({CHANNELS[index]}) after '
+                              f'{STRATEGY_WAIT:g} s; starting anyway')
         self.pub_run_info.publish(self._run_info_msg)  # latched; the recorder names the bag from it
         if self.wait_for_recorder:
             deadline = time.monotonic() + RECORDER_WAIT
@@ -317,8 +363,7 @@ class _RosGating:
             paths = node.write_outputs(self.output_dir)
         except OSError as err:
             exit_with(f'{NODE_NAME}: cannot write the results in {self.output_dir}: {err}')
-        print(f'{NODE_NAME}: {len(node.runner.trials)}/{node.info.nb_trials} trials; wrote '
-              + ', '.join(str(p) for p in paths), flush=True)
+        print(f'{node.summary()}; wrote ' + ', '.join(str(p) for p in paths), flush=True)
         time.sleep(FLUSH_DELAY)
 
 

@@ -1,0 +1,199 @@
+"""Faults: a strategy node dying mid-run (respawned, the trial marked), the simulator dying (the run ends with its
+completed trials and a closed bag), an output directory that cannot take the results (refused before the run)."""
+
+from __future__ import annotations
+
+import csv
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from navigation_strategies.io import output_dir
+from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
+
+from ..conftest import _descendants
+from .test_launch import outputs, wait_for
+
+
+def node_pid(launch, name: str) -> int | None:
+    """The PID of the node started as ``__name:=<name>`` under this roslaunch (None if there is none)."""
+    for pid in _descendants(launch.proc.pid):
+        try:
+            args = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        if f'__name:={name}'.encode() in args:
+            return pid
+    return None
+
+
+def trial_details(results: Path) -> list[dict]:
+    (path,) = results.glob('*_TrialDetails_*.csv')
+    with path.open(newline='') as f:
+        return list(csv.DictReader(f))
+
+
+def read_only_dir(tmp_path: Path) -> Path:
+    """A directory nobody can write into (root ignores modes: then a directory of the kernel's sysfs)."""
+    directory = tmp_path / 'read-only'
+    directory.mkdir(exist_ok=True)
+    directory.chmod(0o555)
+    if os.geteuid() == 0:
+        return Path('/sys/fs')
+    return directory
+
+
+@pytest.mark.ros
+def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunch, tmp_path):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=10', 'real_time_factor:=20',
+                       'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2')
+    assert wait_for(launch, r'trial 2/10', 240), launch.log()
+    first = node_pid(launch, 'wall_follower')
+    done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
+    os.kill(first, signal.SIGKILL)
+    done_after = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
+    deadline = time.monotonic() + 60
+    while (again := node_pid(launch, 'wall_follower')) in (None, first) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert again not in (None, first), 'wall_follower was not respawned'
+    assert launch.wait(300) == 0, launch.log()
+    log = launch.log()
+    assert 'the wall follower (channel0) has been silent for more than 0.5 s of sim time' in log
+    marked = [int(row['Trial']) for row in trial_details(results) if row['Channel gap'] == '1']
+    killed_during = done_before + 1 if done_after == done_before else None  # the trial in progress at the kill
+    assert killed_during is None or killed_during in marked  # the trial it happened in
+    killed_during = killed_during or done_after
+    # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
+    # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
+    assert any(n not in marked for n in range(killed_during + 1, 11)), marked
+    assert f'10/10 trials, {len(marked)} with a silent strategy channel' in log
+
+
+@pytest.mark.ros
+def test_simulator_death_ends_the_run_with_the_completed_trials_and_a_closed_bag(roslaunch, tmp_path):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=50', 'real_time_factor:=20',
+                       'max_trial_duration:=20', f'output_dir:={results}')
+    assert wait_for(launch, r'trial 2/50', 240), launch.log()
+    os.kill(node_pid(launch, 'simu_fastsim'), signal.SIGKILL)
+    killed = time.monotonic()
+    assert launch.wait(30) is not None, 'roslaunch went on without the simulator'
+    ended_after = time.monotonic() - killed
+    print(f'the run ended {ended_after:.1f} s of wall time after the simulator was killed')
+    found = outputs(results)
+    assert found['bag'].name.endswith('.bag'), 'bag left active'
+    trials = found['Trials'].read_text().splitlines()[1:]
+    assert 2 <= len(trials) < 50
+    assert len(trial_details(results)) == len(trials)
+    assert ended_after < 20, f'the run took {ended_after:.1f} s to end'
+
+
+@pytest.mark.ros
+def test_unwritable_output_dir_stops_the_gating_node_before_the_run(roscore, tmp_path):
+    for directory, words in ((read_only_dir(tmp_path), 'cannot write in the output directory'),
+                             (read_only_dir(tmp_path) / 'results', 'cannot create the output directory')):
+        started = time.monotonic()
+        result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', f'_output_dir:={directory}',
+                             '_sim_timeout:=30', timeout=60)
+        assert result.returncode == 1
+        assert f'strategy_gating: {words} {directory}' in result.stderr
+        assert 'Traceback' not in result.stderr
+        assert time.monotonic() - started < 25  # refused at start, not after waiting for a simulator
+
+
+def run_experiment(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'navigation_strategies.cli.experiment', *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_unwritable_output_dir_stops_the_clis_before_the_run(tmp_path):
+    directory = read_only_dir(tmp_path)
+    for args in (['--trials', '1'], ['sweep', '--trials', '1', '--seeds', '1']):
+        done = run_experiment(*args, '--out', str(directory), cwd=tmp_path)
+        assert done.returncode == 1
+        assert f'cannot write in the output directory {directory}' in done.stderr
+        assert 'Traceback' not in done.stderr and 'trials' not in done.stdout
+
+
+def test_a_nearly_full_disk_is_refused_with_a_clear_message(tmp_path, monkeypatch, capsys):
+    from navigation_strategies.cli import experiment  # noqa: PLC0415
+
+    monkeypatch.setattr(output_dir, 'free_bytes', lambda path: 5 * 2**20)
+    with pytest.raises(OutputDirError, match=r'is \(nearly\) full: 5 MB free, a run needs at least 100 MB'):
+        prepare_output_dir(tmp_path / 'out')
+    assert experiment.experiment_main(['--trials', '1', '--out', str(tmp_path / 'cli')]) == 1
+    assert 'experiment: the disk of the output directory' in capsys.readouterr().err
+    assert list((tmp_path / 'cli').iterdir()) == []  # nothing written, not even the probe
+
+
+def test_a_writable_dir_with_room_is_accepted_and_left_empty(tmp_path):
+    assert prepare_output_dir(tmp_path / 'a' / 'b') == tmp_path / 'a' / 'b'
+    assert list((tmp_path / 'a' / 'b').iterdir()) == []
+
+
+def test_channel_watch_reports_a_silence_once_and_not_a_jump_of_the_gating_clock():
+    from navigation_strategies.core.sensing import ChannelWatch  # noqa: PLC0415
+
+    watch = ChannelWatch(2)
+    watch.start(10.0)
+    silences = []
+    for k in range(1, 21):  # 2 s of 10 Hz ticks; channel 1 dies after 0.5 s
+        now = 10.0 + k / 10
+        watch.heard(0, now)
+        if now <= 10.5:
+            watch.heard(1, now)
+        silent = watch.tick(now)
+        silences.append((round(now, 1), silent, watch.newly_silent(silent)))
+    assert [s for s in silences if s[1]][0] == (11.1, [1], [1])  # 6 ticks unheard, more than 0.5 s
+    assert all(s[2] == [] for s in silences if s[0] > 11.1)  # warned once
+    assert all(s[1] == [1] for s in silences if s[0] >= 11.1)
+    watch.heard(1, 12.05)
+    assert watch.tick(12.1) == []  # back
+    # The gating's own clock jumps 2 s (its threads held back): one tick, no silence.
+    assert watch.tick(14.1) == []
+
+
+def test_a_marked_trial_is_the_one_in_progress():
+    import numpy as np  # noqa: PLC0415
+
+    from navigation_strategies.core.records import RunInfo  # noqa: PLC0415
+    from navigation_strategies.core.strategies import Perception  # noqa: PLC0415
+    from navigation_strategies.core.trials import TrialRunner  # noqa: PLC0415
+
+    runner = TrialRunner(RunInfo('r', 'guidance', nb_trials=3, max_trial_duration=1.0), (500.0, 500.0), (50.0, 50.0),
+                         np.random.default_rng(0))
+    runner.begin(0.0)
+    perception = Perception(np.full(200, 3000.0), 0)
+    k = 0
+    while not runner.tick(k / 10, 50.0, 50.0, perception).done:  # 1 s trials (timeouts)
+        k += 1
+        if k == 13:
+            assert runner.mark_channel_gap() == 2
+    assert [t.channel_gap for t in runner.trials] == [False, True, False]
+    assert runner.mark_channel_gap() is None  # the run is over
+
+
+@pytest.mark.ros
+def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslaunch, tmp_path, python):
+    results = tmp_path / 'results'
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=6', 'real_time_factor:=20',
+                       'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1')
+    assert wait_for(launch, r'trial 2/6', 240), launch.log()
+    os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)
+    assert launch.wait(300) == 0, launch.log()
+    (first,) = results.glob('*_qlearning.bag')
+    (second,) = results.glob('*_qlearning_part2.bag')
+    assert not list(results.glob('*.active')), 'a bag was left active'
+    analysis = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(first), str(second),
+                          '--out', str(tmp_path / 'analysis'), '--no-plots', timeout=120)
+    assert analysis.returncode == 0, analysis.stderr
+    (trials_csv,) = (tmp_path / 'analysis').glob('*_Trials_*.csv')
+    recorded = [row.split(',')[0] for row in trials_csv.read_text().splitlines()[1:]]
+    assert recorded[0] == '1' and recorded[-1] == '6'  # both parts: the start of the run and its end
