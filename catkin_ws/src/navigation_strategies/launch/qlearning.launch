@@ -13,6 +13,7 @@
   <arg name="max_trial_duration" default="600"/>                           <!-- s of sim time before a timeout -->
   <arg name="gui" default="false"/>                                        <!-- pybullet's window -->
   <arg name="rviz" default="false"/>                                       <!-- RViz view: field, robot, laser, trail, status -->
+  <arg name="timing" default="ros"/>                                       <!-- ros | lockstep (lockstep: repeatable for a seed, as the headless lockstep runs) -->
   <arg name="bump_reward" default="tick"/>                                 <!-- tick | onset -->
   <arg name="wall_follower" default="original"/>                           <!-- original | fixed -->
   <arg name="start_heading" default="uniform"/>                            <!-- uniform | original -->
@@ -21,5 +22,6 @@
   <arg name="goal_radius" default="0"/>                                    <!-- reward radius around the goal (world units); 0: the world file's goal.radius -->
   <include file="$(find navigation_strategies)/launch/navstrat.launch.xml" pass_all_args="true">
     <arg name="gating_type" value="qlearning"/>
+    <arg name="timing" value="$(eval timing if timing in ('ros', 'lockstep') else {}['timing:=' + timing + ' is not a timing model; valid: ros, lockstep'])"/>  <!-- an unknown timing stops roslaunch at once -->
   </include>
 </launch>

@@ -1,6 +1,6 @@
 """The facts of the practical that every layer shares, each defined once.
 
-Pure (standard library only). The nodes, the headless runner, the CLIs, the
+Pure (standard library and :mod:`navstrat_sim.contract` only). The nodes, the headless runner, the CLIs, the
 bag analysis and the launch files take these from here; a test checks the
 launch files' argument defaults against :data:`RUN_DEFAULTS`.
 
@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
 
+from navstrat_sim.contract import TIMINGS
+
 # --- strategies -------------------------------------------------------------
 
 WALL_FOLLOWER, GUIDANCE = 0, 1
@@ -44,6 +46,8 @@ NAMESPACE = f'/{PACKAGE}'
 #: The strategies' channels by strategy id, relative to the package's namespace (where the launch files put the nodes).
 CHANNELS = tuple(f'channel{strategy}' for strategy in range(N_STRATEGIES))
 CHANNEL_TOPICS = tuple(f'{NAMESPACE}/{channel}' for channel in CHANNELS)
+#: timing lockstep only: each strategy's answer to a lockstep tick (navstrat_sim/LockstepSpeeds), by strategy id.
+LOCKSTEP_CHANNEL_TOPICS = tuple(f'{NAMESPACE}/lockstep/{channel}' for channel in CHANNELS)
 TRIAL_TOPIC = f'{NAMESPACE}/trial'
 Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
 CHOICE_TOPIC = f'{NAMESPACE}/choice'
@@ -102,8 +106,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     'terminal': ('tutorial', 'textbook'),
     'reward': ('tutorial', 'distance'),
 }
-#: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep``.
-TIMING_MODELS = ('ros', 'lockstep')
+#: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep`` (the simulator's timings).
+TIMING_MODELS = TIMINGS
 #: ``goal_radius`` 0 (the default) means: the world file's ``goal.radius``; another value overrides it.
 WORLD_GOAL_RADIUS = 0.0
 

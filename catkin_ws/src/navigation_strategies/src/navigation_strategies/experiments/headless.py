@@ -96,13 +96,13 @@ import math
 import struct
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
 
 from navstrat_sim import STEP_DT
-from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE
+from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE, STEPS_PER_TICK
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.core.contract import GUIDANCE, STATE_WALL_THRESHOLD, WALL_FOLLOWER
 from navigation_strategies.core.settings import check_setting
@@ -111,7 +111,6 @@ from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import DECISIVE_RANGE, RadarGuidance, WallFollower
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
 
-STEPS_PER_TICK = 3  # 30 Hz simulation / 10 Hz nodes
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
 # this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks
 # (1 and 5+ steps: 4 %), and the simulator first drove a command 1 step after the recorder saw it in 60 % of the
@@ -320,6 +319,8 @@ class HeadlessRun:
         Simulator, SimulatorError = simulator.Simulator, simulator.SimulatorError  # noqa: N806
 
         check_timing(self.timing, HeadlessError)  # before the world is loaded and the simulator started
+        if self.info.timing != self.timing:  # the run info (and a --bag's run_info) says how the run was timed
+            self.info = replace(self.info, timing=self.timing)
         validate_run(self.info)
         if self.world is None:
             try:
@@ -481,6 +482,7 @@ class HeadlessRun:
         wall_start = time.perf_counter()
         interrupted = False
         if self.bag is not None:
+            self._skip_distance = None  # a bag records real scans at every step (the bag may be set after __init__)
             self.bag.run_info(0.0, self.runner.info)  # the settings used (the world's goal radius if unset)
         try:
             self._teleport(self.runner.begin(0.0))

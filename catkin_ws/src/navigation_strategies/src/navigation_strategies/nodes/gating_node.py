@@ -7,8 +7,12 @@ every 30 s of sim time. Private params: the run settings
 ~goal_radius`` and the variants ``~bump_reward ~wall_follower ~start_heading
 ~terminal ~reward``, defaults the run defaults; ``~goal_radius`` 0: the world
 file's), ``~world`` (the default world), ``~output_dir`` (results),
-``~sim_timeout`` (30 s of wall time to wait for the simulator) and
-``~wait_for_recorder`` (false; true: start only once a bag recorder listens).
+``~sim_timeout`` (30 s of wall time to wait for the simulator),
+``~wait_for_recorder`` (false; true: start only once a bag recorder listens)
+and ``~timing`` (a run setting too: ``ros``, or ``lockstep``: the node ticks at
+each tick the simulator announces, on that tick's sensors and the strategies'
+answers to it, and answers with its speeds, :mod:`navstrat_sim.lockstep`; the
+simulator must be started with the same timing and not have stepped yet).
 
 :class:`GatingNode` is the node's logic (what arrives, what one tick does, what
 the run writes) without rospy: :func:`main` wires it to the topics, the
@@ -37,14 +41,26 @@ from navstrat_sim import contract as sim
 from navstrat_sim.contract import Pose
 from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
 from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world
-from navigation_strategies.core.contract import CHANNELS, GATING_NODE, N_STRATEGIES, STRATEGY_NAMES, TICK_HZ
+from navigation_strategies.core.contract import (
+    CHANNELS,
+    GATING_NODE,
+    LOCKSTEP_CHANNEL_TOPICS,
+    N_STRATEGIES,
+    STRATEGY_NAMES,
+    TICK_HZ,
+)
 from navigation_strategies.core.gating import Choice, QTable, QUpdateRecord
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import CHANNEL_GAP, ChannelWatch, SensorLatch
 from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
-from navigation_strategies.nodes.conversions import run_info_from_params, run_info_message, subscribe_sensors
+from navigation_strategies.nodes.conversions import (
+    latch_lockstep_tick,
+    run_info_from_params,
+    run_info_message,
+    subscribe_sensors,
+)
 
 NODE_NAME = GATING_NODE
 CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy is treated as stopped
@@ -116,7 +132,7 @@ class GatingNode:
         self.started = True
         self.outputs.info(f'{NODE_NAME}: run {self.info.run_id}: {self.info.gating_type}, {self.info.nb_trials} '
                           f'trials, alpha {self.info.alpha:g} beta {self.info.beta:g} gamma {self.info.gamma:g}, '
-                          f'seed {self.info.seed}')
+                          f'seed {self.info.seed}, timing {self.info.timing}')
         pose = self.runner.begin(now)
         self.channel_watch.start(now)
         return pose
@@ -143,6 +159,18 @@ class GatingNode:
             self.outputs.warn(f'{NODE_NAME}: the {STRATEGY_NAMES[index]} ({CHANNELS[index]}) has been silent for more '
                               f'than {CHANNEL_GAP:g} s of sim time at {now:.1f} s: trial {trial} is marked '
                               '(Channel gap in TrialDetails)')
+
+    def tick_lockstep(self, tick, answers) -> TickOutcome:
+        """One tick on a lockstep tick (a LockstepTick) and the strategies' answers to it (LockstepSpeeds, by id).
+
+        Its time is the tick's step (not /clock), so that it is the headless runner's to the bit.
+        """
+        now = tick.step * sim.STEP_DT
+        latch_lockstep_tick(tick, self.latch)  # (in lockstep nothing else feeds the latch)
+        self.on_odom(tick.x, tick.y, now)
+        for index, answer in enumerate(answers):
+            self.on_channel(index, ChannelMessage(True, answer.speed_left, answer.speed_right), now)
+        return self.tick(now)
 
     def tick(self, now: float) -> TickOutcome:
         """One tick at sim time ``now``: the run logic on the latched sensors, its messages, the wheel speeds.
@@ -237,8 +265,12 @@ class _RosGating:
         pub_q_update = rospy.Publisher('q_update', QUpdate, queue_size=100)
         pub_choice = rospy.Publisher('choice', ChoiceMsg, queue_size=100)
         self.pub_run_info = rospy.Publisher('run_info', RunInfoMsg, queue_size=1, latch=True)
+        # The topics the bag analysis rebuilds the CSVs from: the recorder must listen to all before the run begins.
+        self.recorded = (self.pub_trial, pub_q_update, pub_choice)
+        self.last_speeds = (0.0, 0.0)
 
         def speeds(left: float, right: float) -> None:
+            self.last_speeds = (left, right)
             pub_left.publish(Float32(left))
             pub_right.publish(Float32(right))
 
@@ -258,6 +290,16 @@ class _RosGating:
         node = self.node
         self._run_info_msg = run_info_message(node.info)  # the settings used (the world's goal radius if unset)
 
+        self.lockstep = node.info.timing == 'lockstep'
+        if self.lockstep:  # the lockstep ticks are its only inputs (latched: subscribed before anything is missed)
+            from navstrat_sim.lockstep import Answers, Ticks, lockstep_publisher  # noqa: PLC0415
+            from navstrat_sim.msg import LockstepSpeeds  # noqa: PLC0415
+
+            self.LockstepSpeeds = LockstepSpeeds
+            self.ticks = Ticks()
+            self.channel_answers = Answers(LOCKSTEP_CHANNEL_TOPICS)
+            self.pub_answer = lockstep_publisher(sim.LOCKSTEP_SPEEDS_TOPIC, LockstepSpeeds)
+            return
         subscribe_sensors(node.latch)
         rospy.Subscriber(sim.ODOM_TOPIC, Odometry, lambda m: node.on_odom(
             m.pose.pose.position.x, m.pose.pose.position.y, m.header.stamp.to_sec()), queue_size=1)
@@ -282,13 +324,28 @@ class _RosGating:
                       '(is simu_fastsim running? roslaunch navstrat_sim sim.launch)')
         self.teleport = rospy.ServiceProxy(sim.TELEPORT_SERVICE, Teleport)
         deadline = time.monotonic() + self.sim_timeout
-        while not (node.latch.ready() and node.pose is not None):
+        # (lockstep: the simulator publishes nothing more until the start teleport announces the first tick)
+        while not self.lockstep and not (node.latch.ready() and node.pose is not None):
             if rospy.is_shutdown():
                 raise rospy.ROSInterruptException('shutdown')
             if time.monotonic() > deadline:
                 exit_with(f'{NODE_NAME}: the simulator publishes no laser/radar/odom within {self.sim_timeout:g} s')
             time.sleep(0.05)
-        # The first trial starts with both strategies up (nodes still starting would make it a silent-channel trial).
+        if not self.lockstep:  # (in lockstep the gating waits for the strategies' answers at every tick)
+            self.wait_for_strategies()
+        self.pub_run_info.publish(self._run_info_msg)  # latched; the recorder names the bag from it
+        if self.wait_for_recorder:
+            # rosbag subscribes them one by one: a choice of the first tick published before it listens to
+            # choice would be missing from the bag's Q-values.
+            deadline = time.monotonic() + RECORDER_WAIT
+            while not all(p.get_num_connections() for p in self.recorded) and time.monotonic() < deadline:
+                time.sleep(0.1)
+            if not all(p.get_num_connections() for p in self.recorded):
+                rospy.logwarn(f'{NODE_NAME}: no bag recorder subscribed after {RECORDER_WAIT:g} s; starting anyway')
+
+    def wait_for_strategies(self) -> None:
+        """The first trial starts with both strategies up (nodes still starting would make it a silent-channel trial)."""
+        rospy, node = self.rospy, self.node
         deadline = time.monotonic() + STRATEGY_WAIT
         while None in node.channels and time.monotonic() < deadline and not rospy.is_shutdown():
             time.sleep(0.05)
@@ -296,13 +353,6 @@ class _RosGating:
             if entry is None:
                 rospy.logwarn(f'{NODE_NAME}: no message from the {STRATEGY_NAMES[index]} ({CHANNELS[index]}) after '
                               f'{STRATEGY_WAIT:g} s; starting anyway')
-        self.pub_run_info.publish(self._run_info_msg)  # latched; the recorder names the bag from it
-        if self.wait_for_recorder:
-            deadline = time.monotonic() + RECORDER_WAIT
-            while self.pub_trial.get_num_connections() == 0 and time.monotonic() < deadline:
-                time.sleep(0.1)
-            if self.pub_trial.get_num_connections() == 0:
-                rospy.logwarn(f'{NODE_NAME}: no bag recorder subscribed after {RECORDER_WAIT:g} s; starting anyway')
 
     def do_teleport(self, pose: Pose) -> None:
         rospy, node = self.rospy, self.node
@@ -313,6 +363,8 @@ class _RosGating:
             return
         if not ok:
             rospy.logerr(f'{NODE_NAME}: the simulator refused the start pose ({pose.x:g}, {pose.y:g})')
+        if self.lockstep:
+            return  # the simulator announces the tick after the teleport, from the new pose
         # Wait for an odometry showing the new pose and a scan of the same step,
         # so the next tick sees the state (and the pose) after the reset. (The
         # stamps alone can't tell: our /clock may lag the simulator's.)
@@ -332,6 +384,9 @@ class _RosGating:
 
     def run(self) -> None:
         rospy, node = self.rospy, self.node
+        if self.lockstep:
+            self.run_lockstep()
+            return
         self.do_teleport(node.begin(rospy.get_time()))
         # The simulator waits for its ticks; each tick acts on a scan and an odometry of the previous step or newer.
         rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: node.latch.laser_time,
@@ -349,6 +404,27 @@ class _RosGating:
                 self.do_teleport(outcome.reset_pose)
                 continue
             rate.sleep()
+
+    def run_lockstep(self) -> None:
+        """The run under the lockstep protocol: one tick per tick announced, none skipped, no clock read."""
+        node = self.node
+        self.do_teleport(node.begin(0.0))  # the simulator has not stepped: its first tick is at step 0
+        first = True
+        while not self.rospy.is_shutdown():
+            tick = self.ticks.next()
+            if first and tick.step != 0:
+                exit_with(f'{NODE_NAME}: timing lockstep needs a simulator that has not stepped yet, but its tick '
+                          f'{tick.tick} is at step {tick.step} (start simu_fastsim with _timing:=lockstep for this '
+                          'run, as timing:=lockstep on the launch files does)')
+            first = False
+            outcome = node.tick_lockstep(tick, self.channel_answers.wait(tick.tick))
+            if outcome.done:
+                break
+            if outcome.reset_pose is not None:
+                self.do_teleport(outcome.reset_pose)  # the simulator announces the reset tick at the same step
+                continue
+            left, right = self.last_speeds  # what the tick sent on speed_left / speed_right
+            self.pub_answer.publish(self.LockstepSpeeds(tick=tick.tick, speed_left=left, speed_right=right))
 
     def finish(self) -> None:
         """Writes the CSVs of the trials completed so far (also after Ctrl-C); nothing if the run never began."""
