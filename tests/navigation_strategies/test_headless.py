@@ -359,3 +359,26 @@ def test_skipping_far_scans_changes_no_decision(timing):
 def test_a_run_writing_a_bag_casts_every_scan(tmp_path):
     result = run_spec(RunSpec(gating='guidance', seed=1, **TINY), bag_path=tmp_path / 'run.bag')
     assert result.skipped_scans == 0 and result.scans > 0
+
+
+def test_the_gating_node_logs_a_progress_line_every_30_s_of_sim_time_inside_a_trial():
+    from navstrat_sim.world import load_world
+    from navigation_strategies.core.records import RunInfo
+
+    lines = []
+    outputs = Outputs(speeds=lambda left, right: None, q_update=lambda u: None, choice=lambda c: None,
+                      trial=lambda t: None, info=lines.append, warn=lambda text: None)
+    node = GatingNode(RunInfo('p', 'wallFollower', nb_trials=2, max_trial_duration=70.0), load_world(), outputs)
+    node.begin(0.0)
+    for k in range(1011):  # 101 s of ticks; the robot stays at the start, so trial 1 times out at 70 s
+        now = k / 10
+        node.latch.on_laser(np.full(200, 3000.0), now)
+        node.latch.on_radar([2])
+        node.on_odom(300.0, 40.0, now)
+        node.tick(now)
+    progress = [line for line in lines if ': trial ' in line and 'bumps, ' in line and ' in ' not in line]
+    assert progress == [
+        'strategy_gating: trial 1/2: 30 s, 0 bumps, wall follower',
+        'strategy_gating: trial 1/2: 60 s, 0 bumps, wall follower',
+        'strategy_gating: trial 2/2: 30 s, 0 bumps, wall follower',
+    ]

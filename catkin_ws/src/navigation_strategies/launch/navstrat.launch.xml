@@ -1,9 +1,9 @@
 <launch>
-  <!-- Shared by every gating launch file: the sim, both strategies, the gating node, a bag recorder.
-       Ends by itself after nb_trials (the gating node is required; so is the simulator, in sim.launch: if it
-       dies, roslaunch stops everything and the completed trials are written, the bag closed). The strategy
-       nodes and the recorder are respawned if they die. Every argument is given by the including file
-       (qlearning.launch, ...: their defaults are the run defaults). -->
+  <!-- Shared by every gating launch file: the sim, both strategies, the gating node, a bag recorder (and the
+       live view with rviz:=true). Ends by itself after nb_trials (the gating node is required; so is the
+       simulator, in sim.launch: if it dies, roslaunch stops everything and the completed trials are written,
+       the bag closed). The strategy nodes and the recorder are respawned if they die. Every argument is given
+       by the including file (qlearning.launch, ...: their defaults are the run defaults). -->
   <arg name="gating_type"/>
   <arg name="nb_trials"/>
   <arg name="alpha"/>
@@ -16,6 +16,7 @@
   <arg name="world"/>
   <arg name="max_trial_duration"/>
   <arg name="gui"/>
+  <arg name="rviz"/>
   <arg name="timing"/>
   <arg name="bump_reward"/>
   <arg name="wall_follower"/>
@@ -30,6 +31,12 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="timing" value="$(arg timing)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+  <!-- pybullet's window alone: the viz node colours its trail by strategy -->
+  <include if="$(eval arg('gui') and not arg('rviz'))" file="$(find navigation_strategies)/launch/rviz.launch.xml">
+    <arg name="rviz" value="false"/>
+    <arg name="world" value="$(arg world)"/>
   </include>
 
   <group ns="navigation_strategies">

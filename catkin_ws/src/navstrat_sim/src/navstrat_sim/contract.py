@@ -51,6 +51,8 @@ SPEED_LEFT_TOPIC = f'{NAMESPACE}/speed_left'
 SPEED_RIGHT_TOPIC = f'{NAMESPACE}/speed_right'
 TELEPORT_SERVICE = f'{NAMESPACE}/teleport'
 TICK_TOPIC = f'{NAMESPACE}/tick_done'
+#: std_msgs/ColorRGBA: the colour of the pybullet window's trail from now on (whoever knows what it means sends it).
+TRAIL_COLOUR_TOPIC = f'{NAMESPACE}/trail_colour'
 #: lockstep timing only: the ticks announced (LockstepTick, latched) and the gating's speeds of each (LockstepSpeeds).
 LOCKSTEP_TICK_TOPIC = f'{NAMESPACE}/lockstep/tick'
 LOCKSTEP_SPEEDS_TOPIC = f'{NAMESPACE}/lockstep/speeds'

@@ -67,6 +67,14 @@ class TickOutcome(NamedTuple):
     done: bool  # nb_trials are complete
 
 
+class TrialProgress(NamedTuple):
+    """The running trial so far (the gating node's progress line)."""
+
+    trial: int  # 1-based
+    elapsed: float  # s of sim time since the trial started
+    bumps: int
+
+
 def validate_run(info: RunInfo) -> GatingConfig:
     """Checks every setting of a run (RunConfigError with the shared message); returns the gating's configuration."""
     for f in fields(RunInfo):
@@ -138,6 +146,12 @@ class TrialRunner:
     @property
     def done(self) -> bool:
         return len(self.trials) >= self.info.nb_trials
+
+    def progress(self, now: float) -> TrialProgress | None:
+        """The running trial's number, time and bumps so far (None before begin() and once the run is done)."""
+        if self._counters is None or self.done:
+            return None
+        return TrialProgress(len(self.trials) + 1, now - self._counters.start_time, self._counters.bumps)
 
     def begin(self, now: float) -> Pose:
         """Starts the first trial; returns the start pose to teleport to."""

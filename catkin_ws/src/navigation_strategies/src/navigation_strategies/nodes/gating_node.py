@@ -1,7 +1,8 @@
 """strategy_gating: gates the two strategies' channels at 10 Hz, learns, runs the trials and writes the CSVs.
 
 Thin node around :class:`navigation_strategies.core.trials.TrialRunner` (the same
-run logic the headless runner uses). Private params: the run settings
+run logic the headless runner uses); inside a trial it logs a progress line
+every 30 s of sim time. Private params: the run settings
 (``~gating_type ~nb_trials ~alpha ~beta ~gamma ~seed ~max_trial_duration
 ~goal_radius`` and the variants ``~bump_reward ~wall_follower ~start_heading
 ~terminal ~reward``, defaults the run defaults; ``~goal_radius`` 0: the world
@@ -67,6 +68,7 @@ RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
 STRATEGY_WAIT = 10.0  # s of wall time to wait for the strategies' first channel messages before starting anyway
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
+PROGRESS_PERIOD = 30.0  # s of sim time between two progress lines inside a trial
 
 
 class Outputs(NamedTuple):
@@ -110,6 +112,8 @@ class GatingNode:
         self._stale_warned = [False] * N_STRATEGIES
         self.channel_watch = ChannelWatch(N_STRATEGIES)  # silences of a strategy channel mark their trial
         self.started = False  # a trial began: from then on the run has results to write
+        self._progress_due = (0, PROGRESS_PERIOD)  # (trial, its time at which the next progress line is due)
+        self._action: int | None = None  # the strategy driving since the last tick
 
     # -- inputs -------------------------------------------------------------------------
 
@@ -176,7 +180,9 @@ class GatingNode:
         """
         out = self.outputs
         self.watch_channels(now)
+        self._log_progress(now)
         outcome = self.runner.tick(now, *self.pose, self.latch.read())
+        self._action = outcome.action
         for update in outcome.updates:
             out.q_update(update)
             self.q_record.replay(update)
@@ -195,6 +201,20 @@ class GatingNode:
         else:
             out.speeds(*self.channel_speeds(outcome.action, now))
         return outcome
+
+    def _log_progress(self, now: float) -> None:
+        """Every ``PROGRESS_PERIOD`` of sim time inside a trial: ``trial 3/50: 60 s, 14 bumps, wall follower``."""
+        progress = self.runner.progress(now)
+        if progress is None or self._action is None:
+            return
+        trial, due = self._progress_due
+        if progress.trial != trial:
+            trial, due = progress.trial, PROGRESS_PERIOD
+        if progress.elapsed >= due:
+            self.outputs.info(f'{NODE_NAME}: trial {progress.trial}/{self.info.nb_trials}: {progress.elapsed:.0f} s, '
+                              f'{progress.bumps} bumps, {STRATEGY_NAMES[self._action]}')
+            due += PROGRESS_PERIOD * (1 + (progress.elapsed - due) // PROGRESS_PERIOD)
+        self._progress_due = (trial, due)
 
     def write_outputs(self, output_dir: Path) -> list[Path]:
         """The CSVs of the trials completed so far (also after Ctrl-C); nothing for a run that never began."""
