@@ -64,7 +64,7 @@ from typing import NamedTuple
 from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
-from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
+from navigation_strategies.io.output_dir import prepare_output_dir
 from navigation_strategies.experiments.headless import HeadlessError, RunResult
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.io import results_csv as results
