@@ -115,6 +115,8 @@ P_LATE = 0.15  # a node wakes one step after its grid target: tick lengths 2 / 3
 P_OLD = 0.4  # the nodes' newest data is one step older (data 2 steps old instead of 1)
 DRAW_BLOCK = 1024  # uniform draws of the timing generator fetched at once
 STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker processes)
+#: An immobile contact episode: at least this many consecutive ticks in which the simulator rejected every step.
+CONTACT_EPISODE_TICKS = 5
 
 
 def import_simulator():
@@ -246,6 +248,21 @@ class TickTrace(NamedTuple):
     speeds: tuple[float, float]  # applied from the next step
 
 
+class ContactEpisode(NamedTuple):
+    """Consecutive ticks (``CONTACT_EPISODE_TICKS`` or more) in which the simulator rejected every step.
+
+    The robot stays at (x, y) meanwhile; ``strategy`` (WALL_FOLLOWER / GUIDANCE) is the one whose command was
+    rejected at the episode's first tick; ``start`` is the run's sim time (s) of that tick.
+    """
+
+    trial: int
+    start: float
+    ticks: int
+    x: float
+    y: float
+    strategy: int
+
+
 @dataclass
 class RunResult:
     """What a headless run produced."""
@@ -259,6 +276,8 @@ class RunResult:
     ticks: int
     scans: int
     interrupted: bool = False
+    #: the run's immobile contact episodes (None: not recorded, e.g. a sweep record written before they were)
+    contact_episodes: list[ContactEpisode] | None = None
 
     @property
     def complete(self) -> bool:
@@ -325,6 +344,11 @@ class HeadlessRun:
         self._sensed_step = -1
         self._sensed_pose = (math.nan, math.nan)
         self._sensed_theta = 0.0
+        self.contact_episodes: list[ContactEpisode] = []
+        self._moved = True  # some step since the previous tick moved the robot
+        self._tick_step = 0  # the simulator's step count at the previous tick
+        self._action = WALL_FOLLOWER  # the strategy applied since the previous tick
+        self._stuck: list = [0, 0, 0.0, 0.0, 0.0, 0]  # ticks, trial, start, x, y, strategy of the immobile stretch
 
     def close(self) -> None:
         self.sim.close()
@@ -340,6 +364,8 @@ class HeadlessRun:
         latches = (self.gating_latch, self.strategy_latch)
         while sim.steps < to_step:
             result = step(left, right)
+            if result[0]:
+                self._moved = True
             if result[1] or result[2]:
                 for latch in latches:
                     latch.on_bumpers(result[1], result[2])
@@ -396,6 +422,26 @@ class HeadlessRun:
             speeds = values[action] = self.guidance.command(values[2])
         return _float32(speeds[0]), _float32(speeds[1])
 
+    def _track_contact(self, now: float) -> None:
+        """Extends or ends the current immobile stretch with the steps since the previous tick."""
+        stuck = self._stuck
+        if not self._moved and self.sim.steps > self._tick_step:
+            if stuck[0] == 0:
+                x, y, _ = self.sim.pose
+                stuck[1:] = [len(self.runner.trials) + 1, now, x, y, self._action]
+            stuck[0] += 1
+        else:
+            self._end_contact()
+        self._moved = False
+        self._tick_step = self.sim.steps
+
+    def _end_contact(self) -> None:
+        stuck = self._stuck
+        if stuck[0] >= CONTACT_EPISODE_TICKS:
+            ticks, trial, start, x, y, strategy = stuck
+            self.contact_episodes.append(ContactEpisode(trial, start, ticks, x, y, strategy))
+        stuck[0] = 0
+
     def _tick(self, slot: TickSlot) -> TickOutcome:
         boundary, read_step, kind = slot
         self._advance(read_step)
@@ -403,6 +449,7 @@ class HeadlessRun:
         x, y = self._sensed_pose
         self._advance(boundary)
         now = boundary * STEP_DT
+        self._track_contact(now)
         stale = self.model.stale_channels
         if kind == 'reset':
             self.gating_latch.read()  # bumpers from before the reset belong to the old trial (gating_node)
@@ -426,6 +473,8 @@ class HeadlessRun:
             self.q_record.record_choice(outcome.choice.state)
             if bag is not None:
                 bag.choice(now, outcome.choice.strategy, outcome.choice.state)
+        if outcome.trial_end is not None or outcome.done:
+            self._end_contact()  # an episode ends with its trial
         if outcome.trial_end is not None:
             if bag is not None:
                 bag.trial(now, outcome.trial_end)
@@ -436,6 +485,7 @@ class HeadlessRun:
             self.speeds = (0.0, 0.0)
         else:
             self.speeds = self._channel(applied, outcome.action)
+            self._action = outcome.action
         if stale and fresh is not None:
             self.channels = fresh  # what the gating will apply at its next tick
         if bag is not None:
@@ -473,4 +523,5 @@ class HeadlessRun:
             interrupted = True
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
         return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
-                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted)
+                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted,
+                         list(self.contact_episodes))

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.experiments.headless import MODEL_VERSION, RunResult
+from navigation_strategies.experiments.headless import MODEL_VERSION, ContactEpisode, RunResult
 from navigation_strategies.experiments.specs import RunSpec, run_spec
 from navigation_strategies.core.records import TrialRecord
 
@@ -258,6 +258,8 @@ def save_record(path, result: RunResult) -> None:
         'ticks': result.ticks,
         'scans': result.scans,
     }
+    if result.contact_episodes is not None:
+        record['contact_episodes'] = [list(e) for e in result.contact_episodes]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
@@ -274,12 +276,17 @@ def load_record(path) -> RunResult | None:
         q_values = record.get('q_values')
         if q_values is not None:
             q_values = {state: (float(v[0]), float(v[1])) for state, v in q_values.items()}
+        contacts = record.get('contact_episodes')  # optional: records of older versions have none
+        if contacts is not None:
+            contacts = [ContactEpisode(int(n), float(t), int(k), float(x), float(y), int(s))
+                        for n, t, k, x, y, s in contacts]
     except (OSError, ValueError, KeyError, TypeError):
         return None
     if record.get('version') != RECORD_VERSION or record.get('model', 1) != MODEL_VERSION or len(trials) != spec.trials:
         return None
     return RunResult(spec.run_info(), spec.timing, trials, q_values, float(record['sim_time']),
-                     float(record['wall_time']), int(record.get('ticks', 0)), int(record.get('scans', 0)))
+                     float(record['wall_time']), int(record.get('ticks', 0)), int(record.get('scans', 0)),
+                     contact_episodes=contacts)
 
 
 def result_spec(result: RunResult) -> RunSpec:
