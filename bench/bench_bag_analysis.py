@@ -1,4 +1,4 @@
-"""Benchmark: reading and analysing a 50-trial recording (DESIGN.md section 8: "analysed in a few seconds").
+"""Benchmark: reading and analysing a 50-trial recording (docs/timing.md: "analysed in a few seconds").
 
 Builds a synthetic recording at the live graph's rates (sim topics at 30 Hz:
 odom, laser scan of 200 ranges, both bumpers, radars; channels, speeds at

@@ -251,15 +251,9 @@ def summary(trials, max_duration: float) -> dict:
 
 def mean_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     """Difference of the means with Welch's 95 % interval (trials as independent samples)."""
-    from navigation_strategies.experiments.study import t_quantile_975  # noqa: PLC0415
+    from navigation_strategies.analysis.statistics import welch_interval  # noqa: PLC0415
 
-    if len(a) < 2 or len(b) < 2:
-        return float('nan'), float('nan'), float('nan')
-    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
-    dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
-    half = t_quantile_975(max(1, int(dof))) * np.sqrt(va + vb)
-    diff = float(a.mean() - b.mean())
-    return diff, diff - half, diff + half
+    return welch_interval(a, b)
 
 
 def main() -> int:

@@ -1,4 +1,4 @@
-"""Benchmark: the headless runner (DESIGN.md section 8), measured as ratios in one run.
+"""Benchmark: the headless runner (targets: docs/timing.md), measured as ratios in one run.
 
 * Simulated seconds per wall second of a qlearning run (target >= 500 on a
   2-core machine).

@@ -1,6 +1,6 @@
 """Benchmark: one simulation step (move, collision, laser scan, radar) against one bare 200-ray rayTestBatch.
 
-Target (DESIGN.md section 8): a full step within 2x of the bare ray batch,
+Target (docs/timing.md): a full step within 2x of the bare ray batch,
 both timed in this run, with the same pybullet thread setting.
 """
 

@@ -1,4 +1,4 @@
-"""The section 6 outputs: number format, statistics rows and the CSV files, against the tutorial's examples."""
+"""The run outputs (docs/outputs.md): number format, statistics rows and the CSV files, against the tutorial's examples."""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ float64 beta
 float64 gamma
 uint32 nb_trials
 int64 seed
-# variants (DESIGN.md section 5); readers accept bags without them
+# variants (docs/topics.md); readers accept bags without them
 string bump_reward
 string wall_follower
 string start_heading

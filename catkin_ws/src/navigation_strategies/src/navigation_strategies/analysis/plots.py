@@ -5,7 +5,7 @@ Agg canvas (no pyplot, no global state, no display needed), for the caller
 to inspect or to :func:`save_figure`. matplotlib is imported inside the
 functions only, so importing this module costs nothing.
 
-Statistics shown are the section 6 ones (see :mod:`results`): durations are
+Statistics shown are those of the CSVs (docs/outputs.md) (see :mod:`results`): durations are
 truncated as in the CSVs; boxes are the trials ``1 to 10``, ``<N-9> to <N>``
 and ``All`` (only ``All`` when there are 10 trials or fewer).
 """
@@ -67,7 +67,7 @@ def _segment_corners(x1: float, y1: float, x2: float, y2: float, thickness: floa
 
 
 def default_field() -> FieldPicture:
-    """The tutorial's field (DESIGN.md section 4), for when no world file can be read."""
+    """The tutorial's field, for when no world file can be read."""
     return FieldPicture(
         width=600.0,
         height=600.0,
@@ -88,9 +88,13 @@ def default_field() -> FieldPicture:
 
 
 def field_from_world(world) -> FieldPicture:
-    """A FieldPicture of a ``navstrat_sim.world.World`` (walls as boxes or thick segments)."""
+    """A FieldPicture of a ``navstrat_sim.world.World`` (each wall's outline: boxes, thick segments, polygons)."""
     walls = []
-    for wall in world.walls:
+    outlines = world.outlines() if hasattr(world, 'outlines') else None
+    for index, wall in enumerate(world.walls):
+        if outlines is not None:
+            walls.append(tuple((float(x), float(y)) for x, y in outlines[index]))
+            continue
         if all(hasattr(wall, a) for a in ('xmin', 'ymin', 'xmax', 'ymax')):
             walls.append(_box_corners(wall.xmin, wall.ymin, wall.xmax, wall.ymax))
         elif all(hasattr(wall, a) for a in ('x1', 'y1', 'x2', 'y2', 'thickness')):
@@ -226,7 +230,7 @@ def plot_comparison(runs: Sequence[tuple[str, Sequence[TrialRecord]]], title: st
     return _duration_and_bump_boxes(runs, title, '')
 
 
-def _draw_field(ax, field: FieldPicture) -> None:
+def draw_field(ax, field: FieldPicture) -> None:
     from matplotlib.patches import Circle, Polygon  # noqa: PLC0415
 
     for corners in field.walls:
@@ -268,7 +272,7 @@ def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
 
     figure, axes = _figure(6.5, 6.5)
     ax = axes[0, 0]
-    _draw_field(ax, field)
+    draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
     colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
     ax.add_collection(LineCollection(segments, colors=colours, linewidths=2.0, label='_path'))
@@ -297,7 +301,7 @@ def animate_trajectory(
     figure, axes = _figure(5, 5)
     figure.set_dpi(80)
     ax = axes[0, 0]
-    _draw_field(ax, field)
+    draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
     colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
     _strategy_legend(ax, strategies)

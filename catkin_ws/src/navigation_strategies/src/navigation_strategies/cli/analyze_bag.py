@@ -10,7 +10,7 @@ Also, without sourcing ROS: ``.venv/bin/python -m navigation_strategies.cli.anal
 
 ``analyze_bag`` reads the bags (one run or several, told apart by their
 run_info; a run may span several bags, given in recording order) and
-writes, per run, into DIR (default ``./analysis``): the section 6 CSVs
+writes, per run, into DIR (default ``./analysis``): the tutorial's CSVs (docs/outputs.md)
 (byte-identical to the gating node's), ``<id>_LearningCurve_<gating>_<p>.png``,
 ``<id>_Boxplots_<gating>_<p>.png`` and ``<id>_Trajectory_<k>_<gating>_<p>.png``
 (and ``.gif`` with ``--gif``) for the requested trials (default: the first

@@ -1,4 +1,4 @@
-"""``experiment``: headless runs (DESIGN.md section 7); ``experiment sweep`` / ``sweep``: parameter grids.
+"""``experiment``: headless runs (docs/timing.md); ``experiment sweep`` / ``sweep``: parameter grids.
 
 Usage::
 
@@ -14,7 +14,7 @@ Also, without sourcing ROS: ``.venv/bin/python -m navigation_strategies.cli.expe
 
 ``experiment`` runs seeds S .. S+K-1 (``--seeds K``, default 1), in ``--jobs``
 processes, and writes for each run into DIR (default ``results``) the
-section 6 CSVs with the run id ``<gating>[-<variants>]-s<seed>`` (variants:
+tutorial's CSVs (docs/outputs.md) with the run id ``<gating>[-<variants>]-s<seed>`` (variants:
 the non-default settings among timing, bump reward, wall follower, start
 heading, terminal, reward, goal radius, e.g. ``qlearning-lockstep-fixed-s3``),
 plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial),
@@ -113,7 +113,7 @@ def _parser(prog: str, sweep: bool) -> _Parser:
     parser.add_argument('--quiet', action='store_true', help='no progress bar, no summary')
     if sweep:
         parser.add_argument('--no-plots', action='store_true', help='no boxplots.png')
-        parser.add_argument('--run-csvs', action='store_true', help="also each run's section 6 CSVs under runs/")
+        parser.add_argument('--run-csvs', action='store_true', help="also each run's CSVs (docs/outputs.md) under runs/")
     else:
         parser.add_argument('--bag', action='store_true', help='also write <id>_<gating>.bag (the live topics)')
     return parser

@@ -4,7 +4,7 @@ The gating runs at 10 Hz (`TICK_HZ`). At every tick it is given the state
 string (`state_string`), the reward of the tick and whether the goal was
 reached, and answers with the strategy to apply (`WALL_FOLLOWER` or
 `GUIDANCE`), the choice it made at this tick if any, and the Q-value updates
-it did. Five gating types (DESIGN section 5):
+it did. Five gating types (docs/topics.md):
 
 * ``random``: a uniformly drawn strategy at every tick;
 * ``randomPersist``: a uniformly drawn strategy kept 2 s (20 ticks);
@@ -212,7 +212,7 @@ class QTable:
     def ordered_states(self) -> list[str]:
         """`PINNED_STATES` first, then every other visited state in first-visit order.
 
-        This is the row order of the Q-values CSV (DESIGN section 6); the
+        This is the row order of the Q-values CSV (docs/outputs.md); the
         pinned states are listed even when never visited (their values 0).
         """
         return list(PINNED_STATES) + [s for s in self._visited if s not in PINNED_STATES]

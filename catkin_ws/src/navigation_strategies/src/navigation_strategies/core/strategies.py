@@ -5,7 +5,7 @@ whatever lies in between. Both turn one `Perception` (the laser scan, the radar
 slice of the goal and the two bumpers) into wheel speeds, in world units per
 simulation step (30 Hz), as fastsim's ``speed_left`` / ``speed_right``.
 
-Conventions (DESIGN section 4), physical sides, REP-103:
+Conventions (docs/topics.md), physical sides, REP-103:
 
 * laser beam ``i`` points at heading + (i - 100) deg: beam 0 is on the robot's
   RIGHT (-100 deg), beam 100 straight ahead, beam 199 on the LEFT (+99 deg);
@@ -15,7 +15,7 @@ Conventions (DESIGN section 4), physical sides, REP-103:
   the left, 5-6 on the right, 3 (behind-left) and 4 (behind-right) behind;
 * ``speed_right > speed_left`` turns left (counter-clockwise).
 
-Every threshold and speed of the tutorial's originals (DESIGN section 9) is a
+Every threshold and speed of the tutorial's originals (the practical's code) is a
 named constant below, defined once. No ROS, no I/O: the node modules and the
 headless runner convert messages to `Perception` and back.
 """
@@ -74,7 +74,7 @@ class SectorMinima:
         return np.minimum.reduceat(values, self._cuts)[::2]
 
 
-# --- wall follower (DESIGN section 9) -------------------------------------
+# --- wall follower (the original's) -------------------------------------
 
 WF_FRONT_SECTOR = BeamSector(81, 117)
 # The `fixed` variant widens the front up to the side sectors, so that an
@@ -99,7 +99,7 @@ WF_V_TURNF = 0.5
 
 WALL_FOLLOWER_VARIANTS = VARIANTS["wall_follower"]
 
-# --- radar guidance (DESIGN section 9) ------------------------------------
+# --- radar guidance (the original's) ------------------------------------
 
 GUIDANCE_V_FWD = 1.5
 GUIDANCE_V_TURN = 0.75
@@ -236,7 +236,7 @@ class WallFollower:
     turns away from ``last`` and does not change it, so a corner is turned
     consistently. Initially ``last`` is LEFT (an arbitrary, documented choice).
 
-    Variant ``'fixed'`` (DESIGN section 5): a bumper that reads true comes
+    Variant ``'fixed'`` (docs/topics.md): a bumper that reads true comes
     first: left bumper only -> spin right, right bumper only -> spin left (and
     that side becomes ``last``, so the next front-obstacle spin does not undo
     the turn); both bumpers (head-on) -> spin away from ``last``. Its front

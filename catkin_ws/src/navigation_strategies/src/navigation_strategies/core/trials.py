@@ -22,7 +22,7 @@ goal / timeout tick         the trial ends (:class:`TrialRecord`), the robot
                             (``TickOutcome.reset_pose``); the gating is not
                             run at this tick, and the goal reward reaches it
                             at the next tick, with the state seen after the
-                            reset (DESIGN.md's ``terminal`` ``tutorial``)
+                            reset (the ``terminal`` variant's ``tutorial``)
 out                         :class:`TickOutcome`
 ==========================  ==================================================
 

@@ -25,7 +25,7 @@ laser, radar and pose published after step s, and the bumpers OR-ed over every
 step since its previous read (one latch for the gating, one for the two
 strategies, as each node has its own subscribers).
 
-Timing models (``timing``), DESIGN.md section 7
+Timing models (``timing``; docs/timing.md)
 -----------------------------------------------
 
 ``lockstep``

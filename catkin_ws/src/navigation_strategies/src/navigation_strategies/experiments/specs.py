@@ -67,7 +67,7 @@ class RunSpec:
     def run_id(self) -> str:
         """``<gating>[-<variants>]-s<seed>``, e.g. ``qlearning-s3``, ``qlearning-lockstep-fixed-s3``.
 
-        The file names add the alpha/beta/gamma tag (DESIGN.md section 6).
+        The file names add the alpha/beta/gamma tag (docs/outputs.md).
         """
         tag = self.variant_tag()
         return f'{self.gating}-{tag}-s{self.seed}' if tag else f'{self.gating}-s{self.seed}'
@@ -111,7 +111,7 @@ def check_world(world: str) -> None:
 
 
 def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None) -> RunResult:
-    """Runs one spec; with ``out_dir`` writes its section 6 CSVs (also when interrupted); ``bag_path``: a bag too."""
+    """Runs one spec; with ``out_dir`` writes its CSVs (docs/outputs.md) (also when interrupted); ``bag_path``: a bag too."""
     info = spec.run_info()
     bag = None
     if bag_path is not None:
@@ -139,7 +139,7 @@ def trial_details_path(out_dir, info: RunInfo):
 
 
 def write_outputs(out_dir, result: RunResult) -> list:
-    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
+    """The tutorial's CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
     paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
     details = trial_details_path(out_dir, result.info)
     with details.open('w', newline='') as f:

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navigation_strategies.analysis.statistics import mean_spread
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.experiments.headless import MODEL_VERSION, ContactEpisode, RunResult
 from navigation_strategies.experiments.specs import RunSpec, run_spec
@@ -406,30 +407,6 @@ def combination_label(spec: RunSpec, varying: Sequence[str]) -> str:
         short = {'alpha': 'a', 'beta': 'b', 'gamma': 'g', 'max_trial_duration': 'T', 'goal_radius': 'r'}.get(name)
         parts.append(f'{short}={value:g}' if short else str(value))
     return ' '.join(parts)
-
-
-def mean_spread(values: Sequence[float]) -> tuple[float, float, float]:
-    """Mean, sample standard deviation (0 for one value) and the 95 % t half-width of the mean."""
-    values = np.asarray(values, dtype=float)
-    n = len(values)
-    if n == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(values.mean())
-    if n == 1:
-        return mean, 0.0, math.nan
-    sd = float(values.std(ddof=1))
-    return mean, sd, t_quantile_975(n - 1) * sd / math.sqrt(n)
-
-
-def t_quantile_975(df: int) -> float:
-    """Student's t 97.5 % quantile (a table, then the normal approximation with a correction)."""
-    table = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-             11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093,
-             20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
-    if df in table:
-        return table[df]
-    z = 1.959964
-    return z + (z**3 + z) / (4 * df)
 
 
 @dataclass

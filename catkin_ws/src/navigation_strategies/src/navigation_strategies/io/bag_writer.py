@@ -1,6 +1,6 @@
 """Writing ROS1 bags of navstrat runs without ROS: for tests and benchmarks of the bag analysis.
 
-:class:`RunBagWriter` writes the topics of DESIGN.md section 5 with
+:class:`RunBagWriter` writes the topics of docs/topics.md with
 rosbags' Writer, embedding each type's definition in its connection as
 ``rosbag record`` does (our messages: the text of ``msg/*.msg``; standard
 ones: ROS Noetic's, as rosbags generates them) with the matching md5sums::
@@ -37,7 +37,7 @@ from navigation_strategies.core.contract import (
 from navigation_strategies.io.bag_reader import ODOM_TOPIC, PACKAGE_MSG_DIR
 from navigation_strategies.core.records import RunInfo, TrialRecord
 
-#: Fields of RunInfo and Trial in their first version (DESIGN.md section 5).
+#: Fields of RunInfo and Trial in their first version (docs/topics.md).
 LEGACY_FIELDS = {
     'RunInfo': ('run_id', 'gating_type', 'alpha', 'beta', 'gamma', 'nb_trials', 'seed'),
     'Trial': ('trial', 'duration', 'bumps', 'timed_out'),

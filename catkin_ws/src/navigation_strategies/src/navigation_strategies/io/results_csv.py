@@ -1,4 +1,4 @@
-"""The run outputs of DESIGN.md section 6, in one place.
+"""The run outputs of docs/outputs.md, in one place.
 
 Shared by the live gating node (at the end of a run) and by the bag analyser,
 so that both write byte-identical files for the same run. Pure: numpy and the
@@ -201,7 +201,7 @@ def q_value_rows(q_values: Mapping[str, Sequence[float]] | None) -> list[tuple[s
 
 
 class OutputPaths(NamedTuple):
-    """Where the section 6 CSVs of a run go."""
+    """Where the CSVs of a run go."""
 
     trials: Path
     stats: Path
@@ -210,7 +210,7 @@ class OutputPaths(NamedTuple):
 
 
 def output_paths(out_dir: str | Path, info: RunInfo, nb_trials_completed: int) -> OutputPaths:
-    """The section 6 file names of a run with that many completed trials."""
+    """The file names of a run with that many completed trials."""
     out_dir = Path(out_dir)
     stem = f'{info.gating_type}_{info.params_tag}'
     q_values = None
@@ -241,7 +241,7 @@ def write_run_outputs(
     trials: Sequence[TrialRecord],
     q_values: Mapping[str, Sequence[float]] | None = None,
 ) -> list[Path]:
-    """Writes the section 6 CSVs of one run into ``out_dir`` (created if needed); returns their paths.
+    """Writes the CSVs of one run into ``out_dir`` (created if needed); returns their paths.
 
     ``trials`` in trial order. ``q_values``: ordered mapping state ->
     (Q wall follower, Q guidance) in visited order (see :class:`QTable`);

@@ -138,7 +138,7 @@ class RunRecording:
         )
 
     def write_outputs(self, out_dir: str | Path) -> list[Path]:
-        """The section 6 CSVs, through the same writer as the gating node."""
+        """The tutorial's CSVs, through the same writer as the gating node."""
         return results.write_run_outputs(out_dir, self.info, self.trials, self.q_values)
 
 

@@ -1,7 +1,7 @@
 """strategy_gating: gates the two strategies' channels at 10 Hz, learns, runs the trials and writes the CSVs.
 
 Thin node around :class:`navigation_strategies.core.trials.TrialRunner` (the same
-run logic the headless runner uses). Private params (DESIGN.md section 5):
+run logic the headless runner uses). Private params (docs/topics.md):
 ``~gating_type`` (qlearning), ``~nb_trials`` (50), ``~alpha`` (0.4),
 ``~beta`` (8), ``~gamma`` (0.9), ``~seed`` (0), ``~output_dir`` (results),
 ``~max_trial_duration`` (600 s), ``~goal_radius`` (30), ``~world``, the

@@ -1,7 +1,7 @@
 """bag_recorder: records a run into <output_dir>/<run_id>_<gating>.bag, named from the latched run_info.
 
 Thin wrapper around ``rosbag record``: it waits for run_info (so the bag can
-be named as DESIGN.md section 6 says), records the project's topics, and on
+be named as docs/outputs.md says), records the project's topics, and on
 shutdown (the end of the run, or Ctrl-C) stops rosbag with SIGINT and waits
 for it to close the bag, so a ``.bag`` is left, never a ``.bag.active``.
 Private params: ``~output_dir`` (results), ``~topics`` (regex of the topics

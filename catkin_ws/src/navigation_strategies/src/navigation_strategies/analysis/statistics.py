@@ -1,0 +1,133 @@
+"""The statistics of the study, the sweep summaries and the benchmarks, on scipy.stats (pure: numpy, scipy).
+
+Every interval is a two-sided 95 % interval (``LEVEL``) and is returned as
+``(estimate, low, high)``; an interval that cannot be computed (too few
+values) has NaN bounds, never an exception.
+
+* :func:`t_quantile_975`, :func:`mean_ci`, :func:`mean_spread`: the mean of
+  independent values (one per seed) and its Student t interval;
+* :func:`welch_interval`: the difference of two means, Welch's t interval
+  (unequal variances);
+* :func:`bootstrap_over_runs`: a statistic of the values pooled over runs
+  (e.g. the median trial duration of every seed's trials), with a percentile
+  bootstrap interval that resamples whole runs (seeds), since the trials of a
+  run are not independent; seeded, so a report is reproducible;
+* :func:`proportion_ci`: a count out of n with its exact (Clopper-Pearson)
+  interval;
+* :func:`quartiles`, :func:`central_range`, :func:`within`: descriptive
+  helpers for the tutorial's tables.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from scipy import stats
+
+LEVEL = 0.95
+#: Bootstrap resamples (the study's intervals move by less than their last printed digit beyond this).
+BOOTSTRAP_RESAMPLES = 2000
+
+Interval = tuple[float, float, float]
+_NAN_INTERVAL = (math.nan, math.nan)
+
+
+def t_quantile_975(df: float) -> float:
+    """Student's t 97.5 % quantile with ``df`` degrees of freedom (the half-width factor of a 95 % interval)."""
+    return float(stats.t.ppf(0.5 + LEVEL / 2, df))
+
+
+def mean_ci(values: Sequence[float]) -> Interval:
+    """Mean and its 95 % t interval (the values independent, e.g. one per seed); NaN bounds below 2 values."""
+    values = np.asarray(values, dtype=float)
+    if len(values) == 0:
+        return (math.nan, *_NAN_INTERVAL)
+    mean = float(values.mean())
+    if len(values) < 2:
+        return (mean, *_NAN_INTERVAL)
+    half = t_quantile_975(len(values) - 1) * float(values.std(ddof=1)) / math.sqrt(len(values))
+    return mean, mean - half, mean + half
+
+
+def mean_spread(values: Sequence[float]) -> tuple[float, float, float]:
+    """Mean, sample standard deviation (0 for one value) and the 95 % t half-width of the mean (NaN for one)."""
+    values = np.asarray(values, dtype=float)
+    if len(values) == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(values.mean())
+    if len(values) == 1:
+        return mean, 0.0, math.nan
+    sd = float(values.std(ddof=1))
+    return mean, sd, t_quantile_975(len(values) - 1) * sd / math.sqrt(len(values))
+
+
+def welch_interval(a: Sequence[float], b: Sequence[float]) -> Interval:
+    """mean(a) - mean(b) with Welch's 95 % t interval (independent samples, unequal variances)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if len(a) < 2 or len(b) < 2:
+        diff = float(a.mean() - b.mean()) if len(a) and len(b) else math.nan
+        return (diff, *_NAN_INTERVAL)
+    result = stats.ttest_ind(a, b, equal_var=False)
+    low, high = result.confidence_interval(LEVEL)
+    return float(a.mean() - b.mean()), float(low), float(high)
+
+
+def bootstrap_over_runs(runs: Sequence[Sequence[float]], statistic: Callable[[np.ndarray], float] = np.median,
+                        seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES) -> Interval:
+    """The statistic of the values pooled over the runs, and its 95 % percentile bootstrap interval.
+
+    A resample draws len(runs) runs with replacement and pools their values (the trials of one run are not
+    independent; the runs are). NaN bounds with fewer than 2 runs.
+    """
+    arrays = [np.asarray(r, dtype=float) for r in runs]
+    if not arrays:
+        return (math.nan, *_NAN_INTERVAL)
+    estimate = float(statistic(np.concatenate(arrays)))
+    if len(arrays) < 2:
+        return (estimate, *_NAN_INTERVAL)
+
+    def pooled_statistic(indices: np.ndarray) -> float:
+        return statistic(np.concatenate([arrays[i] for i in indices.astype(int)]))
+
+    result = stats.bootstrap((np.arange(len(arrays)),), pooled_statistic, n_resamples=resamples,
+                             confidence_level=LEVEL, method='percentile', vectorized=False,
+                             rng=np.random.default_rng(seed))
+    return estimate, float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def proportion_ci(count: int, n: int) -> Interval:
+    """count / n and its exact (Clopper-Pearson) 95 % interval."""
+    if n <= 0:
+        return (math.nan, *_NAN_INTERVAL)
+    interval = stats.binomtest(int(count), int(n)).proportion_ci(LEVEL, method='exact')
+    return count / n, float(interval.low), float(interval.high)
+
+
+def quartiles(values: Sequence[float]) -> tuple[float, float, float]:
+    """(median, 1st quartile, 3rd quartile), numpy's linear interpolation (as the tutorial's spreadsheet)."""
+    median, q1, q3 = np.percentile(np.asarray(values, dtype=float), [50, 25, 75])
+    return float(median), float(q1), float(q3)
+
+
+def central_range(values: Sequence[float]) -> tuple[float, float]:
+    """The central 95 % of the values (2.5th and 97.5th percentiles): where a single run falls."""
+    low, high = np.percentile(np.asarray(values, dtype=float), [100 * (1 - LEVEL) / 2, 100 * (1 + LEVEL) / 2])
+    return float(low), float(high)
+
+
+def within(value: float, values: Sequence[float]) -> bool:
+    """True if ``value`` lies in the central 95 % of ``values``."""
+    low, high = central_range(values)
+    return low <= value <= high
+
+
+def contains(interval: Interval, value: float) -> bool:
+    """True if the interval (estimate, low, high) contains ``value``."""
+    return interval[1] <= value <= interval[2]
+
+
+def overlap(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """True if the ranges (low, high) a and b share a point."""
+    return a[0] <= b[1] and b[0] <= a[1]

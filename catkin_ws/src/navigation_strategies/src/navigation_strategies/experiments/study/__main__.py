@@ -1,0 +1,97 @@
+"""``make study``: ``python -m navigation_strategies.experiments.study`` (see the package's docstring)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from navigation_strategies.experiments.study import __doc__ as STUDY_DOC
+from navigation_strategies.experiments.study.plan import GRID_TRIALS, LONG_TRIALS, MAIN_TRIALS, Plan, run_groups, \
+    search_combination
+from navigation_strategies.experiments.study.report import Meta, write_report
+from navigation_strategies.experiments.sweep import Interrupted
+
+INTERRUPTED = 'study: interrupted; finished runs are kept in the cache, run again to resume'
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        msg = f'expected a positive integer, got {text!r}'
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = 0.0
+    if not value > 0:
+        msg = f'expected a positive number, got {text!r}'
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='study', description=STUDY_DOC.splitlines()[0],
+                                epilog='Output files: docs/outputs.md; the runs and the report: the package docstring.')
+    p.add_argument('--out', default='study', help='where REPORT.md and its PNGs go (default: study)')
+    p.add_argument('--cache', default='results/study-cache',
+                   help='sweep records of the runs, reused and resumed (default: results/study-cache)')
+    p.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
+                   help='worker processes (default: the number of cores)')
+    p.add_argument('--seeds', type=positive_int, default=20, help='seeds of the main comparison (default: 20)')
+    p.add_argument('--grid-seeds', type=positive_int, default=6,
+                   help='seeds of the parameter and variant grids and of the lockstep runs (default: 6)')
+    p.add_argument('--max-trial-duration', type=positive_float, default=300.0,
+                   help='s; a trial ends (timed out) there (default: 300)')
+    p.add_argument('--main-trials', type=positive_int, default=MAIN_TRIALS, help=argparse.SUPPRESS)  # quick checks only
+    p.add_argument('--long-trials', type=positive_int, default=LONG_TRIALS, help=argparse.SUPPRESS)
+    p.add_argument('--grid-trials', type=positive_int, default=GRID_TRIALS, help=argparse.SUPPRESS)
+    p.add_argument('--graph', default=None,
+                   help='a Markdown fragment to include (default: <out>/graph_vs_headless.md if it exists, as '
+                        'bench/bench_graph_vs_headless.py --record --markdown writes it)')
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    out, cache = Path(args.out), Path(args.cache)
+    plan = Plan(args.seeds, args.grid_seeds, args.max_trial_duration, args.main_trials, args.grid_trials,
+                args.long_trials)
+    start = time.monotonic()
+    runs_dir = cache / 'runs'
+    before = len(list(runs_dir.glob('*.json'))) if runs_dir.exists() else 0
+    runs, trials = plan.size()
+    print(f'study: {runs} runs, {trials} trials (+ the combination search) into {cache}; {args.jobs} jobs', flush=True)
+    try:
+        groups = run_groups(plan.groups, cache, args.jobs)
+        search = search_combination(plan, groups, cache, args.jobs)
+    except (KeyboardInterrupt, Interrupted):
+        print(INTERRUPTED, file=sys.stderr)
+        return 130
+    after = len(list(runs_dir.glob('*.json'))) if runs_dir.exists() else 0
+    graph_path = Path(args.graph) if args.graph else out / 'graph_vs_headless.md'
+    graph = graph_path.read_text() if graph_path.exists() else None
+    numbers_path = graph_path.with_suffix('.json')
+    rtf1_path = graph_path.with_name('graph_timing_rtf1.md')
+    meta = Meta(date=time.strftime('%Y-%m-%d'), ran=after - before, wall=time.monotonic() - start, jobs=args.jobs,
+                cache=str(cache), graph=graph,
+                graph_numbers=json.loads(numbers_path.read_text()) if graph and numbers_path.exists() else None,
+                graph_rtf1=rtf1_path.read_text() if graph and rtf1_path.exists() else None)
+    path = write_report(out, groups, plan, search, meta)
+    print(f'study: wrote {path} and its figures in {out}/ ({(time.monotonic() - start) / 60:.1f} min)', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
