@@ -254,3 +254,72 @@ def test_bag_of_a_headless_run_analyses_to_the_same_csvs(tmp_path):
     mine = csv_files(tmp_path / 'run')
     theirs = csv_files(tmp_path / 'bag')
     assert theirs == {name: data for name, data in mine.items() if 'TrialDetails' not in name}
+
+
+def _contact_episodes_from(steps: list[bool], boundaries: list[tuple[int, int]], min_ticks: int) -> list[tuple]:
+    """Independent reading of the episodes: (trial, first tick's boundary, ticks) of every stretch of
+    ``min_ticks`` or more consecutive ticks whose steps since the previous tick were all rejected."""
+    found, stretch, previous = [], [], 0
+    for trial, boundary in boundaries:
+        moved = steps[previous:boundary]
+        if moved and not any(moved):
+            stretch.append((trial, boundary))
+        else:
+            if len(stretch) >= min_ticks:
+                found.append((stretch[0][0], stretch[0][1], len(stretch)))
+            stretch = []
+        previous = max(previous, boundary)
+    return found
+
+
+def test_immobile_contact_episodes_are_the_stretches_of_ticks_with_every_step_rejected(tmp_path):
+    from navigation_strategies.experiments.headless import CONTACT_EPISODE_TICKS
+    from navigation_strategies.experiments.sweep import load_record, save_record
+    from navstrat_sim.world import load_world
+
+    simulator = import_simulator()
+    steps: list[bool] = []
+
+    class LoggedSimulator(simulator.Simulator):  # the real simulator; it only notes whether each step moved
+        def step(self, left, right):
+            result = super().step(left, right)
+            steps.append(bool(result.moved))
+            return result
+
+    ticks: list = []
+    spec = RunSpec(gating='randomPersist', trials=10, seed=0, max_trial_duration=300.0)
+    sim = LoggedSimulator(load_world('entonnoir'), laser_threads=1)
+    run = HeadlessRun(spec.run_info(), timing='ros', _sim=sim, trace=ticks.append)
+    result = run.run()
+    sim.close()
+    # the trial of each tick: ticks after a trial's end belong to the next trial
+    boundaries, trial = [], 1
+    for tick in ticks:
+        boundaries.append((trial, tick.slot.boundary))
+        if tick.outcome.trial_end is not None:
+            trial += 1
+    expected = _contact_episodes_from(steps, boundaries, CONTACT_EPISODE_TICKS)
+    assert expected, 'this run (randomPersist, seed 0) has an immobile episode'
+    assert [(e.trial, round(e.start * 30), e.ticks) for e in result.contact_episodes] == expected
+    for episode in result.contact_episodes:
+        assert episode.strategy in (0, 1)
+    # and a sweep record keeps them
+    path = tmp_path / 'run.json'
+    save_record(path, result)
+    assert load_record(path).contact_episodes == result.contact_episodes
+
+
+def test_a_sweep_record_without_contact_episodes_loads_with_none(tmp_path):
+    import json
+
+    from navigation_strategies.experiments.sweep import load_record, save_record
+
+    result = run_spec(RunSpec(gating='wallFollower', trials=1, seed=0, max_trial_duration=2.0))
+    path = tmp_path / 'run.json'
+    save_record(path, result)
+    record = json.loads(path.read_text())
+    del record['contact_episodes']  # a record written before the field existed
+    path.write_text(json.dumps(record))
+    loaded = load_record(path)
+    assert loaded is not None and loaded.trials == result.trials
+    assert loaded.contact_episodes is None

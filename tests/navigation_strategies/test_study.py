@@ -1,6 +1,20 @@
-"""The study report's reading of the graph-vs-headless benchmark numbers."""
+"""The study: its report on a tiny plan (every section, headline numbers = section numbers, labels from the plan,
+the machine's real jobs and cores), its reading of the graph benchmark, where contact episodes are placed."""
 
-from navigation_strategies.experiments.study import graph_lines
+import os
+import re
+
+import pytest
+
+from navigation_strategies.experiments.headless import ContactEpisode
+from navigation_strategies.experiments.study import __main__ as study_cli
+from navigation_strategies.experiments.study.contacts import Locator, wall_names
+from navigation_strategies.experiments.study.findings import compute_findings, fmt_ci
+from navigation_strategies.experiments.study.plan import Plan, last_block_label, run_groups, truncated
+from navigation_strategies.experiments.study.reference import ORIGINAL_QLEARNING, ORIGINAL_SOURCE
+from navigation_strategies.experiments.study.report import SECTIONS, graph_lines
+
+TINY = dict(seeds=2, grid_seeds=2, max_trial_duration=3.0, main_trials=3, long_trials=4, grid_trials=2)
 
 
 def row(gating, low, high):
@@ -23,3 +37,108 @@ def test_the_bump_difference_is_read_too_when_the_benchmark_stored_it():
 
 def test_no_benchmark_numbers_no_reading():
     assert graph_lines(None) == []
+
+
+def test_block_labels_come_from_the_number_of_trials():
+    assert last_block_label(50) == '41 to 50'
+    assert last_block_label(30) == '21 to 30'
+    assert last_block_label(4) == '1 to 4'
+
+
+def test_contact_episodes_are_placed_at_the_nearest_wall_and_its_lower_end():
+    from navstrat_sim.world import load_world
+
+    world = load_world('entonnoir')
+    assert wall_names(world) == ['left border', 'right border', 'bottom border', 'top border', 'left arm',
+                                 'right arm', 'bar']
+    locator = Locator(world)
+    tip = locator.place(ContactEpisode(1, 0.0, 5, 136.0, 152.0, 0))  # 10 below the left arm's lowest point
+    assert (tip.wall, tip.lower_end) == ('left arm', True)
+    middle = locator.place(ContactEpisode(1, 0.0, 5, 300.0, 280.0, 1))  # under the bar
+    assert (middle.wall, middle.lower_end) == ('bar', False)
+    border = locator.place(ContactEpisode(1, 0.0, 5, 14.0, 300.0, 1))
+    assert (border.wall, border.lower_end) == ('left border', False)
+
+
+def test_a_truncated_run_keeps_only_the_episodes_of_its_trials():
+    from navigation_strategies.core.records import RunInfo, TrialRecord
+    from navigation_strategies.experiments.headless import RunResult
+
+    trials = [TrialRecord(n, 10.0, 0, False, 0) for n in (1, 2, 3)]
+    episodes = [ContactEpisode(1, 1.0, 6, 0, 0, 0), ContactEpisode(3, 25.0, 9, 0, 0, 1)]
+    run = RunResult(RunInfo('r', 'qlearning', nb_trials=3), 'ros', trials, None, 30.0, 1.0, 300, 300,
+                    contact_episodes=episodes)
+    assert truncated(run, 2).contact_episodes == episodes[:1]
+    assert truncated(run, 2).trials == trials[:2]
+
+
+@pytest.fixture(scope='module')
+def tiny_study(tmp_path_factory):
+    out = tmp_path_factory.mktemp('study')
+    cache = out / 'cache'
+    argv = ['--out', str(out), '--cache', str(cache), '--jobs', '2', '--seeds', str(TINY['seeds']),
+            '--grid-seeds', str(TINY['grid_seeds']), '--max-trial-duration', str(TINY['max_trial_duration']),
+            '--main-trials', str(TINY['main_trials']), '--long-trials', str(TINY['long_trials']),
+            '--grid-trials', str(TINY['grid_trials'])]
+    assert study_cli.main(argv) == 0
+    plan = Plan(TINY['seeds'], TINY['grid_seeds'], TINY['max_trial_duration'], TINY['main_trials'],
+                TINY['grid_trials'], TINY['long_trials'])
+    groups = run_groups(plan.groups, cache, 1)  # every run is in the cache now: read, not run
+    return (out / 'REPORT.md').read_text(), compute_findings(groups, plan), out
+
+
+def section_text(report: str, title: str) -> str:
+    number = SECTIONS.index(title)
+    heading = f'## {number}. {title}' if number else f'## {title}'
+    start = report.index(heading)
+    following = re.search(r'^## ', report[start + len(heading):], re.MULTILINE)
+    return report[start:start + len(heading) + following.start()] if following else report[start:]
+
+
+def test_the_report_has_every_section_in_order_and_its_figures(tiny_study):
+    report, _, out = tiny_study
+    headings = re.findall(r'^## (?:\d+\. )?(.*)$', report, re.MULTILINE)
+    assert [next(t for t in SECTIONS if h.startswith(t)) for h in headings] == list(SECTIONS)
+    for image in re.findall(r'!\[[^]]*\]\(([^)]+)\)', report):
+        assert (out / image).is_file(), image
+
+
+def test_the_headline_numbers_are_the_sections_numbers(tiny_study):
+    report, f, _ = tiny_study
+    headline = section_text(report, SECTIONS[0])
+    agreement = section_text(report, SECTIONS[-1])
+    learning = section_text(report, SECTIONS[3])
+    for text in (fmt_ci(f.main.q_duration), fmt_ci(f.main.rp_duration), fmt_ci(f.main.difference)):
+        assert text in headline
+    assert fmt_ci(f.main.difference) in agreement
+    for text in (fmt_ci(f.main.q_learn), fmt_ci(f.main.r_learn)):
+        assert text in headline and text in learning and text in agreement
+    original = section_text(report, SECTIONS[10])
+    for w in f.worlds:
+        assert w.comparisons, w.label
+        for c in w.comparisons:
+            assert f'{c.what}: ours {c.ours}, original {c.original}: **{c.verdict}**' in original
+            assert c.line(f'original system, {w.label}') in agreement
+        agreeing = sum(c.agrees is True for c in w.comparisons)
+        comparable = sum(c.agrees is not None for c in w.comparisons)
+        assert f'{agreeing} of {comparable} comparable figures agree' in headline
+
+
+def test_the_report_labels_blocks_from_the_plan_and_states_the_real_jobs_and_cores(tiny_study):
+    report, _, _ = tiny_study
+    assert '41 to 50' not in report
+    assert f'| {last_block_label(TINY["main_trials"])} |' in section_text(report, SECTIONS[2])
+    assert f'with 2 worker processes on this {os.cpu_count()}-core machine' in report
+
+
+def test_the_report_sets_the_original_systems_runs_beside_ours_for_both_worlds(tiny_study):
+    report, f, _ = tiny_study
+    original = section_text(report, SECTIONS[10])
+    assert ORIGINAL_SOURCE in original
+    assert fmt_ci(ORIGINAL_QLEARNING.median) in original
+    assert [w.label for w in f.worlds] == ['entonnoir', 'entonnoir_flat']
+    dynamics = section_text(report, SECTIONS[11])
+    for w in f.worlds:
+        assert f'ours, {w.label}' in dynamics
+        assert f'{w.label}, qlearning' in dynamics
+    assert 'DESIGN' not in report
