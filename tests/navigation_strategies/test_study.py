@@ -126,8 +126,10 @@ def test_the_headline_numbers_are_the_sections_numbers(tiny_study):
 
 def test_the_report_labels_blocks_from_the_plan_and_states_the_real_jobs_and_cores(tiny_study):
     report, _, _ = tiny_study
-    assert '41 to 50' not in report
-    assert f'| {last_block_label(TINY["main_trials"])} |' in section_text(report, SECTIONS[2])
+    ours = section_text(report, SECTIONS[2]).split('**Ours, qlearning')[1]
+    assert '41 to 50' not in ours  # (the tutorial's own 50-trial tables above keep their label)
+    assert f'| {last_block_label(TINY["main_trials"])} |' in ours
+    assert f'| average {last_block_label(TINY["main_trials"])} |' in section_text(report, SECTIONS[4])
     assert f'with 2 worker processes on this {os.cpu_count()}-core machine' in report
 
 

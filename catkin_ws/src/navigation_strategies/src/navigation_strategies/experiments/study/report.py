@@ -411,7 +411,8 @@ def section_learning_curve(rep: Report, f: Findings, g: dict[str, Group], plan: 
     rep.para(f'Last block minus first block, per seed: qlearning {fmt_ci(f.main.q_learn)} s, randomPersist '
              f'{fmt_ci(f.main.r_learn)} s; last block, qlearning {fmt_ci(qlast)} s vs randomPersist {fmt_ci(rlast)} s.')
     rep.para('Within the first block (does the advantage appear at once?):')
-    parts = (('1', slice(0, 1)), ('2-3', slice(1, 3)), ('4-6', slice(3, 6)), (f'7-{BLOCK}', slice(6, BLOCK)))
+    parts = [(name, part) for name, part in (('1', slice(0, 1)), ('2-3', slice(1, 3)), ('4-6', slice(3, 6)),
+                                             (f'7-{BLOCK}', slice(6, BLOCK))) if part.start < plan.main_trials]
     rep.table(('trials', 'qlearning mean duration (s), t CI', 'randomPersist mean duration (s), t CI'),
               [(name, fmt_ci(mean_ci(run_means(q, part))), fmt_ci(mean_ci(run_means(rp, part))))
                for name, part in parts])
@@ -423,9 +424,10 @@ def section_bumps(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> 
     rep.section(SECTIONS[4])
     tb = TUTORIAL['bumps']
     first_label, last_label = block_label(1, BLOCK), last_block_label(plan.main_trials)
-    rows = [('tutorial run 1', *(str(v) for v in (tb['first'][0], tb['last'][0], tb['all'][0], tb['first'][1],
-                                                  tb['last'][1]))),
-            ('tutorial run 2', str(tb['first_2']), str(tb['last_2']), '-', '-', '-')]
+    tutorial = '' if last_label == last_block_label(50) else f' (trials {last_block_label(50)})'
+    rows = [(f'tutorial run 1{tutorial}', *(str(v) for v in (tb['first'][0], tb['last'][0], tb['all'][0],
+                                                              tb['first'][1], tb['last'][1]))),
+            (f'tutorial run 2{tutorial}', str(tb['first_2']), str(tb['last_2']), '-', '-', '-')]
     for grp in (q, rp):
         first_b, last_b, all_b = (grp.pooled(p, bumps) for p in (FIRST, LAST, ALL))
         rows.append((f'ours, {grp.label} ({grp.n} seeds pooled)', fmt(first_b.mean(), 2), fmt(last_b.mean(), 2),
