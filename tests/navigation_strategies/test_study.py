@@ -144,3 +144,23 @@ def test_the_report_sets_the_original_systems_runs_beside_ours_for_both_worlds(t
         assert f'ours, {w.label}' in dynamics
         assert f'{w.label}, qlearning' in dynamics
     assert 'DESIGN' not in report
+
+
+def test_a_report_from_a_partial_cache_says_which_sections_lack_their_runs(tiny_study):
+    _, _, out = tiny_study
+    cache = out / 'cache'
+    partial = out / 'partial'
+    records = sorted((cache / 'runs').glob('randomPersist-lockstep-*.json'))
+    assert records
+    for record in records:
+        record.rename(partial.with_suffix(f'.{record.name}'))  # out of the cache: those runs are "missing"
+    argv = ['--from-cache', '--out', str(partial), '--cache', str(cache), '--seeds', str(TINY['seeds']),
+            '--grid-seeds', str(TINY['grid_seeds']), '--max-trial-duration', str(TINY['max_trial_duration']),
+            '--main-trials', str(TINY['main_trials']), '--long-trials', str(TINY['long_trials']),
+            '--grid-trials', str(TINY['grid_trials'])]
+    assert study_cli.main(argv) == 0
+    assert sorted((cache / 'runs').glob('randomPersist-lockstep-*.json')) == []  # nothing was run
+    report = (partial / 'REPORT.md').read_text()
+    assert 'written from a partial cache' in report
+    assert 'Not in this report: the runs of randomPersist lockstep' in section_text(report, SECTIONS[8])
+    assert '| qlearning |' in section_text(report, SECTIONS[2])  # what is there is still reported

@@ -57,6 +57,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument('--main-trials', type=positive_int, default=MAIN_TRIALS, help=argparse.SUPPRESS)  # quick checks only
     p.add_argument('--long-trials', type=positive_int, default=LONG_TRIALS, help=argparse.SUPPRESS)
     p.add_argument('--grid-trials', type=positive_int, default=GRID_TRIALS, help=argparse.SUPPRESS)
+    p.add_argument('--from-cache', action='store_true',
+                   help='run nothing: write the report from the runs already in the cache (the sections whose runs '
+                        'are missing say so)')
     p.add_argument('--graph', default=None,
                    help='a Markdown fragment to include (default: <out>/graph_vs_headless.md if it exists, as '
                         'bench/bench_graph_vs_headless.py --record --markdown writes it)')
@@ -73,9 +76,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     before = len(list(runs_dir.glob('*.json'))) if runs_dir.exists() else 0
     runs, trials = plan.size()
     print(f'study: {runs} runs, {trials} trials (+ the combination search) into {cache}; {args.jobs} jobs', flush=True)
+    run = not args.from_cache
     try:
-        groups = run_groups(plan.groups, cache, args.jobs)
-        search = search_combination(plan, groups, cache, args.jobs)
+        groups = run_groups(plan.groups, cache, args.jobs, run=run)
+        search = search_combination(plan, groups, cache, args.jobs, run=run)
     except (KeyboardInterrupt, Interrupted):
         print(INTERRUPTED, file=sys.stderr)
         return 130
@@ -87,7 +91,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     meta = Meta(date=time.strftime('%Y-%m-%d'), ran=after - before, wall=time.monotonic() - start, jobs=args.jobs,
                 cache=str(cache), graph=graph,
                 graph_numbers=json.loads(numbers_path.read_text()) if graph and numbers_path.exists() else None,
-                graph_rtf1=rtf1_path.read_text() if graph and rtf1_path.exists() else None)
+                graph_rtf1=rtf1_path.read_text() if graph and rtf1_path.exists() else None,
+                complete=len(groups) == len(plan.groups) and search is not None)
     path = write_report(out, groups, plan, search, meta)
     print(f'study: wrote {path} and its figures in {out}/ ({(time.monotonic() - start) / 60:.1f} min)', flush=True)
     return 0

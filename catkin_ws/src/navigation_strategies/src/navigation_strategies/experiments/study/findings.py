@@ -298,12 +298,8 @@ def original_comparisons(w: WorldFindings, g: dict[str, Group], plan: Plan) -> l
 
 @dataclass
 class Findings:
-    main: MainFindings
-    worlds: list[WorldFindings]
-
-    @property
-    def default_world(self) -> WorldFindings:
-        return self.worlds[0]
+    main: MainFindings | None  # None: the main runs are not all there (a report from a partial cache)
+    worlds: list[WorldFindings]  # the worlds whose main runs are all there
 
 
 def compute_findings(g: dict[str, Group], plan: Plan, worlds: list[tuple[str, object]] | None = None) -> Findings:
@@ -313,5 +309,7 @@ def compute_findings(g: dict[str, Group], plan: Plan, worlds: list[tuple[str, ob
         from navstrat_sim.world import DEFAULT_WORLD, load_world  # noqa: PLC0415
 
         worlds = [(label, load_world(name or DEFAULT_WORLD)) for label, name in WORLDS]
-    return Findings(main_findings(g['qlearning'], g['randomPersist']),
-                    [world_findings(label, world, g, plan) for label, world in worlds])
+    main = main_findings(g['qlearning'], g['randomPersist']) if 'qlearning' in g and 'randomPersist' in g else None
+    return Findings(main, [world_findings(label, world, g, plan) for label, world in worlds
+                           if all(world_group(gating, label, trials) in g
+                                  for gating in MAIN_GATINGS for trials in plan.world_trials)])

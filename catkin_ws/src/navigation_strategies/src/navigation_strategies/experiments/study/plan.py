@@ -27,7 +27,7 @@ from navigation_strategies.analysis.statistics import mean_ci
 from navigation_strategies.core.contract import TRIAL_BLOCK
 from navigation_strategies.experiments.headless import RunResult
 from navigation_strategies.experiments.specs import RunSpec
-from navigation_strategies.experiments.sweep import SweepPlan, result_spec, run_sweep
+from navigation_strategies.experiments.sweep import SweepPlan, load_record, result_spec, run_key, run_sweep
 from navigation_strategies.io import results_csv as results
 
 MAIN_TRIALS = 50
@@ -231,13 +231,16 @@ class Search:
     held_out: list[int]
 
 
-def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: int) -> Search:
+def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: int, *,
+                       run: bool = True) -> Search | None:
     """Greedy forward selection among ROBOT_VARIANTS on the grid seeds, then the winner on held-out seeds.
 
     Start from the best single variant; add the remaining variant that lowers the score most; stop when none lowers
     it. The selection is made on the grid seeds, so its score there is optimistic; the report judges it on the next
     seeds (held out), against the defaults on the same seeds.
     """
+    if any(f'qlearning {label}' not in groups for label in ROBOT_VARIANTS):
+        return None  # (only without running: the single variants are not all in the cache)
     known = {result_spec(r): r for grp in groups.values() for r in grp.runs if math.isfinite(r.sim_time)}
     singles = sorted((score(groups[f'qlearning {label}']), label) for label in ROBOT_VARIANTS)
     best_score, chosen = singles[0]
@@ -245,7 +248,10 @@ def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: 
     remaining = [label for label in ROBOT_VARIANTS if label != chosen]
     while remaining:
         candidates = {label_of({**changes_of(chosen), **changes_of(extra)}): extra for extra in remaining}
-        new = run_groups({f'qlearning {c}': plan.grid_specs(changes_of(c)) for c in candidates}, cache, jobs, known)
+        new = run_groups({f'qlearning {c}': plan.grid_specs(changes_of(c)) for c in candidates}, cache, jobs, known,
+                         run=run)
+        if len(new) < len(candidates):
+            return None
         groups.update(new)
         known.update({result_spec(r): r for grp in new.values() for r in grp.runs})
         scored = sorted((score(groups[f'qlearning {c}']), c) for c in candidates)
@@ -265,7 +271,10 @@ def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: 
     }
     if task:
         checks[f'held-out randomPersist {label_of(task)}'] = plan.grid_specs(task, held, 'randomPersist')
-    groups.update(run_groups(checks, cache, jobs, known))
+    found = run_groups(checks, cache, jobs, known, run=run)
+    if len(found) < len(checks):
+        return None
+    groups.update(found)
     return Search(steps, chosen, held)
 
 
@@ -285,17 +294,27 @@ def truncated(result: RunResult, trials: int) -> RunResult:
                      contact_episodes=episodes)
 
 
-def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: dict | None = None) -> dict[str, Group]:
+def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: dict | None = None, *,
+               run: bool = True) -> dict[str, Group]:
     """Runs (or reads from the cache) every spec of the groups; a spec whose trials are the first ones of a longer
-    run of the plan (or of ``known``, spec -> result) is taken from that run."""
+    run of the plan (or of ``known``, spec -> result) is taken from that run.
+
+    ``run=False``: only what the cache already holds; a group with a run missing is left out of the result.
+    """
     known = dict(known or {})
     specs = list(dict.fromkeys(s for specs in groups.values() for s in specs))
     derived = {s: _longer(s, list(specs) + list(known)) for s in specs}
     to_run = [s for s in specs if derived[s] is None and s not in known]
-    if to_run:
+    if to_run and run:
         done = run_sweep(SweepPlan(to_run), cache, jobs=jobs, progress=True)
         known.update(zip(SweepPlan(to_run).specs, done))
+    elif to_run:
+        for spec in to_run:
+            record = load_record(Path(cache) / 'runs' / f'{run_key(spec)}.json')
+            if record is not None:
+                known[spec] = record
     for s in specs:
-        if derived[s] is not None and s not in known:
+        if derived[s] is not None and s not in known and derived[s] in known:
             known[s] = truncated(known[derived[s]], s.trials)
-    return {label: Group(label, [known[s] for s in specs]) for label, specs in groups.items()}
+    return {label: Group(label, [known[s] for s in specs]) for label, specs in groups.items()
+            if all(s in known for s in specs)}

@@ -38,6 +38,7 @@ from navigation_strategies.experiments.study.plan import (
     LAST,
     MAIN_GATINGS,
     PARAMETER_GRID,
+    WORLDS,
     ROBOT_VARIANTS,
     TASK_KEYS,
     VARIANTS,
@@ -95,6 +96,7 @@ class Meta:
     graph: str | None = None  # the graph-vs-headless Markdown fragment
     graph_numbers: dict | None = None
     graph_rtf1: str | None = None
+    complete: bool = True  # False: written from a partial cache
 
 
 class Report:
@@ -115,6 +117,14 @@ class Report:
         number = section_number(title)
         self.add(f'## {number}. {title}{suffix}' if number else f'## {title}{suffix}', '')
 
+    def missing(self, g: dict[str, Group], labels: Sequence[str]) -> bool:
+        """True (and says so) when a group the section needs is not in ``g`` (a report from a partial cache)."""
+        absent = [label for label in labels if label not in g]
+        if absent:
+            self.para(f'Not in this report: the runs of {", ".join(absent[:4])}{" ..." if len(absent) > 4 else ""} '
+                      'are not all in the cache yet (`make study` computes them).')
+        return bool(absent)
+
     def table(self, header: Sequence[str], rows: Sequence[Sequence[str]], title: str = '') -> None:
         if title:
             self.add(f'**{title}**', '')
@@ -124,6 +134,19 @@ class Report:
 
     def text(self) -> str:
         return '\n'.join(self.lines) + '\n'
+
+
+# --------------------------------------------------------------------------- what each part needs
+
+MAIN = ('qlearning', 'randomPersist')
+LOCKSTEP = ('qlearning lockstep', 'randomPersist lockstep')
+VARIANT_GROUPS = ('qlearning defaults', 'randomPersist defaults',
+                  *(f'qlearning {label}' for label, _, _ in VARIANTS),
+                  *(f'randomPersist {label}' for label, _, with_random in VARIANTS if with_random))
+
+
+def parameter_labels() -> list[str]:
+    return [f'{name}={value:g}' for name, values in PARAMETER_GRID for value in values]
 
 
 # --------------------------------------------------------------------------- sentences shared by sections
@@ -264,7 +287,7 @@ def world_dynamics_sentence(w: WorldFindings, plan: Plan) -> str:
 
 
 def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
-    q = g['qlearning']
+    seeds = len(plan.main_seeds)
     unique = {id(r): r for x in g.values() for r in x.runs if math.isfinite(r.sim_time)}
     total_sim = sum(r.sim_time for r in unique.values())
     run_wall = sum(r.wall_time for r in unique.values())
@@ -277,7 +300,9 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
         f'{run_wall / 60 / processes:.0f} min with {meta.jobs} worker process{"es" if meta.jobs != 1 else ""} on this '
         f'{meta.cores}-core machine, {total_sim / run_wall if run_wall > 0 else math.nan:.0f} simulated s per s per '
         f'process). This invocation computed {meta.ran} runs in {meta.wall / 60:.1f} min; the others came from the '
-        f'cache (`{meta.cache}`; delete it to recompute everything).')
+        f'cache (`{meta.cache}`; delete it to recompute everything).'
+        + ('' if meta.complete else ' **This report was written from a partial cache (`--from-cache`): the sections '
+           'whose runs are missing say so.**'))
     rep.para(
         'Set-up. Every run is the headless runner (`rosrun navigation_strategies experiment`): the same simulator, '
         'strategies and gating code as the ROS nodes, with the `ros` timing model (docs/timing.md) unless a table '
@@ -287,7 +312,7 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
         '30, start heading uniform in [0, 2 pi). **`max_trial_duration` is lowered to '
         f'{plan.max_duration:g} s for the whole study** (the default is 600 s) to bound the simulated time; a trial '
         'that reaches it counts with that duration, and the timeouts are reported. '
-        f'Main comparison: {q.n} seeds x {plan.main_trials} trials per gating, and {q.n} seeds x {plan.long_trials} '
+        f'Main comparison: {seeds} seeds x {plan.main_trials} trials per gating, and {seeds} seeds x {plan.long_trials} '
         f'trials on each world (a run\'s first {plan.main_trials} trials are the same whatever follows, so the '
         f'{plan.main_trials}-trial runs are the first trials of the {plan.long_trials}-trial ones); parameter and '
         f'variant grids: {len(plan.grid_seeds)} seeds each. Seeds are 0..n-1; the numbers below are for those '
@@ -296,13 +321,14 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
         'a proportion of runs.')
 
 
-def headline(rep: Report, f: Findings, g: dict[str, Group], plan: Plan, timing_text: str, variant_text: str) -> None:
+def headline(rep: Report, f: Findings, g: dict[str, Group], plan: Plan, timing_text: str | None,
+             variant_text: str | None) -> None:
     m = f.main
-    q = g['qlearning']
     rep.section('Headline findings')
-    items = [
+    n = len(m.q_change) if m is not None else 0
+    items = [] if m is None else [
         f'**Q-learning vs randomPersist.** Mean trial duration over {plan.main_trials} trials: qlearning '
-        f'{fmt_ci(m.q_duration)} s, randomPersist {fmt_ci(m.rp_duration)} s (t CI over {q.n} seeds); paired by '
+        f'{fmt_ci(m.q_duration)} s, randomPersist {fmt_ci(m.rp_duration)} s (t CI over {n} seeds); paired by '
         f'seed, qlearning minus randomPersist = {fmt_ci(m.difference)} s: qlearning is '
         + ('**faster** (the interval excludes 0).' if m.faster else
            '**slower** (the interval excludes 0).' if m.slower else '**not distinguishable** (the interval contains 0).')
@@ -310,13 +336,15 @@ def headline(rep: Report, f: Findings, g: dict[str, Group], plan: Plan, timing_t
         '**Improvement over trials.** ' + learning_sentence(f, plan),
         f'**The tutorial\'s single-run comparison is mostly noise.** The tutorial found the median of the last '
         f'{BLOCK} trials 39 % (run 1) and 9 % (run 2) below the first {BLOCK}. Per seed we get a median change of '
-        f'{pct(np.median(m.q_change))} for qlearning (seeds with a decrease: {int((m.q_change < 0).sum())}/{q.n}; '
-        f'with a decrease of 39 % or more: {int((m.q_change <= -0.39).sum())}/{q.n}) and {pct(np.median(m.r_change))} '
-        f'for randomPersist ({int((m.r_change < 0).sum())}/{q.n} decrease, {int((m.r_change <= -0.39).sum())}/{q.n} '
+        f'{pct(np.median(m.q_change))} for qlearning (seeds with a decrease: {int((m.q_change < 0).sum())}/{n}; '
+        f'with a decrease of 39 % or more: {int((m.q_change <= -0.39).sum())}/{n}) and {pct(np.median(m.r_change))} '
+        f'for randomPersist ({int((m.r_change < 0).sum())}/{n} decrease, {int((m.r_change <= -0.39).sum())}/{n} '
         f'by 39 % or more) - a {BLOCK}-trial median moves that much between blocks by chance alone.',
-        '**Timing model.** ' + timing_text,
-        '**Variants.** ' + variant_text,
     ]
+    if timing_text:
+        items.append('**Timing model.** ' + timing_text)
+    if variant_text:
+        items.append('**Variants.** ' + variant_text)
     for w in f.worlds:
         agree = [c.what for c in w.comparisons if c.agrees]
         differ = [c.what for c in w.comparisons if c.agrees is False]
@@ -324,8 +352,8 @@ def headline(rep: Report, f: Findings, g: dict[str, Group], plan: Plan, timing_t
                      f'{len(agree)} of {len(agree) + len(differ)} comparable figures agree within the intervals'
                      + (f'; differ: {"; ".join(differ)}' if differ else '') + f' (section '
                      f'{section_number(SECTIONS[10])}).')
-    items.append('**Bump dynamics on the two worlds.** '
-                 + '; '.join(world_dynamics_sentence(w, plan) for w in f.worlds)
+    items.append(f'**Bump dynamics on {"the two worlds" if len(f.worlds) == 2 else "the worlds computed"}.** '
+                 + ('; '.join(world_dynamics_sentence(w, plan) for w in f.worlds) or 'no world\'s runs are all there')
                  + f'. The original system: {ORIGINAL_QLEARNING.runs_bumps_falling}/{ORIGINAL_QLEARNING.runs} runs '
                  f'fall, last-{BLOCK} means {ORIGINAL_QLEARNING.last10_low[0]:g}-{ORIGINAL_QLEARNING.last10_low[1]:g} '
                  f'in {ORIGINAL_QLEARNING.last10_low_runs} runs and {ORIGINAL_QLEARNING.last10_high:g} in one, '
@@ -333,13 +361,16 @@ def headline(rep: Report, f: Findings, g: dict[str, Group], plan: Plan, timing_t
     for i, item in enumerate(items, start=1):
         rep.add(f'{i}. {item}')
     rep.add('')
+    rep.missing(g, MAIN)
     rep.para('Details, with the tutorial\'s and the original system\'s numbers beside ours, follow.')
 
 
 def section_random_persist(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> None:
+    rep.section(SECTIONS[1])
+    if rep.missing(g, MAIN):
+        return
     rp = g['randomPersist']
     tut = TUTORIAL['randomPersist_10']
-    rep.section(SECTIONS[1])
     firstq1 = [np.percentile(durations(r, FIRST), 25) for r in rp.runs]
     pooled = quartiles(rp.pooled(FIRST))
     rep.para(f'The tutorial ran {BLOCK} trials once: median {tut["median"]} s, 1st quartile {tut["q1"]} s.')
@@ -356,8 +387,10 @@ def section_random_persist(rep: Report, f: Findings, g: dict[str, Group], plan: 
 
 
 def section_first_last(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> None:
-    q, rp = g['qlearning'], g['randomPersist']
     rep.section(SECTIONS[2])
+    if rep.missing(g, MAIN):
+        return
+    q, rp = g['qlearning'], g['randomPersist']
     head = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
     first_label, last_label = block_label(1, BLOCK), last_block_label(plan.main_trials)
     tutorial_last = last_block_label(50)  # the tutorial's runs have 50 trials
@@ -391,8 +424,10 @@ def section_first_last(rep: Report, f: Findings, g: dict[str, Group], plan: Plan
 
 
 def section_learning_curve(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> None:
-    q, rp = g['qlearning'], g['randomPersist']
     rep.section(SECTIONS[3])
+    if rep.missing(g, MAIN + LOCKSTEP):
+        return
+    q, rp = g['qlearning'], g['randomPersist']
     dashed = {'ls': '--', 'alpha': 0.7}
     name = figures.plot_learning_curves([q, rp, g['qlearning lockstep'], g['randomPersist lockstep']],
                                         rep.out / 'learning_curve.png',
@@ -419,9 +454,11 @@ def section_learning_curve(rep: Report, f: Findings, g: dict[str, Group], plan: 
 
 
 def section_bumps(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> None:
+    rep.section(SECTIONS[4])
+    if rep.missing(g, MAIN):
+        return
     q, rp = g['qlearning'], g['randomPersist']
     m = f.main
-    rep.section(SECTIONS[4])
     tb = TUTORIAL['bumps']
     first_label, last_label = block_label(1, BLOCK), last_block_label(plan.main_trials)
     tutorial = '' if last_label == last_block_label(50) else f' (trials {last_block_label(50)})'
@@ -451,8 +488,11 @@ def section_bumps(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> 
 
 
 def section_q_values(rep: Report, g: dict[str, Group], plan: Plan) -> None:
-    q = g[world_group('qlearning', DEFAULT_WORLD_LABEL, plan.long_trials)]
+    label = world_group('qlearning', DEFAULT_WORLD_LABEL, plan.long_trials)
     rep.section(SECTIONS[5], f' ({", ".join(PINNED_STATES)}) after {plan.long_trials} trials')
+    if rep.missing(g, [label]):
+        return
+    q = g[label]
     rep.para(f'![Q-values]({figures.plot_q_values(q, rep.out / "q_values.png")})')
     rows = []
     for state in PINNED_STATES:
@@ -471,6 +511,8 @@ def section_q_values(rep: Report, g: dict[str, Group], plan: Plan) -> None:
 
 def section_parameters(rep: Report, g: dict[str, Group], plan: Plan) -> None:
     rep.section(SECTIONS[6], f' ({plan.grid_trials} trials per run, {len(plan.grid_seeds)} seeds)')
+    if rep.missing(g, parameter_labels()):
+        return
     for name, _ in PARAMETER_GRID:
         groups = param_groups(g, name)
         rep.add(f'### {name}', '')
@@ -489,8 +531,11 @@ def section_parameters(rep: Report, g: dict[str, Group], plan: Plan) -> None:
         rep.para(f'![{name}]({figures.plot_boxes(groups, rep.out / f"{name}.png", title)})')
 
 
-def section_variants(rep: Report, g: dict[str, Group], plan: Plan, search: Search | None, variant_text: str) -> None:
+def section_variants(rep: Report, g: dict[str, Group], plan: Plan, search: Search | None,
+                     variant_text: str | None) -> None:
     rep.section(SECTIONS[7], f' (docs/cli.md), qlearning, {plan.grid_trials} trials, {len(plan.grid_seeds)} seeds')
+    if rep.missing(g, VARIANT_GROUPS):
+        return
     base = g['qlearning defaults']
     rows, rows_plot = [], []
     for label in ['defaults'] + [v[0] for v in VARIANTS]:
@@ -528,8 +573,10 @@ def section_variants(rep: Report, g: dict[str, Group], plan: Plan, search: Searc
     rep.para(variant_text)
 
 
-def section_timing(rep: Report, g: dict[str, Group], plan: Plan, timing_text: str) -> None:
+def section_timing(rep: Report, g: dict[str, Group], plan: Plan, timing_text: str | None) -> None:
     rep.section(SECTIONS[8])
+    if rep.missing(g, MAIN + LOCKSTEP):
+        return
     rows = []
     for key in ('qlearning', 'qlearning lockstep', 'randomPersist', 'randomPersist lockstep'):
         grp = g[key] if 'lockstep' in key else g[key].seed_subset(plan.grid_seeds)
@@ -587,6 +634,10 @@ def section_graph(rep: Report, meta: Meta) -> None:
 def section_original(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> None:
     o, orp = ORIGINAL_QLEARNING, ORIGINAL_RANDOM_PERSIST
     rep.section(SECTIONS[10])
+    missing_worlds = [label for label, _ in WORLDS if label not in {w.label for w in f.worlds}]
+    if missing_worlds:
+        rep.para(f'Not in this report: the main runs on {", ".join(missing_worlds)} are not all in the cache yet '
+                 '(`make study` computes them).')
     rep.para(f'The reference: {ORIGINAL_SOURCE}. qlearning (alpha 0.4, beta 8, gamma 0.9): {o.runs} runs (two of 50 '
              f'trials, four of 100-110), {o.trials} trials; randomPersist: {orp.runs} runs of {orp.trials_per_run} '
              'trials. Ours: every trial of the seeds\' runs pooled (durations as the tutorial\'s tables truncate '
@@ -626,6 +677,9 @@ def section_original(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) 
 def section_dynamics(rep: Report, f: Findings, plan: Plan) -> None:
     o = ORIGINAL_QLEARNING
     rep.section(SECTIONS[11])
+    if not f.worlds:
+        rep.para('Not in this report: no world\'s main runs are all in the cache yet (`make study` computes them).')
+        return
     rep.para(f'An *immobile contact episode*: {CONTACT_EPISODE_TICKS} or more consecutive 10 Hz ticks in which the '
              'simulator rejected every step (the robot pressed against a wall and did not move), recorded by the '
              'headless runner with the robot\'s position and the strategy whose command was rejected. The original '
@@ -680,7 +734,7 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
     m = f.main
     rep.section(SECTIONS[12])
     tut = TUTORIAL['randomPersist_10']['median']
-    lines = [
+    lines = [] if m is None else [
         f'randomPersist {BLOCK}-trial median (tutorial {tut} s): '
         f'{"agrees" if m.rp_median_agrees else "disagrees"} - our single runs range '
         f'{percentile_range(m.rp_first_medians)} s.',
@@ -696,7 +750,7 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
         + ('agrees in direction' if m.bumps_fall else 'does not agree') + f' (ours {fmt(m.q_bump_first.mean(), 2)} -> '
         f'{fmt(m.q_bump_last.mean(), 2)}, change {fmt_ci(m.bump_change, 2)}).',
     ]
-    for name, _ in PARAMETER_GRID:
+    for name, _ in PARAMETER_GRID if all(label in g for label in parameter_labels()) else ():
         groups = param_groups(g, name)
         inside = [param_value(grp) for grp in groups if within(TUTORIAL[name][param_value(grp)][0], run_means(grp))]
         lines.append(f'{name} study: the tutorial\'s average durations lie within the range of our single runs for '
@@ -722,8 +776,8 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | No
     """Writes ``out/REPORT.md`` and its figures; returns the report's path."""
     f = findings or compute_findings(g, plan)
     rep = Report(out)
-    timing_text = timing_sentence(g)
-    variant_text = variant_sentence(g, search)
+    timing_text = timing_sentence(g) if all(label in g for label in MAIN + LOCKSTEP) else None
+    variant_text = variant_sentence(g, search) if all(label in g for label in VARIANT_GROUPS) else None
     header(rep, g, plan, meta)
     headline(rep, f, g, plan, timing_text, variant_text)
     section_random_persist(rep, f, g, plan)
