@@ -533,7 +533,7 @@ def section_parameters(rep: Report, g: dict[str, Group], plan: Plan) -> None:
 
 def section_variants(rep: Report, g: dict[str, Group], plan: Plan, search: Search | None,
                      variant_text: str | None) -> None:
-    rep.section(SECTIONS[7], f' (docs/cli.md), qlearning, {plan.grid_trials} trials, {len(plan.grid_seeds)} seeds')
+    rep.section(SECTIONS[7], f' (docs/topics.md), qlearning, {plan.grid_trials} trials, {len(plan.grid_seeds)} seeds')
     if rep.missing(g, VARIANT_GROUPS):
         return
     base = g['qlearning defaults']
