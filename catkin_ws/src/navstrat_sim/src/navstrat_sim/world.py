@@ -398,6 +398,9 @@ def load_world(path: str | Path = DEFAULT_WORLD) -> World:
         from navstrat_sim import fastsim_world  # noqa: PLC0415 - it imports this module
 
         return fastsim_world.load_fastsim_xml(path) if suffix == '.xml' else fastsim_world.load_pbm_world(path)
+    if suffix not in ('.yaml', '.yml') and not path.exists():
+        msg = f'cannot read world file {path}: no such file, and no world of that name in {WORLDS_DIR}'
+        raise WorldError(msg)
     if suffix not in ('.yaml', '.yml'):
         msg = f'world file {path}: unknown format {path.suffix or "(no suffix)"!r} (expected {", ".join(WORLD_SUFFIXES)})'
         raise WorldError(msg)

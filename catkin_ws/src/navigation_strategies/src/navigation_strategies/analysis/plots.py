@@ -67,7 +67,8 @@ def _segment_corners(x1: float, y1: float, x2: float, y2: float, thickness: floa
 
 
 def default_field() -> FieldPicture:
-    """The tutorial's field, for when no world file can be read."""
+    """The default world's field (worlds/entonnoir.yaml: the U as the original bitmap's outlines), for when no world
+    file can be read."""
     return FieldPicture(
         width=600.0,
         height=600.0,
@@ -76,9 +77,12 @@ def default_field() -> FieldPicture:
             _box_corners(594, 0, 600, 600),
             _box_corners(0, 0, 600, 4),
             _box_corners(0, 595, 600, 600),
-            _segment_corners(143, 161, 240, 297, 12),
-            _segment_corners(450, 160, 362, 297, 12),
-            _box_corners(229, 291, 372, 302),
+            ((242, 288), (242, 289), (227, 289), (223, 285), (202, 257), (152, 190), (139, 172), (138, 170),
+             (138, 163), (140, 161), (147, 161), (149, 163), (156, 172), (177, 200), (227, 267), (240, 285)),
+            ((454, 160), (456, 162), (456, 169), (454, 173), (437, 199), (388, 272), (377, 288), (376, 289),
+             (361, 289), (361, 288), (364, 283), (381, 257), (430, 184), (445, 162), (447, 160)),
+            ((227, 289), (375, 289), (375, 290), (372, 296), (368, 301), (366, 303), (300, 303), (238, 302),
+             (236, 301), (234, 299), (230, 294), (227, 290)),
         ),
         goal=(300.0, 480.0),
         goal_radius=30.0,
