@@ -78,7 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f'study: {runs} runs, {trials} trials (+ the combination search) into {cache}; {args.jobs} jobs', flush=True)
     run = not args.from_cache
     try:
-        groups = run_groups(plan.groups, cache, args.jobs, run=run)
+        groups = run_groups(plan.groups, cache, args.jobs, run=run, partial=plan.world_groups)
         search = search_combination(plan, groups, cache, args.jobs, run=run)
     except (KeyboardInterrupt, Interrupted):
         print(INTERRUPTED, file=sys.stderr)
@@ -92,7 +92,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 cache=str(cache), graph=graph,
                 graph_numbers=json.loads(numbers_path.read_text()) if graph and numbers_path.exists() else None,
                 graph_rtf1=rtf1_path.read_text() if graph and rtf1_path.exists() else None,
-                complete=len(groups) == len(plan.groups) and search is not None)
+                complete=search is not None and all(g.n == len(plan.groups[k]) for k, g in groups.items())
+                and len(groups) == len(plan.groups))
     path = write_report(out, groups, plan, search, meta)
     print(f'study: wrote {path} and its figures in {out}/ ({(time.monotonic() - start) / 60:.1f} min)', flush=True)
     return 0

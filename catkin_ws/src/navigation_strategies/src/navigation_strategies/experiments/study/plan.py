@@ -184,6 +184,12 @@ class Plan:
                                                          for s in self.grid_seeds]
 
     @property
+    def world_groups(self) -> list[str]:
+        """The labels of the main comparison's groups on every world."""
+        return [world_group(gating, label, trials) for label, _ in WORLDS for gating in MAIN_GATINGS
+                for trials in self.world_trials]
+
+    @property
     def world_trials(self) -> tuple[int, ...]:
         """The run lengths of the main comparison on each world (the main one, then the long one)."""
         return tuple(dict.fromkeys((self.main_trials, self.long_trials)))
@@ -294,17 +300,30 @@ def truncated(result: RunResult, trials: int) -> RunResult:
                      contact_episodes=episodes)
 
 
+def run_order(specs: Sequence[RunSpec]) -> list[RunSpec]:
+    """The order to run ``specs`` in: the longest runs (the main comparison) first, the default world's before the
+    others', each world's seed by seed (so an interrupted study leaves whole seeds behind); then the rest as given."""
+    longest = max((s.trials for s in specs), default=0)
+
+    def key(item):
+        index, spec = item
+        return (0, spec.world != '', spec.seed, index) if spec.trials == longest else (1, 0, 0, index)
+
+    return [spec for _, spec in sorted(enumerate(specs), key=key)]
+
+
 def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: dict | None = None, *,
-               run: bool = True) -> dict[str, Group]:
+               run: bool = True, partial: Sequence[str] = ()) -> dict[str, Group]:
     """Runs (or reads from the cache) every spec of the groups; a spec whose trials are the first ones of a longer
     run of the plan (or of ``known``, spec -> result) is taken from that run.
 
-    ``run=False``: only what the cache already holds; a group with a run missing is left out of the result.
+    ``run=False``: only what the cache already holds; a group with a run missing is left out of the result, except
+    the groups named in ``partial``, kept with the seeds there are (2 at least).
     """
     known = dict(known or {})
     specs = list(dict.fromkeys(s for specs in groups.values() for s in specs))
     derived = {s: _longer(s, list(specs) + list(known)) for s in specs}
-    to_run = [s for s in specs if derived[s] is None and s not in known]
+    to_run = run_order([s for s in specs if derived[s] is None and s not in known])
     if to_run and run:
         done = run_sweep(SweepPlan(to_run), cache, jobs=jobs, progress=True)
         known.update(zip(SweepPlan(to_run).specs, done))
@@ -316,5 +335,9 @@ def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: 
     for s in specs:
         if derived[s] is not None and s not in known and derived[s] in known:
             known[s] = truncated(known[derived[s]], s.trials)
-    return {label: Group(label, [known[s] for s in specs]) for label, specs in groups.items()
-            if all(s in known for s in specs)}
+    found = {}
+    for label, group_specs in groups.items():
+        runs = [known[s] for s in group_specs if s in known]
+        if len(runs) == len(group_specs) or (label in partial and len(runs) >= 2):
+            found[label] = Group(label, runs)
+    return found
