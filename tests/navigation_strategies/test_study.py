@@ -152,7 +152,9 @@ def test_a_report_from_a_partial_cache_says_which_sections_lack_their_runs(tiny_
     partial = out / 'partial'
     records = sorted((cache / 'runs').glob('randomPersist-lockstep-*.json'))
     assert records
-    for record in records:
+    flat = [p for p in (cache / 'runs').glob('randomPersist-s1-*.json') if '"entonnoir_flat"' in p.read_text()]
+    assert len(flat) == 1  # seed 1 of randomPersist on the flat world: that world keeps 1 seed, too few
+    for record in records + flat:
         record.rename(partial.with_suffix(f'.{record.name}'))  # out of the cache: those runs are "missing"
     argv = ['--from-cache', '--out', str(partial), '--cache', str(cache), '--seeds', str(TINY['seeds']),
             '--grid-seeds', str(TINY['grid_seeds']), '--max-trial-duration', str(TINY['max_trial_duration']),
@@ -164,3 +166,6 @@ def test_a_report_from_a_partial_cache_says_which_sections_lack_their_runs(tiny_
     assert 'written from a partial cache' in report
     assert 'Not in this report: the runs of randomPersist lockstep' in section_text(report, SECTIONS[8])
     assert '| qlearning |' in section_text(report, SECTIONS[2])  # what is there is still reported
+    assert 'the main runs on entonnoir_flat are not all in the cache' in section_text(report, SECTIONS[10])
+    assert 'ours, entonnoir |' in section_text(report, SECTIONS[11])
+    assert 'ours, entonnoir_flat' not in section_text(report, SECTIONS[11])

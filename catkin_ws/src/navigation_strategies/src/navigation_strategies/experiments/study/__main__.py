@@ -92,8 +92,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 cache=str(cache), graph=graph,
                 graph_numbers=json.loads(numbers_path.read_text()) if graph and numbers_path.exists() else None,
                 graph_rtf1=rtf1_path.read_text() if graph and rtf1_path.exists() else None,
-                complete=search is not None and all(g.n == len(plan.groups[k]) for k, g in groups.items())
-                and len(groups) == len(plan.groups))
+                complete=search is not None and all(k in groups and groups[k].n == len(specs)
+                                                    for k, specs in plan.groups.items()))
     path = write_report(out, groups, plan, search, meta)
     print(f'study: wrote {path} and its figures in {out}/ ({(time.monotonic() - start) / 60:.1f} min)', flush=True)
     return 0
