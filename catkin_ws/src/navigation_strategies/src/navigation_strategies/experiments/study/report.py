@@ -641,7 +641,7 @@ def section_original(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) 
     rep.para(f'The reference: {ORIGINAL_SOURCE}. qlearning (alpha 0.4, beta 8, gamma 0.9): {o.runs} runs (two of 50 '
              f'trials, four of 100-110), {o.trials} trials; randomPersist: {orp.runs} runs of {orp.trials_per_run} '
              'trials. Ours: every trial of the seeds\' runs pooled (durations as the tutorial\'s tables truncate '
-             'them), intervals resampling seeds; an original figure without an interval is compared with ours\' '
+             'them), intervals resampling seeds; an original figure without an interval is compared with our '
              'interval.')
     rows = [('original system', str(o.runs), str(o.trials), fmt_ci(o.median), fmt(o.q1), fmt(o.q3), fmt(o.p90),
              fmt(o.max), fmt(o.bumps_mean, 2), f'{100 * o.no_bump_share:.0f} %')]
