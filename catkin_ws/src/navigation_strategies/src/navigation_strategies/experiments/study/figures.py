@@ -14,6 +14,7 @@ from navigation_strategies.experiments.study.reference import TUTORIAL
 
 DPI = 80
 STRATEGY_COLOURS = {WALL_FOLLOWER: 'tab:orange', GUIDANCE: 'tab:blue'}
+BUMP_TICKS = (0, 0.5, 1, 2, 5, 10, 20, 50, 100)
 
 
 def _figure(width, height, rows=1, cols=1, **kw):
@@ -149,6 +150,7 @@ def plot_bump_blocks(groups: Sequence[Group], path: Path, original_last10: tuple
         ax.set_xticks([0, 1], [f'first {BLOCK}', f'last {BLOCK}'])
         ax.set_title(g.label, fontsize=9)
         ax.set_yscale('symlog', linthresh=1)
+        ax.set_yticks(BUMP_TICKS, [f'{t:g}' for t in BUMP_TICKS])
         ax.grid(True, axis='y', alpha=0.3)
     axes[0, 0].set_ylabel('mean bumps per trial (red: fell)')
     axes[0, 0].legend(fontsize=7)
