@@ -5,7 +5,7 @@ Agg canvas (no pyplot, no global state, no display needed), for the caller
 to inspect or to :func:`save_figure`. matplotlib is imported inside the
 functions only, so importing this module costs nothing.
 
-Statistics shown are the CSVs' (see :mod:`results`): durations are
+Statistics shown are those of the CSVs (docs/outputs.md) (see :mod:`results`): durations are
 truncated as in the CSVs; boxes are the trials ``1 to 10``, ``<N-9> to <N>``
 and ``All`` (only ``All`` when there are 10 trials or fewer).
 """
@@ -187,7 +187,7 @@ def plot_comparison(runs: Sequence[tuple[str, Sequence[TrialRecord]]], title: st
     return _duration_and_bump_boxes(runs, title, '')
 
 
-def _draw_field(ax, field: FieldPicture) -> None:
+def draw_field(ax, field: FieldPicture) -> None:
     from matplotlib.patches import Circle, Polygon  # noqa: PLC0415
 
     for wall in field.walls:
@@ -241,7 +241,7 @@ def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
 
     figure, axes = _figure(8.5, 6.5)
     ax = axes[0, 0]
-    _draw_field(ax, field)
+    draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
     colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
     ax.add_collection(LineCollection(segments, colors=colours, linewidths=2.0, label='_path'))
@@ -270,7 +270,7 @@ def animate_trajectory(
     figure, axes = _figure(6.5, 5)
     figure.set_dpi(80)
     ax = axes[0, 0]
-    _draw_field(ax, field)
+    draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
     colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
     _strategy_legend(ax, strategies)

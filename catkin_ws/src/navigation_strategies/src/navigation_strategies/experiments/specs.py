@@ -73,7 +73,7 @@ class RunSpec:
     def run_id(self) -> str:
         """``<gating>[-<variants>]-s<seed>``, e.g. ``qlearning-s3``, ``qlearning-lockstep-fixed-s3``.
 
-        The file names add the alpha/beta/gamma tag (DESIGN.md section 6).
+        The file names add the alpha/beta/gamma tag (docs/outputs.md).
         """
         tag = self.variant_tag()
         return f'{self.gating}-{tag}-s{self.seed}' if tag else f'{self.gating}-s{self.seed}'
@@ -190,6 +190,6 @@ def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, shoul
 
 
 def write_outputs(out_dir, result: RunResult) -> list:
-    """The section 6 CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts, stalls per trial)."""
+    """The tutorial's CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
     paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
     return [*paths, results.write_trial_details(out_dir, result.info, result.trials)]

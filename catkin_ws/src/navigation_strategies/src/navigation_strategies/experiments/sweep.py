@@ -32,8 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
+from navigation_strategies.analysis.statistics import mean_spread
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.experiments.headless import RunResult
+from navigation_strategies.experiments.headless import ContactEpisode, RunResult
 from navigation_strategies.experiments.pool import Interrupted, Progress, RunFailed, Task, run_many
 from navigation_strategies.experiments.specs import RunSpec, sources_digest, world_digest
 from navigation_strategies.core.records import TrialRecord
@@ -84,6 +85,8 @@ def save_record(path, result: RunResult) -> None:
         'ticks': result.ticks,
         'scans': result.scans,
     }
+    if result.contact_episodes is not None:
+        record['contact_episodes'] = [list(e) for e in result.contact_episodes]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
@@ -100,12 +103,17 @@ def load_record(path) -> RunResult | None:
         q_values = record.get('q_values')
         if q_values is not None:
             q_values = {state: (float(v[0]), float(v[1])) for state, v in q_values.items()}
+        contacts = record.get('contact_episodes')  # optional: records of older versions have none
+        if contacts is not None:
+            contacts = [ContactEpisode(int(n), float(t), int(k), float(x), float(y), int(s))
+                        for n, t, k, x, y, s in contacts]
     except (OSError, ValueError, KeyError, TypeError):
         return None
     if record.get('version') != RECORD_VERSION or record.get('model') != sources_digest() or len(trials) != spec.trials:
         return None
     return RunResult(spec.run_info(), spec.timing, trials, q_values, float(record['sim_time']),
-                     float(record['wall_time']), int(record.get('ticks', 0)), int(record.get('scans', 0)))
+                     float(record['wall_time']), int(record.get('ticks', 0)), int(record.get('scans', 0)),
+                     contact_episodes=contacts)
 
 
 def result_spec(result: RunResult) -> RunSpec:
@@ -244,30 +252,6 @@ def combination_label(spec: RunSpec, varying: Sequence[str]) -> str:
         short = {'alpha': 'a', 'beta': 'b', 'gamma': 'g', 'max_trial_duration': 'T', 'goal_radius': 'r'}.get(name)
         parts.append(f'{short}={value:g}' if short else str(value))
     return ' '.join(parts)
-
-
-def mean_spread(values: Sequence[float]) -> tuple[float, float, float]:
-    """Mean, sample standard deviation (0 for one value) and the 95 % t half-width of the mean."""
-    values = np.asarray(values, dtype=float)
-    n = len(values)
-    if n == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(values.mean())
-    if n == 1:
-        return mean, 0.0, math.nan
-    sd = float(values.std(ddof=1))
-    return mean, sd, t_quantile_975(n - 1) * sd / math.sqrt(n)
-
-
-def t_quantile_975(df: int) -> float:
-    """Student's t 97.5 % quantile (a table, then the normal approximation with a correction)."""
-    table = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-             11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093,
-             20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
-    if df in table:
-        return table[df]
-    z = 1.959964
-    return z + (z**3 + z) / (4 * df)
 
 
 @dataclass
