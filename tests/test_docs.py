@@ -62,7 +62,7 @@ def test_every_private_parameter_a_node_reads_is_in_topics_md():
 
 
 def test_every_output_file_and_header_is_in_outputs_md():
-    from navigation_strategies.experiments.specs import TRIAL_DETAILS_HEADER
+    from navigation_strategies.io.results_csv import TRIAL_DETAILS_HEADER
     from navigation_strategies.io import results_csv as results
 
     text = doc('outputs.md')
