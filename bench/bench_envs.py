@@ -30,7 +30,6 @@ from navigation_strategies.core.contract import TIMING_MODELS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.envs import GATING_ENV_ID, WHEELS_ENV_ID
 from navigation_strategies.envs.agents import TutorialQLearning
-from navigation_strategies.envs.gating import observation_state
 from navigation_strategies.envs.wheels import StrategyPolicy
 from navigation_strategies.experiments.headless import HeadlessRun
 
@@ -83,18 +82,7 @@ def tutorial_agent(seed: int, trials: int, timing: str) -> tuple[float, float, f
     clock = Clock()
     observation, _ = env.reset(seed=seed)
     agent = TutorialQLearning(env.unwrapped.np_random)
-    steps = 0
-    for trial in range(trials):
-        if trial:
-            observation, _ = env.reset(options=agent.reset_options())
-        action = agent.begin(observation_state(observation))
-        while True:
-            observation, _, terminated, truncated, info = env.step(action)
-            steps += 1
-            if terminated or truncated:
-                agent.end(info['tick_rewards'], terminated)
-                break
-            action = agent.step(info['tick_rewards'], observation_state(observation))
+    steps = agent.run_trials(env, observation, trials)
     wall, cpu = clock.read()
     sim_time = env.unwrapped.sim.time
     env.close()

@@ -24,7 +24,6 @@ import navigation_strategies.envs  # noqa: F401 - registers the environments
 from navigation_strategies.core.contract import RUN_DEFAULTS, TIMING_MODELS
 from navigation_strategies.envs import GATING_ENV_ID
 from navigation_strategies.envs.agents import TutorialQLearning
-from navigation_strategies.envs.gating import observation_state
 
 
 def run_agent(seed: int, trials: int, args) -> tuple[list, int]:
@@ -33,16 +32,7 @@ def run_agent(seed: int, trials: int, args) -> tuple[list, int]:
     observation, _ = env.reset(seed=seed)
     rng = np.random.default_rng([seed, 2]) if args.own_generator else env.unwrapped.np_random
     agent = TutorialQLearning(rng, args.alpha, args.beta, args.gamma, args.terminal)
-    for trial in range(trials):
-        if trial:
-            observation, _ = env.reset(options=agent.reset_options())
-        action = agent.begin(observation_state(observation))
-        while True:
-            observation, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                agent.end(info['tick_rewards'], terminated)
-                break
-            action = agent.step(info['tick_rewards'], observation_state(observation))
+    agent.run_trials(env, observation, trials)
     records = list(env.unwrapped.run.runner.trials)
     env.close()
     return records, agent.kept_at_reset

@@ -178,16 +178,7 @@ def test_the_tutorial_agent_runs_the_headless_runners_trials(timing, world, seed
     env = make(timing=timing, max_trial_duration=120.0, world=world)
     observation, _ = env.reset(seed=seed)
     agent = TutorialQLearning(env.unwrapped.np_random)
-    for trial in range(trials):
-        if trial:
-            observation, _ = env.reset(options=agent.reset_options())
-        action = agent.begin(observation_state(observation))
-        while True:
-            observation, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                agent.end(info['tick_rewards'], terminated)
-                break
-            action = agent.step(info['tick_rewards'], observation_state(observation))
+    agent.run_trials(env, observation, trials)
     mine = env.unwrapped.run.runner.trials
     env.close()
     info = RunInfo(f'qlearning-s{seed}', 'qlearning', nb_trials=trials, seed=seed, max_trial_duration=120.0)

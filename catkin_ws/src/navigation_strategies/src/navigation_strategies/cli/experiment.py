@@ -248,9 +248,9 @@ def _scheduler(args) -> str | None:
 
 
 def _connect(address: str | None):
-    """The connected cluster (None: the local pool); UsageError if it cannot be used."""
+    """A context giving the connected cluster (None: the local pool); UsageError if it cannot be used."""
     if address is None:
-        return None
+        return contextlib.nullcontext()
     from navigation_strategies.experiments.cluster import connect  # noqa: PLC0415
 
     try:
@@ -309,10 +309,7 @@ def experiment_main(argv: Sequence[str]) -> int:
     _validate(specs)
     address = _scheduler(args)
     jobs = _jobs(args, 1)
-    with contextlib.ExitStack() as stack:
-        cluster = _connect(address)
-        if cluster is not None:
-            stack.enter_context(cluster)
+    with _connect(address) as cluster:
         out = _output_dir(PROG, args.out or 'results')
         if out is None:
             return 1
@@ -360,10 +357,7 @@ def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
     _validate(plan.specs)
     address = _scheduler(args)
     jobs = _jobs(args, os.cpu_count() or 1)
-    with contextlib.ExitStack() as stack:
-        cluster = _connect(address)
-        if cluster is not None:
-            stack.enter_context(cluster)
+    with _connect(address) as cluster:
         out = _output_dir(prog, args.out or 'sweep')
         if out is None:
             return 1

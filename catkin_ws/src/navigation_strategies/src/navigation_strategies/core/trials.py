@@ -68,7 +68,7 @@ class TickOutcome(NamedTuple):
 
 
 class TrialProgress(NamedTuple):
-    """The running trial so far (the gating node's progress line)."""
+    """The running trial so far (the gating node's progress line, the envs' info)."""
 
     trial: int  # 1-based
     elapsed: float  # s of sim time since the trial started
@@ -151,16 +151,6 @@ class TrialRunner:
     def pending_reward(self) -> float:
         """The reward the gating is given at the next tick (after a trial's last tick: that tick's reward and the goal's)."""
         return self._pending_reward
-
-    @property
-    def trial_bumps(self) -> int:
-        """The bump count of the current trial so far."""
-        return self._counters.bumps if self._counters is not None else 0
-
-    @property
-    def trial_start(self) -> float:
-        """The sim time (s) the current trial started at."""
-        return self._counters.start_time if self._counters is not None else 0.0
 
     def progress(self, now: float) -> TrialProgress | None:
         """The running trial's number, time and bumps so far (None before begin() and once the run is done)."""

@@ -111,3 +111,24 @@ class TutorialQLearning:
         if not terminated and self.config.terminal == 'textbook':
             self.state = None  # a timeout ends the episode: nothing is learned across the reset
         # (the trial's last tick is no gating tick: the timer does not count it)
+
+    def run_trials(self, env, observation, trials: int) -> int:
+        """Runs ``trials`` episodes of ``env`` (a Gating-v0 already reset, ``observation`` its first); returns the steps.
+
+        Between episodes the environment is reset with :meth:`reset_options` (the run goes on, as the gating's).
+        """
+        from navigation_strategies.envs.gating import observation_state  # noqa: PLC0415 - it imports gymnasium
+
+        steps = 0
+        for trial in range(trials):
+            if trial:
+                observation, _ = env.reset(options=self.reset_options())
+            action = self.begin(observation_state(observation))
+            while True:
+                observation, _, terminated, truncated, info = env.step(action)
+                steps += 1
+                if terminated or truncated:
+                    self.end(info['tick_rewards'], terminated)
+                    break
+                action = self.step(info['tick_rewards'], observation_state(observation))
+        return steps

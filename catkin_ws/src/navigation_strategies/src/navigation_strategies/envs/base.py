@@ -33,7 +33,7 @@ import gymnasium
 import numpy as np
 
 from navstrat_sim import STEP_DT
-from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ, TIMING_MODELS, WALL_FOLLOWER
+from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ, WALL_FOLLOWER
 from navigation_strategies.core.gating import Gating, TickResult
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run, with_goal_radius
@@ -197,14 +197,16 @@ class NavstratEnv(gymnasium.Env):
         outcome = self._outcome
         record = outcome.trial_end
         now = self.sim.steps * STEP_DT
-        runner = self.run.runner
+        # the trial that ended at this step, or the one running (never None here: the run is not over)
+        trial, trial_time, bumps = ((record.trial, record.duration, record.bumps) if record is not None
+                                    else self.run.runner.progress(now))
         return {
             'sim_time': now,
-            'trial_time': record.duration if record is not None else now - runner.trial_start,
-            'bumps': record.bumps if record is not None else runner.trial_bumps,
+            'trial_time': trial_time,
+            'bumps': bumps,
             'pose': np.array(self.sim.pose, dtype=np.float64),
             'ticks': ticks,
-            'trial': record.trial if record is not None else len(runner.trials) + 1,
+            'trial': trial,
             'state': outcome.state,
         }
 
