@@ -38,7 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.experiments.specs import RunSpec, run_spec
+from navigation_strategies.experiments.specs import RunSpec, run_spec, world_digest
+from navstrat_sim.world import DEFAULT_WORLD
 
 STEP = 1 / 30
 SIM_MSG_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navstrat_sim' / 'msg'
@@ -333,7 +334,9 @@ def main() -> int:
                      f'{g["timeouts"]} / {h["timeouts"]} | {g["bumps"]:.2f} / {h["bumps"]:.2f} | '
                      f'{bumps_diff[0]:+.1f} [{bumps_diff[1]:+.1f}, {bumps_diff[2]:+.1f}] |')
     text = '\n'.join(lines)
-    note = (f'\nSeeds {args.seeds}, {args.trials} trials each, max_trial_duration {args.max_trial_duration:g} s. '
+    world = DEFAULT_WORLD.name  # both sides run the default world
+    note = (f'\nWorld {world}; seeds {args.seeds}, {args.trials} trials each, '
+            f'max_trial_duration {args.max_trial_duration:g} s. '
             'The graph is not deterministic (its timing depends on the machine\'s load), so a seed does not give the '
             'same trials in both; only the statistics can agree, and with this few trials only roughly.\n')
     if timing_lines:
@@ -343,7 +346,8 @@ def main() -> int:
         Path(args.markdown).write_text(text + '\n' + note)
         # The numbers for the study's reading of the table (navigation_strategies.experiments.study).
         Path(args.markdown).with_suffix('.json').write_text(json.dumps(
-            {'rtf': args.rtf, 'seeds': seeds, 'trials': args.trials, 'rows': numbers}, indent=1) + '\n')
+            {'rtf': args.rtf, 'seeds': seeds, 'trials': args.trials, 'world': world, 'world_digest': world_digest(''),
+             'rows': numbers}, indent=1) + '\n')
     return 0
 
 

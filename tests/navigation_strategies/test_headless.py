@@ -334,16 +334,48 @@ def test_a_run_refused_at_start_writes_no_file(tmp_path, problem):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize('timing', ['ros', 'lockstep'])
-def test_skipping_far_scans_changes_no_decision(timing):
-    """5 seeds x 10 trials: every tick (slot, pose, state, bumpers, outcome, speeds) as when every scan is cast."""
+def test_a_range_beyond_its_beams_reach_changes_no_decision():
+    """Random scans around every threshold: the strategies (both wall follower variants, either followed side,
+    bumpers or not) and the gating's state decide the same when each range at or beyond its beam's reach (without
+    the margin) reads the max range instead."""
+    from navigation_strategies.core.gating import state_string
+    from navigation_strategies.core.strategies import Perception, Side
+    from navigation_strategies.experiments.headless import SCAN_REACH, SCAN_SKIP_MARGIN
+    from navstrat_sim.contract import LASER_MAX_RANGE
+
+    cut = SCAN_REACH - SCAN_SKIP_MARGIN
+    rng = np.random.default_rng(8)
+    changed = 0
+    for _ in range(3000):
+        scan = rng.uniform(0.0, 90.0, 200) if rng.random() < 0.5 else np.where(
+            rng.random(200) < 0.5, cut + rng.uniform(-3.0, 3.0, 200), LASER_MAX_RANGE)
+        cut_scan = np.where(scan < cut, scan, LASER_MAX_RANGE)
+        changed += not np.array_equal(scan, cut_scan)
+        radar, bumpers = int(rng.integers(8)), tuple(rng.random(2) < 0.1)
+        full, short = Perception(scan, radar, *bumpers), Perception(cut_scan, radar, *bumpers)
+        assert state_string(scan, radar) == state_string(cut_scan, radar)
+        assert RadarGuidance().command(full) == RadarGuidance().command(short)
+        for variant in ('original', 'fixed'):
+            for side in Side:
+                a, b = WallFollower(variant, side), WallFollower(variant, side)
+                assert (a.command(full), a.last_side, a.last_situation) == (b.command(short), b.last_side,
+                                                                           b.last_situation)
+    assert changed > 2000
+
+
+@pytest.mark.parametrize(('timing', 'gating', 'changes', 'seeds'), [
+    ('ros', 'qlearning', {}, 5), ('lockstep', 'qlearning', {}, 5),
+    ('ros', 'randomPersist', {'wall_follower': 'fixed'}, 2)])
+def test_skipping_far_scans_changes_no_decision(timing, gating, changes, seeds):
+    """5 seeds x 10 trials: every tick (slot, pose, state, bumpers, outcome, speeds) as when every scan is cast in
+    full (far scans skipped, short beams, the beams that cannot meet a wall left out)."""
     skipped = 0
-    for seed in range(5):
+    for seed in range(seeds):
         runs = {}
         for skip in (False, True):
             ticks = []
-            run = HeadlessRun(RunSpec(gating='qlearning', trials=10, seed=seed, timing=timing).run_info(), timing,
-                              trace=ticks.append, skip_far_scans=skip)
+            spec = RunSpec(gating=gating, trials=10, seed=seed, timing=timing, **changes)
+            run = HeadlessRun(spec.run_info(), timing, trace=ticks.append, skip_far_scans=skip)
             try:
                 runs[skip] = (run.run(), ticks)
             finally:

@@ -90,6 +90,47 @@ def test_laser_matches_independent_ray_casting_at_random_poses(field, flat_field
             checked += 1
 
 
+def _reach_vector(rng) -> np.ndarray:
+    """Beam lengths as a decision reads them: 13 to 60, varying along the scan."""
+    return np.repeat(rng.uniform(13.0, 60.0, 20), 10)
+
+
+def _near_wall_poses(sim, rng, count, near=60.0):
+    while count:
+        x, y = rng.uniform(0, sim.world.width), rng.uniform(0, sim.world.height)
+        if sim.teleport(x, y, rng.uniform(-math.pi, math.pi)) and not sim.clear_of_walls(near):
+            count -= 1
+            yield x, y
+
+
+def test_short_beams_read_the_full_ranges_within_their_reach_and_the_max_range_beyond(field, flat_field, room):
+    """Near walls, where the cull of beams that cannot meet a wall matters: every beam is the full scan's range
+    within its reach, the max range beyond; on the built-in worlds, a room with a thick segment, and a field of many
+    small boxes (as a bitmap world is)."""
+    pixels = dict(BOX_WORLD, name='pixels', walls=BOX_WORLD['walls'][:4] + [
+        {'box': [x, y, x + 3, y + 3]} for x in range(30, 180, 30) for y in range(15, 90, 30)], start={'x': 15, 'y': 50})
+    rng = np.random.default_rng(5)
+    with Simulator(parse_world(pixels, 'pixels')) as boxes:
+        for sim in (field, flat_field, room, boxes):
+            reach = _reach_vector(rng)
+            culled = 0
+            for _ in _near_wall_poses(sim, rng, 150):
+                full = sim.laser()
+                short = sim.laser(reach)
+                expected = np.where(full < reach, full, LASER_MAX_RANGE)
+                on_the_edge = np.abs(full - reach) < 1e-6
+                np.testing.assert_allclose(short[~on_the_edge], expected[~on_the_edge], rtol=0, atol=1e-9)
+                cast = sim._beams_to_cast(*sim.pose[:2], math.cos(sim.pose.theta), math.sin(sim.pose.theta))  # noqa: SLF001
+                culled += 200 - (200 if cast is None else cast.size)
+            assert culled > 0  # the cull did leave beams out
+
+
+def test_a_bad_laser_reach_is_refused(room):
+    for reach in (np.full(199, 10.0), np.zeros(200), np.full(200, 2 * LASER_MAX_RANGE)):
+        with pytest.raises(SimulatorError, match='laser reach'):
+            room.laser(reach)
+
+
 def test_laser_without_walls_reads_max_range():
     world = parse_world({'field': {'width': 100, 'height': 100}, 'walls': [], 'goal': {'x': 1, 'y': 1},
                          'start': {'x': 50, 'y': 50}})

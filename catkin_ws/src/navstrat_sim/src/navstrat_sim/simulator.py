@@ -91,7 +91,12 @@ _RAY_CALLBACK_GROUP = 1  # Bullet's RayResultCallback default filter group
 BEAM_ANGLES = np.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * np.arange(LASER_BEAMS))
 # Beam end points at heading 0, relative to the robot; rotated per scan.
 _HIT_FRACTION = operator.itemgetter(2)  # of a rayTestBatch result
-_BEAM_REACH = LASER_MAX_RANGE * np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
+_BEAM_UNIT = np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
+_BEAM_REACH = LASER_MAX_RANGE * _BEAM_UNIT
+_NO_BEAMS = np.array([], dtype=np.intp)
+# A wall's closest point, as pybullet finds it, lies within this of the outline the rays meet (hull corners are
+# rounded by HULL_MARGIN; boxes are exact): the beam cull of Simulator.laser allows for it.
+CULL_SLACK = 0.05
 
 
 # The pybullet window (gui=True): colours, redraw rate, and the trail drawn behind the robot.
@@ -330,6 +335,8 @@ class Simulator:
         pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP, physicsClientId=self._client)
         self._ray_from = np.zeros((LASER_BEAMS, 3))
         self._ray_to = np.zeros((LASER_BEAMS, 3))
+        self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
+        self._beam_reach = _BEAM_REACH
         self.steps = 0
         self._known_clearance: float | None = None
         self._wall_distance: tuple[float, float, float, float] | None = None  # x, y, lower, upper bound there
@@ -559,26 +566,90 @@ class Simulator:
 
     # -- sensors -----------------------------------------------------------------
 
-    def laser(self) -> np.ndarray:
-        """The 200 laser ranges at the current pose."""
+    def laser(self, reach: np.ndarray | None = None) -> np.ndarray:
+        """The 200 laser ranges at the current pose.
+
+        ``reach``: how far each beam looks (200 lengths, at most ``LASER_MAX_RANGE``; default: every beam the max
+        range; pass the same read-only array at every call). A beam that meets no wall within its reach reads
+        ``LASER_MAX_RANGE``, as one that meets none at all: a reader that only asks whether a wall is nearer than
+        some distance gets the same answers from beams as long as those distances. Short beams cost less: only the
+        beams that can meet a wall within their reach are cast (:meth:`_beams_to_cast`).
+        """
+        if reach is not self._reach:
+            self._set_reach(reach)
         x, y, theta = self.pose
         c, s = math.cos(theta), math.sin(theta)
         self._ray_from[:, 0] = x
         self._ray_from[:, 1] = y
-        np.matmul(_BEAM_REACH, np.array([[c, s], [-s, c]]), out=self._ray_to[:, :2])
+        np.matmul(self._beam_reach, np.array([[c, s], [-s, c]]), out=self._ray_to[:, :2])
         self._ray_to[:, 0] += x
         self._ray_to[:, 1] += y
+        if reach is None:
+            return self._cast(self._ray_from, self._ray_to) * LASER_MAX_RANGE
+        beams = self._beams_to_cast(x, y, c, s)
+        if beams is None:  # all of them
+            fractions, lengths = self._cast(self._ray_from, self._ray_to), reach
+        else:
+            ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
+            if beams.size == 0:
+                return ranges
+            fractions, lengths = self._cast(self._ray_from[beams], self._ray_to[beams]), reach[beams]
+        hit = fractions < 1.0
+        if beams is None:
+            ranges = np.where(hit, fractions * lengths, LASER_MAX_RANGE)
+        else:
+            ranges[beams] = np.where(hit, fractions * lengths, LASER_MAX_RANGE)
+        return ranges
+
+    def _cast(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
+        """The hit fractions of a ray batch (1.0: a miss)."""
         hits = pybullet.rayTestBatch(
-            self._ray_from,
-            self._ray_to,
+            ray_from,
+            ray_to,
             numThreads=self.laser_threads,
             collisionFilterMask=_RAYS_GROUP,
             physicsClientId=self._client,
         )
-        # A miss reports hit fraction 1.0, i.e. the max range.
-        ranges = np.fromiter(map(_HIT_FRACTION, hits), np.float64, LASER_BEAMS)
-        ranges *= LASER_MAX_RANGE
-        return ranges
+        return np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
+
+    def _beams_to_cast(self, x: float, y: float, c: float, s: float) -> np.ndarray | None:
+        """The beams that may meet a wall within their reach: indices (None: every beam).
+
+        A batch costs pybullet about the same for every ray, hit or miss, so
+        the beams that cannot meet a wall are left out. Every wall is convex:
+        with p its point closest to the robot centre, at distance d in unit
+        direction n, the whole wall lies beyond the line through p normal to
+        n, so a beam at angle phi to n meets it no nearer than d / cos(phi).
+        A beam is cast if some wall near enough has cos(phi) * reach > d -
+        ``CULL_SLACK`` (the slack covers the hulls' rounded corners).
+        """
+        points = self._contacts(x, y, self._max_reach - ROBOT_RADIUS)
+        if not points:
+            return _NO_BEAMS
+        normals, distances = [], []
+        for point in points:
+            px, py = point[6][0] - x, point[6][1] - y
+            d = math.hypot(px, py)
+            if d < CULL_SLACK:
+                return None
+            # The direction to p in the robot's frame (heading along +x).
+            normals.append(((px * c + py * s) / d, (py * c - px * s) / d))
+            distances.append(d - CULL_SLACK)
+        cast = np.any(self._beam_unit_reach @ np.array(normals).T > np.array(distances), axis=1)
+        return None if cast.all() else np.flatnonzero(cast)
+
+    def _set_reach(self, reach: np.ndarray | None) -> None:
+        if reach is None:
+            self._beam_reach = _BEAM_REACH
+        else:
+            lengths = np.asarray(reach, dtype=float)
+            if lengths.shape != (LASER_BEAMS,) or not np.all((lengths > 0) & (lengths <= LASER_MAX_RANGE)):
+                msg = f'laser reach must be {LASER_BEAMS} lengths in (0, {LASER_MAX_RANGE:g}]'
+                raise SimulatorError(msg)
+            self._beam_reach = _BEAM_REACH * (lengths / LASER_MAX_RANGE)[:, None]
+            self._beam_unit_reach = _BEAM_UNIT * lengths[:, None]
+            self._max_reach = float(lengths.max())
+        self._reach = reach
 
     def radar(self) -> list[int]:
         """One slice per goal (the worlds have one goal)."""

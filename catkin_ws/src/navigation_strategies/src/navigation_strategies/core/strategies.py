@@ -43,6 +43,7 @@ __all__ = [
     "RADAR_SLICE_COUNT",
     "BeamSector",
     "DECISIVE_RANGE",
+    "DECISIVE_RANGES",
     "Perception",
     "RadarGuidance",
     "Side",
@@ -188,14 +189,26 @@ _PROJECTION_WEIGHTS[WF_RIGHT_SECTOR.beams] = _normal_projection_weights(WF_RIGHT
 _PROJECTION_WEIGHTS[WF_LEFT_SECTOR.beams] = _normal_projection_weights(WF_LEFT_SECTOR, WF_LEFT_NORMAL_BEAM)
 
 
-#: The longest laser range that any strategy decision tells from ``LASER_MAX_RANGE``: a scan whose every range is
-#: beyond it gives the commands of a scan of nothing but the max range. (The side distances are projected: a side
-#: range counts up to ``WF_TOO_FAR_DISTANCE`` over the smallest projection weight, about 58.)
-DECISIVE_RANGE = max(
-    WF_FRONT_OBSTACLE_DISTANCE,
-    WF_TOO_FAR_DISTANCE / float(_PROJECTION_WEIGHTS.min()),
-    GUIDANCE_OBSTACLE_DISTANCE,
-)
+def _decisive_ranges() -> np.ndarray:
+    # Per beam, the longest range a decision compares: the guidance's obstacle distance on every beam, the wall
+    # follower's front distance on either variant's front sector, and its too-far distance over the beam's
+    # projection weight on the side sectors (a side range counts while range * weight < too-far).
+    ranges = np.full(LASER_BEAM_COUNT, GUIDANCE_OBSTACLE_DISTANCE)
+    for front in (WF_FRONT_SECTOR, WF_FIXED_FRONT_SECTOR):
+        ranges[front.beams] = np.maximum(ranges[front.beams], WF_FRONT_OBSTACLE_DISTANCE)
+    for side in (WF_RIGHT_SECTOR, WF_LEFT_SECTOR):
+        ranges[side.beams] = np.maximum(ranges[side.beams], WF_TOO_FAR_DISTANCE / _PROJECTION_WEIGHTS[side.beams])
+    ranges.setflags(write=False)
+    return ranges
+
+
+#: Per beam, the longest laser range that any strategy decision tells from ``LASER_MAX_RANGE``: a scan whose ranges
+#: beyond these all read ``LASER_MAX_RANGE`` gives the same commands. (Every decision compares sector minima with a
+#: distance; a side range is projected, so it counts up to ``WF_TOO_FAR_DISTANCE`` over its projection weight, about
+#: 58 at the side sectors' ends.)
+DECISIVE_RANGES = _decisive_ranges()
+#: The longest of them: a scan whose every range is beyond it gives the commands of a scan of nothing but the max range.
+DECISIVE_RANGE = float(DECISIVE_RANGES.max())
 
 
 def side_wall_distances(laser: np.ndarray) -> tuple[float, float]:

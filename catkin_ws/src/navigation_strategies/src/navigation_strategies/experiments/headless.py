@@ -80,8 +80,11 @@ centre is farther than ``SCAN_SKIP_DISTANCE`` from every wall (the longest
 range a strategy or the gating's state tells from the max range, plus a
 margin), every range is beyond what any decision compares, so the decisions
 get a scan of nothing but ``LASER_MAX_RANGE`` and decide exactly as on the
-real one (``skip_far_scans=False`` scans anyway; a run writing a bag always
-scans, the bag holds real scans).
+real one. A scan that is cast looks along each beam only as far as a decision
+reads it (``SCAN_REACH``: 13.5 to 58 units, where the real beam goes to 3000);
+a beam that meets no wall that near reads ``LASER_MAX_RANGE``, which no
+decision tells from its real range. ``skip_far_scans=False`` casts every scan
+in full; a run writing a bag always does, the bag holds real scans.
 
 Usage::
 
@@ -104,11 +107,12 @@ import numpy as np
 from navstrat_sim import STEP_DT
 from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE, STEPS_PER_TICK
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.core.contract import GUIDANCE, STATE_WALL_THRESHOLD, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR, STATE_RIGHT_SECTOR, \
+    STATE_WALL_THRESHOLD, WALL_FOLLOWER
 from navigation_strategies.core.settings import check_setting
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
-from navigation_strategies.core.strategies import DECISIVE_RANGE, RadarGuidance, WallFollower
+from navigation_strategies.core.strategies import DECISIVE_RANGES, RadarGuidance, WallFollower
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
 
 # ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
@@ -122,7 +126,21 @@ STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker pro
 # Farther than this from every wall, no range of the scan can change a decision (float32 ranges and the two
 # geometry queries, rays on a mesh and closest points on boxes, agree far better than the margin).
 SCAN_SKIP_MARGIN = 0.5
-SCAN_SKIP_DISTANCE = max(DECISIVE_RANGE, STATE_WALL_THRESHOLD) + SCAN_SKIP_MARGIN
+
+
+def _scan_reach() -> np.ndarray:
+    reach = DECISIVE_RANGES.copy()
+    for sector in (STATE_RIGHT_SECTOR, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR):
+        reach[sector.beams] = np.maximum(reach[sector.beams], STATE_WALL_THRESHOLD)
+    reach += SCAN_SKIP_MARGIN
+    reach.setflags(write=False)
+    return reach
+
+
+#: How far each beam of a scan looks: the longest range any decision reads on that beam (a strategy's or the
+#: gating's state), plus the margin; beyond it the beam reads the max range, which no decision tells apart.
+SCAN_REACH = _scan_reach()
+SCAN_SKIP_DISTANCE = float(SCAN_REACH.max())
 FAR_SCAN = np.full(LASER_BEAMS, LASER_MAX_RANGE)  # what the decisions read when the scan is skipped
 FAR_SCAN.setflags(write=False)
 
@@ -317,7 +335,7 @@ class HeadlessRun:
     receives the live topics (every scan is then cast). ``on_trial``: called
     with each finished :class:`TrialRecord`. ``should_stop``: polled every
     ``STOP_CHECK_TICKS`` ticks; True ends the run early (``interrupted``).
-    ``skip_far_scans``: False casts every scan (same results, slower).
+    ``skip_far_scans``: False casts every scan, every beam to the max range (same results, slower).
     """
 
     info: RunInfo
@@ -369,6 +387,7 @@ class HeadlessRun:
         self.perception = None  # what the last tick's gating read
         self.skipped_scans = 0
         self._skip_distance = SCAN_SKIP_DISTANCE if self.skip_far_scans and self.bag is None else None
+        self._reach = SCAN_REACH if self._skip_distance is not None else None
         self._sensed_step = -1
         self._sensed_pose = (math.nan, math.nan)
         self._sensed_theta = 0.0
@@ -410,8 +429,8 @@ class HeadlessRun:
         if self._skip_distance is not None and sim.clear_of_walls(self._skip_distance):
             laser = FAR_SCAN
             self.skipped_scans += 1
-        else:
-            laser = sim.laser().astype(np.float32).astype(float)  # LaserScan.ranges is float32[]; the latch holds float
+        else:  # LaserScan.ranges is float32[]; the latch holds float
+            laser = sim.laser(self._reach).astype(np.float32).astype(float)
             self.scans += 1
         radar = sim.radar()
         stamp = step * STEP_DT
@@ -564,7 +583,8 @@ class HeadlessRun:
         wall_start = time.perf_counter()
         interrupted = False
         if self.bag is not None:
-            self._skip_distance = None  # a bag records real scans at every step (the bag may be set after __init__)
+            # A bag records real scans at every step (the bag may be set after __init__).
+            self._skip_distance = self._reach = None
             self.bag.run_info(0.0, self.runner.info)  # the settings used (the world's goal radius if unset)
         try:
             slot = self.start()
