@@ -8,9 +8,12 @@
   each laser scan of the run, the same 200 rays are cast once more with
   ``Simulator.bare_ray_batch()``; that time is subtracted from the run's wall
   time and gives the yardstick (ray costs depend on where the robot is).
-  The run is done both ways, the same trials: casting every scan (the
-  runner before far scans were skipped) and skipping the scans no decision
-  can need; the share of skipped scans is printed. The two alternate
+  The run is done both ways, the same trials: casting every scan in full
+  (200 beams to the max range: the runner before scans were cut to what
+  decisions read) and casting only what decisions read (scans far from
+  every wall skipped, each beam to its reach, the beams that cannot meet a
+  wall within it left out); the share of skipped scans and the beams cast
+  per batch are printed. The two alternate
   ``--repeat`` times and the fastest of each is kept (a shared machine's
   bursts of load hit both alike).
 * The whole ``experiment --trials 30`` process, start-up included (simulated
@@ -37,6 +40,7 @@ import tempfile
 import time
 
 from navigation_strategies.experiments.headless import HeadlessRun
+from navstrat_sim.contract import LASER_BEAMS
 
 from navigation_strategies.experiments.specs import RunSpec
 
@@ -46,15 +50,19 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
     run = HeadlessRun(spec.run_info(), timing, skip_far_scans=skip)
     sim = run.sim
     laser = sim.laser
-    bare = {'time': 0.0, 'cpu': 0.0, 'count': 0}
+    bare = {'time': 0.0, 'cpu': 0.0, 'count': 0, 'extra': 0.0, 'extra_cpu': 0.0}
     clock, cpu_clock = time.perf_counter, time.process_time
 
-    def laser_and_yardstick():
-        ranges = laser()
+    def laser_and_yardstick(*reach):
+        ranges = laser(*reach)
+        before, cpu_before = clock(), cpu_clock()
+        rays = sim.full_rays()  # the 200 beams at the max range, from the same pose
         start, cpu_start = clock(), cpu_clock()
-        sim.bare_ray_batch()  # the same 200 rays, from the same pose
+        sim.bare_ray_batch(rays)
         bare['cpu'] += cpu_clock() - cpu_start
         bare['time'] += clock() - start
+        bare['extra'] += start - before  # not the run's time, not the yardstick's
+        bare['extra_cpu'] += cpu_start - cpu_before
         bare['count'] += 1
         return ranges
 
@@ -70,9 +78,9 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
         result = run.run()
     finally:
         run.close()
-    cpu = time.process_time() - cpu_start - bare['cpu'] - bare['count'] * clock_cost
+    cpu = time.process_time() - cpu_start - bare['cpu'] - bare['extra_cpu'] - 2 * bare['count'] * clock_cost
     yardstick = bare['time'] / max(1, bare['count'])
-    run_wall = result.wall_time - bare['time'] - bare['count'] * clock_cost
+    run_wall = result.wall_time - bare['time'] - bare['extra'] - 2 * bare['count'] * clock_cost
     per_tick = run_wall / (result.sim_time * 10)  # wall time per 0.1 s simulated
     return {
         'trials': len(result.trials),
@@ -86,6 +94,7 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
         'ratio': per_tick / yardstick,
         'scans_per_tick': result.scans / result.ticks,
         'skipped': result.skipped_scans / max(1, result.scans + result.skipped_scans),
+        'rays_per_scan': (sim.rays_cast - bare['count'] * LASER_BEAMS) / max(1, result.scans),
     }
 
 
@@ -146,7 +155,7 @@ def main() -> int:
     print(f'headless qlearning run ({args.timing} timing), {m["trials"]} trials, {m["sim_time"]:.0f} s simulated, '
           f'best of {args.repeat} '
           f'(load average {load:.1f} before, {load_after:.1f} after, on {os.cpu_count()} cores)')
-    print('                                          every scan cast   far scans skipped')
+    print('                                          every scan cast   only what decisions read')
     print(f'  simulated s per wall s (in-process):    {cast["speed"]:10.0f}   {m["speed"]:10.0f}   '
           f'(target >= 500: {"met" if m["speed"] >= 500 else "NOT met"})')
     print(f'  simulated s per CPU s (in-process):     {cast["cpu_speed"]:10.0f}   {m["cpu_speed"]:10.0f}')
@@ -157,6 +166,7 @@ def main() -> int:
           f'(bound <= 1.5: {"met" if m["ratio"] <= 1.5 else "NOT met"})')
     print(f'  share of scans skipped:                 {cast["skipped"]:10.3f}   {m["skipped"]:10.3f}')
     print(f'  laser batches per decision:             {cast["scans_per_tick"]:10.3f}   {m["scans_per_tick"]:10.3f}')
+    print(f'  beams cast per batch:                   {cast["rays_per_scan"]:10.1f}   {m["rays_per_scan"]:10.1f}')
     print(f'  (one bare ray batch per 0.1 s alone allows at most {0.1 / m["bare"]:.0f} simulated s per wall s)')
     print(f'whole `experiment --trials {process["trials"]}` process, start-up included: {process["sim"]:.0f} s '
           f'simulated in {process["wall"]:.2f} s wall = {process["speed"]:.0f} simulated s per wall s '

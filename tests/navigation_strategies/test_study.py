@@ -169,3 +169,13 @@ def test_a_report_from_a_partial_cache_says_which_sections_lack_their_runs(tiny_
     assert 'the main runs on entonnoir_flat are not all in the cache' in section_text(report, SECTIONS[10])
     assert 'ours, entonnoir |' in section_text(report, SECTIONS[11])
     assert 'ours, entonnoir_flat' not in section_text(report, SECTIONS[11])
+
+
+def test_the_report_says_which_world_the_graph_numbers_were_recorded_on():
+    from navigation_strategies.experiments.specs import world_digest
+    from navigation_strategies.experiments.study.report import graph_world
+
+    assert 'do not name their world' in graph_world({'rows': []})
+    assert 'earlier version' in graph_world({'world': 'entonnoir.yaml', 'world_digest': world_digest('entonnoir_flat')})
+    assert graph_world({'world': 'entonnoir.yaml', 'world_digest': world_digest('')}) == \
+        ', on the default world (entonnoir.yaml, as it is now)'

@@ -121,7 +121,7 @@ def test_short_beams_read_the_full_ranges_within_their_reach_and_the_max_range_b
                 on_the_edge = np.abs(full - reach) < 1e-6
                 np.testing.assert_allclose(short[~on_the_edge], expected[~on_the_edge], rtol=0, atol=1e-9)
                 cast = sim._beams_to_cast(*sim.pose[:2], math.cos(sim.pose.theta), math.sin(sim.pose.theta))  # noqa: SLF001
-                culled += 200 - (200 if cast is None else cast.size)
+                culled += 200 - cast.size
             assert culled > 0  # the cull did leave beams out
 
 

@@ -94,6 +94,7 @@ _HIT_FRACTION = operator.itemgetter(2)  # of a rayTestBatch result
 _BEAM_UNIT = np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
 _BEAM_REACH = LASER_MAX_RANGE * _BEAM_UNIT
 _NO_BEAMS = np.array([], dtype=np.intp)
+_ALL_BEAMS = np.arange(LASER_BEAMS)
 # A wall's closest point, as pybullet finds it, lies within this of the outline the rays meet (hull corners are
 # rounded by HULL_MARGIN; boxes are exact): the beam cull of Simulator.laser allows for it.
 CULL_SLACK = 0.05
@@ -220,6 +221,9 @@ class StepResult(NamedTuple):
     right_bumper: bool
 
 
+_MOVED = StepResult(True, False, False)
+
+
 @contextmanager
 def _quiet_stdout():
     """Silences C-level stdout (pybullet prints its build time on import/connect)."""
@@ -337,6 +341,7 @@ class Simulator:
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
         self._beam_reach = _BEAM_REACH
+        self.rays_cast = 0  # laser beams cast so far (the benchmarks' count)
         self.steps = 0
         self._known_clearance: float | None = None
         self._wall_distance: tuple[float, float, float, float] | None = None  # x, y, lower, upper bound there
@@ -506,8 +511,9 @@ class Simulator:
         if path_length < clearance - OVERLAP_EPS and self.in_field(end.x, end.y):
             self.pose = end
             self._known_clearance = clearance - path_length
-            self._show()
-            return StepResult(True, False, False)
+            if self._view is not None:
+                self._show()
+            return _MOVED
         substeps = max(1, math.ceil(path_length / MAX_SUBSTEP))
         for k in range(1, substeps + 1):
             pose = arc_pose(start, speed_left, speed_right, k / substeps)
@@ -579,30 +585,33 @@ class Simulator:
             self._set_reach(reach)
         x, y, theta = self.pose
         c, s = math.cos(theta), math.sin(theta)
-        self._ray_from[:, 0] = x
-        self._ray_from[:, 1] = y
-        np.matmul(self._beam_reach, np.array([[c, s], [-s, c]]), out=self._ray_to[:, :2])
-        self._ray_to[:, 0] += x
-        self._ray_to[:, 1] += y
+        rotation = np.array([[c, s], [-s, c]])
         if reach is None:
+            self._ray_from[:, 0] = x
+            self._ray_from[:, 1] = y
+            np.matmul(_BEAM_REACH, rotation, out=self._ray_to[:, :2])
+            self._ray_to[:, 0] += x
+            self._ray_to[:, 1] += y
             return self._cast(self._ray_from, self._ray_to) * LASER_MAX_RANGE
+        ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
         beams = self._beams_to_cast(x, y, c, s)
-        if beams is None:  # all of them
-            fractions, lengths = self._cast(self._ray_from, self._ray_to), reach
-        else:
-            ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
-            if beams.size == 0:
-                return ranges
-            fractions, lengths = self._cast(self._ray_from[beams], self._ray_to[beams]), reach[beams]
+        if beams.size == 0:
+            return ranges
+        starts = np.zeros((beams.size, 3))
+        starts[:, 0] = x
+        starts[:, 1] = y
+        ends = np.zeros((beams.size, 3))
+        ends[:, :2] = self._beam_reach[beams] @ rotation
+        ends[:, 0] += x
+        ends[:, 1] += y
+        fractions = self._cast(starts, ends)
         hit = fractions < 1.0
-        if beams is None:
-            ranges = np.where(hit, fractions * lengths, LASER_MAX_RANGE)
-        else:
-            ranges[beams] = np.where(hit, fractions * lengths, LASER_MAX_RANGE)
+        ranges[beams[hit]] = fractions[hit] * reach[beams[hit]]
         return ranges
 
     def _cast(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
         """The hit fractions of a ray batch (1.0: a miss)."""
+        self.rays_cast += len(ray_from)
         hits = pybullet.rayTestBatch(
             ray_from,
             ray_to,
@@ -612,8 +621,8 @@ class Simulator:
         )
         return np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
 
-    def _beams_to_cast(self, x: float, y: float, c: float, s: float) -> np.ndarray | None:
-        """The beams that may meet a wall within their reach: indices (None: every beam).
+    def _beams_to_cast(self, x: float, y: float, c: float, s: float) -> np.ndarray:
+        """The beams that may meet a wall within their reach (indices).
 
         A batch costs pybullet about the same for every ray, hit or miss, so
         the beams that cannot meet a wall are left out. Every wall is convex:
@@ -631,12 +640,11 @@ class Simulator:
             px, py = point[6][0] - x, point[6][1] - y
             d = math.hypot(px, py)
             if d < CULL_SLACK:
-                return None
+                return _ALL_BEAMS
             # The direction to p in the robot's frame (heading along +x).
             normals.append(((px * c + py * s) / d, (py * c - px * s) / d))
             distances.append(d - CULL_SLACK)
-        cast = np.any(self._beam_unit_reach @ np.array(normals).T > np.array(distances), axis=1)
-        return None if cast.all() else np.flatnonzero(cast)
+        return np.flatnonzero((self._beam_unit_reach @ np.array(normals).T > distances).any(axis=1))
 
     def _set_reach(self, reach: np.ndarray | None) -> None:
         if reach is None:
@@ -656,11 +664,24 @@ class Simulator:
         x, y, theta = self.pose
         return [radar_slice(x, y, theta, self.world.goal)]
 
-    def bare_ray_batch(self) -> None:
-        """One 200-ray batch with no conversion: the benchmarks' yardstick."""
+    def full_rays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The 200 beams at the max range from the current pose: (starts, ends), for :meth:`bare_ray_batch`."""
+        x, y, theta = self.pose
+        c, s = math.cos(theta), math.sin(theta)
+        ends = np.zeros((LASER_BEAMS, 3))
+        ends[:, :2] = _BEAM_REACH @ np.array([[c, s], [-s, c]]) + (x, y)
+        starts = np.zeros((LASER_BEAMS, 3))
+        starts[:, :2] = (x, y)
+        return starts, ends
+
+    def bare_ray_batch(self, rays: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """One ray batch with no conversion, the benchmarks' yardstick: ``rays`` (starts, ends), or the rays of the
+        last :meth:`laser` call."""
+        starts, ends = rays if rays is not None else (self._ray_from, self._ray_to)
+        self.rays_cast += len(starts)
         pybullet.rayTestBatch(
-            self._ray_from,
-            self._ray_to,
+            starts,
+            ends,
             numThreads=self.laser_threads,
             collisionFilterMask=_RAYS_GROUP,
             physicsClientId=self._client,

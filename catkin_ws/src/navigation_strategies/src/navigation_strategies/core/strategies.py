@@ -305,7 +305,7 @@ class WallFollower:
             return _spin_away_from(self.last_side, WF_V_TURN)
 
         # Projected side distances and the front's plain ranges (weight 1 there) in one reduction.
-        right, front, left = (float(m) for m in self._minima(ranges * _PROJECTION_WEIGHTS))
+        right, front, left = self._minima(ranges * _PROJECTION_WEIGHTS).tolist()
         if front < WF_FRONT_OBSTACLE_DISTANCE:
             self.last_situation = "front_obstacle"
             return _spin_away_from(self.last_side, WF_V_TURN)

@@ -17,6 +17,7 @@ import numpy as np
 from navigation_strategies.analysis.statistics import bootstrap_over_runs, mean_ci, quartiles, within
 from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, STRATEGY_NAMES, WALL_FOLLOWER
 from navigation_strategies.experiments.headless import CONTACT_EPISODE_TICKS, P_LATE, P_OLD
+from navigation_strategies.experiments.specs import world_digest
 from navigation_strategies.experiments.study import figures
 from navigation_strategies.experiments.study.contacts import TIP_REACH
 from navigation_strategies.experiments.study.findings import (
@@ -597,6 +598,17 @@ def section_timing(rep: Report, g: dict[str, Group], plan: Plan, timing_text: st
              'tick, fresh data.')
 
 
+def graph_world(numbers: dict | None) -> str:
+    """Which world the graph-vs-headless numbers were recorded on, as the report says it."""
+    if not numbers or not numbers.get('world'):
+        return ('; these numbers do not name their world: they were recorded before the default world took the '
+                'original bitmap\'s outlines, i.e. on the flat-ended geometry')
+    if numbers.get('world_digest') != world_digest(''):
+        return (f', on an earlier version of the default world {numbers["world"]} (its walls have changed since: '
+                'run the benchmark again)')
+    return f', on the default world ({numbers["world"]}, as it is now)'
+
+
 def section_graph(rep: Report, meta: Meta) -> None:
     rep.section(SECTIONS[9])
     if not meta.graph:
@@ -606,10 +618,7 @@ def section_graph(rep: Report, meta: Meta) -> None:
     rep.para('From `bench/bench_graph_vs_headless.py --record --markdown study/graph_vs_headless.md` (the ROS graph '
              'and the headless `ros` model on the same seeds and trials; the timing lines are measured in the '
              'graph\'s bags, from the nodes\' tick reports on `/simu_fastsim/tick_done`)'
-             + (f', on the world {meta.graph_numbers["world"]}' if meta.graph_numbers and
-                meta.graph_numbers.get('world') else
-                '; these numbers do not name their world: they were recorded before the default world took the '
-                'original bitmap\'s outlines, i.e. on the flat-ended geometry') + ':')
+             + graph_world(meta.graph_numbers) + ':')
     rep.para(meta.graph)
     if meta.graph_rtf1:
         rep.para('The same timing measured in a graph run at real time (`--rtf 1 --trials 3 --seeds 0 --markdown '
