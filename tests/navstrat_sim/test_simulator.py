@@ -114,14 +114,16 @@ def test_short_beams_read_the_full_ranges_within_their_reach_and_the_max_range_b
         for sim in (field, flat_field, room, boxes):
             reach = _reach_vector(rng)
             culled = 0
-            for _ in _near_wall_poses(sim, rng, 150):
-                full = sim.laser()
-                short = sim.laser(reach)
-                expected = np.where(full < reach, full, LASER_MAX_RANGE)
-                on_the_edge = np.abs(full - reach) < 1e-6
-                np.testing.assert_allclose(short[~on_the_edge], expected[~on_the_edge], rtol=0, atol=1e-9)
-                cast = sim._beams_to_cast(*sim.pose[:2], math.cos(sim.pose.theta), math.sin(sim.pose.theta))  # noqa: SLF001
-                culled += 200 - cast.size
+            for _ in _near_wall_poses(sim, rng, 40):
+                for _ in range(15):  # and along a short random drive from there (the cull's half-planes reused)
+                    full = sim.laser()
+                    before = sim.rays_cast
+                    short = sim.laser(reach)
+                    culled += 200 - (sim.rays_cast - before)
+                    expected = np.where(full < reach, full, LASER_MAX_RANGE)
+                    on_the_edge = np.abs(full - reach) < 1e-6
+                    np.testing.assert_allclose(short[~on_the_edge], expected[~on_the_edge], rtol=0, atol=1e-9)
+                    sim.step(*rng.uniform(-1.5, 3.0, 2))
             assert culled > 0  # the cull did leave beams out
 
 

@@ -98,6 +98,7 @@ _ALL_BEAMS = np.arange(LASER_BEAMS)
 # A wall's closest point, as pybullet finds it, lies within this of the outline the rays meet (hull corners are
 # rounded by HULL_MARGIN; boxes are exact): the beam cull of Simulator.laser allows for it.
 CULL_SLACK = 0.05
+CULL_REUSE = 15.0  # world units the robot may move before the beam cull asks pybullet for the walls again
 
 
 # The pybullet window (gui=True): colours, redraw rate, and the trail drawn behind the robot.
@@ -341,6 +342,7 @@ class Simulator:
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
         self._beam_reach = _BEAM_REACH
+        self._planes: tuple | None = None  # the beam cull's half-planes (see _beams_to_cast)
         self.rays_cast = 0  # laser beams cast so far (the benchmarks' count)
         self.steps = 0
         self._known_clearance: float | None = None
@@ -594,19 +596,19 @@ class Simulator:
             self._ray_to[:, 1] += y
             return self._cast(self._ray_from, self._ray_to) * LASER_MAX_RANGE
         ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
-        beams = self._beams_to_cast(x, y, c, s)
-        if beams.size == 0:
+        beam_vectors = self._beam_reach @ rotation  # each beam to its reach, in the field's frame
+        beams = self._beams_to_cast(x, y, beam_vectors)
+        count = beams.size
+        if count == 0:
             return ranges
-        starts = np.zeros((beams.size, 3))
+        starts, ends = self._ray_from[:count], self._ray_to[:count]  # (z stays 0)
         starts[:, 0] = x
         starts[:, 1] = y
-        ends = np.zeros((beams.size, 3))
-        ends[:, :2] = self._beam_reach[beams] @ rotation
-        ends[:, 0] += x
-        ends[:, 1] += y
+        np.add(beam_vectors[beams], (x, y), out=ends[:, :2])
         fractions = self._cast(starts, ends)
         hit = fractions < 1.0
-        ranges[beams[hit]] = fractions[hit] * reach[beams[hit]]
+        hit_beams = beams[hit]
+        ranges[hit_beams] = fractions[hit] * reach[hit_beams]
         return ranges
 
     def _cast(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
@@ -621,30 +623,48 @@ class Simulator:
         )
         return np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
 
-    def _beams_to_cast(self, x: float, y: float, c: float, s: float) -> np.ndarray:
-        """The beams that may meet a wall within their reach (indices).
+    def _beams_to_cast(self, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray:
+        """The beams that may meet a wall within their reach (indices); ``beam_vectors``: each beam to its reach.
 
         A batch costs pybullet about the same for every ray, hit or miss, so
         the beams that cannot meet a wall are left out. Every wall is convex:
-        with p its point closest to the robot centre, at distance d in unit
-        direction n, the whole wall lies beyond the line through p normal to
-        n, so a beam at angle phi to n meets it no nearer than d / cos(phi).
-        A beam is cast if some wall near enough has cos(phi) * reach > d -
-        ``CULL_SLACK`` (the slack covers the hulls' rounded corners).
+        with p its point closest to some point q, in unit direction n from q,
+        the whole wall lies in the half-plane {z : (z - p) . n >= 0}. From
+        the robot centre, at distance h from that half-plane's edge, a beam
+        at angle phi to n meets the wall no nearer than h / cos(phi); it is
+        cast if some wall has cos(phi) * reach > h - ``CULL_SLACK`` (the
+        slack covers the hulls' rounded corners). A half-plane holds
+        wherever the robot is, so those of one closest-points query serve
+        the scans until the robot is ``CULL_REUSE`` from where it was made
+        (the query looks that much farther than the longest reach).
         """
-        points = self._contacts(x, y, self._max_reach - ROBOT_RADIUS)
-        if not points:
+        planes = self._planes
+        if planes is None or math.hypot(x - planes[0], y - planes[1]) > CULL_REUSE:
+            planes = self._planes = self._half_planes(x, y)
+        normals, offsets = planes[2], planes[3]
+        if not len(offsets):
             return _NO_BEAMS
-        normals, distances = [], []
-        for point in points:
-            px, py = point[6][0] - x, point[6][1] - y
-            d = math.hypot(px, py)
-            if d < CULL_SLACK:
+        heights = offsets - normals @ (x, y)  # the centre's distance to each half-plane
+        if heights.min() < 2 * CULL_SLACK:  # the centre went round a corner: that half-plane says nothing
+            planes = self._planes = self._half_planes(x, y)
+            normals, offsets = planes[2], planes[3]
+            heights = offsets - normals @ (x, y)
+            if heights.min() < 2 * CULL_SLACK:
                 return _ALL_BEAMS
-            # The direction to p in the robot's frame (heading along +x).
-            normals.append(((px * c + py * s) / d, (py * c - px * s) / d))
-            distances.append(d - CULL_SLACK)
-        return np.flatnonzero((self._beam_unit_reach @ np.array(normals).T > distances).any(axis=1))
+        return np.flatnonzero((beam_vectors @ normals.T > heights - CULL_SLACK).any(axis=1))
+
+    def _half_planes(self, x: float, y: float) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """(x, y, normals (k x 2), offsets (k)): the half-plane {z : z . n >= offset} of each wall within the longest
+        reach plus ``CULL_REUSE`` of (x, y), from its closest point."""
+        normals, offsets = [], []
+        for point in self._contacts(x, y, self._max_reach + CULL_REUSE - ROBOT_RADIUS):
+            px, py = point[6][0], point[6][1]
+            d = math.hypot(px - x, py - y)
+            if d > 0.0:
+                n = ((px - x) / d, (py - y) / d)
+                normals.append(n)
+                offsets.append(px * n[0] + py * n[1])
+        return x, y, np.array(normals).reshape(-1, 2), np.array(offsets)
 
     def _set_reach(self, reach: np.ndarray | None) -> None:
         if reach is None:
@@ -658,6 +678,7 @@ class Simulator:
             self._beam_unit_reach = _BEAM_UNIT * lengths[:, None]
             self._max_reach = float(lengths.max())
         self._reach = reach
+        self._planes = None
 
     def radar(self) -> list[int]:
         """One slice per goal (the worlds have one goal)."""
@@ -675,8 +696,8 @@ class Simulator:
         return starts, ends
 
     def bare_ray_batch(self, rays: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-        """One ray batch with no conversion, the benchmarks' yardstick: ``rays`` (starts, ends), or the rays of the
-        last :meth:`laser` call."""
+        """One ray batch with no conversion, the benchmarks' yardstick: ``rays`` (starts, ends), or the 200 rays of
+        the last :meth:`laser` call at the full range (a call with a reach reuses their buffers)."""
         starts, ends = rays if rays is not None else (self._ray_from, self._ray_to)
         self.rays_cast += len(starts)
         pybullet.rayTestBatch(
