@@ -254,7 +254,8 @@ def test_a_worker_on_other_code_is_refused(tmp_path):
 
 
 def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluster, tmp_path):
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--seeds', '8', '--trials', '3',
+    # 8 runs of 12 trials of up to 60 s on 2 workers: seconds of work are left when the first record appears.
+    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--seeds', '8', '--trials', '12',
             '--max-trial-duration', '60', '--no-plots', '--scheduler', cluster.address, '--out', 'sw']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=environment())

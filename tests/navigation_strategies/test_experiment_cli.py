@@ -75,7 +75,8 @@ def test_bad_world_file_is_named(tmp_path):
 
 
 def test_ctrl_c_writes_the_completed_trials(tmp_path):
-    proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.cli.experiment', '--trials', '500',
+    # Up to 25,000 s of simulated time: tens of seconds even at 1,000 simulated s per wall s.
+    proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.cli.experiment', '--trials', '5000',
                              '--max-trial-duration', '5', '--out', 'out'], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     trials = tmp_path / 'out'
@@ -89,7 +90,7 @@ def test_ctrl_c_writes_the_completed_trials(tmp_path):
     assert 'interrupted' in err and 'Traceback' not in err
     written = list(trials.glob('qlearning-s0_Trials_*.csv'))
     assert len(written) == 1
-    assert 0 <= len(results.read_trials_csv(written[0])) < 500
+    assert 0 <= len(results.read_trials_csv(written[0])) < 5000
 
 
 # --------------------------------------------------------------------------- sweeps
@@ -136,9 +137,9 @@ def test_empty_grid_is_refused():
 
 
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
-    # 8 runs of 3 trials of up to 60 s on 2 processes: when the first record appears, at least 3 runs' worth of
-    # work is left, so the interrupt always lands mid-sweep (the test never takes the "already finished" way out).
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '3',
+    # 8 runs of 12 trials of up to 60 s on 2 processes: when the first record appears, at least 3 runs' worth of
+    # work (seconds of wall time) is left, so the interrupt always lands mid-sweep.
+    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '12',
             '--max-trial-duration', '60', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     runs = tmp_path / 'sw' / 'runs'
@@ -157,7 +158,7 @@ def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     assert f'{len(finished)} of 8 runs already done' in done.stderr
     assert f'{8 - len(finished)}/{8 - len(finished)} runs done' in done.stderr  # only the missing runs ran
     assert all((runs / name).stat().st_mtime_ns == stamp for name, stamp in finished.items())
-    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 3
+    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 12
 
 
 def test_experiment_takes_the_world_files_goal_radius_unless_given_one(tmp_path):

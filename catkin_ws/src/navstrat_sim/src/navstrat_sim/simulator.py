@@ -89,10 +89,9 @@ _WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP = 8, 2, 4
 _RAY_CALLBACK_GROUP = 1  # Bullet's RayResultCallback default filter group
 
 BEAM_ANGLES = np.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * np.arange(LASER_BEAMS))
-# Beam end points at heading 0, relative to the robot; rotated per scan.
 _HIT_FRACTION = operator.itemgetter(2)  # of a rayTestBatch result
-_BEAM_UNIT = np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
-_BEAM_REACH = LASER_MAX_RANGE * _BEAM_UNIT
+# Beam end points at heading 0, relative to the robot; rotated per scan.
+_BEAM_REACH = LASER_MAX_RANGE * np.column_stack([np.cos(BEAM_ANGLES), np.sin(BEAM_ANGLES)])
 _NO_BEAMS = np.array([], dtype=np.intp)
 _ALL_BEAMS = np.arange(LASER_BEAMS)
 # A wall's closest point, as pybullet finds it, lies within this of the outline the rays meet (hull corners are
@@ -225,6 +224,15 @@ class StepResult(NamedTuple):
 _MOVED = StepResult(True, False, False)
 
 
+class _HalfPlanes(NamedTuple):
+    """The beam cull's bounds: wall i lies in {z : z . normals[i] >= offsets[i]}; found from (x, y)."""
+
+    x: float
+    y: float
+    normals: np.ndarray  # k x 2, unit
+    offsets: np.ndarray  # k
+
+
 @contextmanager
 def _quiet_stdout():
     """Silences C-level stdout (pybullet prints its build time on import/connect)."""
@@ -342,7 +350,7 @@ class Simulator:
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
         self._beam_reach = _BEAM_REACH
-        self._planes: tuple | None = None  # the beam cull's half-planes (see _beams_to_cast)
+        self._planes: _HalfPlanes | None = None  # the beam cull's (see _beams_to_cast)
         self.rays_cast = 0  # laser beams cast so far (the benchmarks' count)
         self.steps = 0
         self._known_clearance: float | None = None
@@ -639,23 +647,21 @@ class Simulator:
         (the query looks that much farther than the longest reach).
         """
         planes = self._planes
-        if planes is None or math.hypot(x - planes[0], y - planes[1]) > CULL_REUSE:
+        if planes is None or math.hypot(x - planes.x, y - planes.y) > CULL_REUSE:
             planes = self._planes = self._half_planes(x, y)
-        normals, offsets = planes[2], planes[3]
-        if not len(offsets):
+        if not len(planes.offsets):
             return _NO_BEAMS
-        heights = offsets - normals @ (x, y)  # the centre's distance to each half-plane
+        heights = planes.offsets - planes.normals @ (x, y)  # the centre's distance to each half-plane
         if heights.min() < 2 * CULL_SLACK:  # the centre went round a corner: that half-plane says nothing
             planes = self._planes = self._half_planes(x, y)
-            normals, offsets = planes[2], planes[3]
-            heights = offsets - normals @ (x, y)
+            heights = planes.offsets - planes.normals @ (x, y)
             if heights.min() < 2 * CULL_SLACK:
                 return _ALL_BEAMS
-        return np.flatnonzero((beam_vectors @ normals.T > heights - CULL_SLACK).any(axis=1))
+        return np.flatnonzero((beam_vectors @ planes.normals.T > heights - CULL_SLACK).any(axis=1))
 
-    def _half_planes(self, x: float, y: float) -> tuple[float, float, np.ndarray, np.ndarray]:
-        """(x, y, normals (k x 2), offsets (k)): the half-plane {z : z . n >= offset} of each wall within the longest
-        reach plus ``CULL_REUSE`` of (x, y), from its closest point."""
+    def _half_planes(self, x: float, y: float) -> _HalfPlanes:
+        """The half-plane of each wall within the longest reach plus ``CULL_REUSE`` of (x, y), from its closest
+        point."""
         normals, offsets = [], []
         for point in self._contacts(x, y, self._max_reach + CULL_REUSE - ROBOT_RADIUS):
             px, py = point[6][0], point[6][1]
@@ -664,7 +670,7 @@ class Simulator:
                 n = ((px - x) / d, (py - y) / d)
                 normals.append(n)
                 offsets.append(px * n[0] + py * n[1])
-        return x, y, np.array(normals).reshape(-1, 2), np.array(offsets)
+        return _HalfPlanes(x, y, np.array(normals).reshape(-1, 2), np.array(offsets))
 
     def _set_reach(self, reach: np.ndarray | None) -> None:
         if reach is None:
@@ -675,7 +681,6 @@ class Simulator:
                 msg = f'laser reach must be {LASER_BEAMS} lengths in (0, {LASER_MAX_RANGE:g}]'
                 raise SimulatorError(msg)
             self._beam_reach = _BEAM_REACH * (lengths / LASER_MAX_RANGE)[:, None]
-            self._beam_unit_reach = _BEAM_UNIT * lengths[:, None]
             self._max_reach = float(lengths.max())
         self._reach = reach
         self._planes = None

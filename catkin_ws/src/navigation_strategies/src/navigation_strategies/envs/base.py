@@ -80,7 +80,8 @@ class NavstratEnv(gymnasium.Env):
     """The base of Gating-v0 and Wheels-v0 (see the module docstring); subclasses define the spaces and ``step``."""
 
     metadata = {'render_modes': list(RENDER_MODES), 'render_fps': TICK_HZ}
-    #: The runner skips the laser scans no decision needs (far from every wall); an observation of ranges needs them.
+    #: The runner casts only what decisions read (no scan far from every wall, short beams); an observation of
+    #: ranges needs the full scans.
     skip_far_scans = True
 
     def __init__(
