@@ -16,6 +16,13 @@ REPO = Path(__file__).resolve().parents[1]
 VENV_PYTHON = REPO / '.venv' / 'bin' / 'python'
 
 
+def default_sigint() -> None:
+    """``preexec_fn`` for a child the test will interrupt: SIGINT back to its default action, so that Python turns
+    it into KeyboardInterrupt even when the tests run in a background job (which ignores SIGINT, and a child
+    inherits that; Python then leaves it ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
-from tests.conftest import free_port
+from tests.conftest import default_sigint, free_port
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = REPO / '.venv' / 'bin'
@@ -258,7 +258,7 @@ def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluste
     args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--seeds', '8', '--trials', '12',
             '--max-trial-duration', '60', '--no-plots', '--scheduler', cluster.address, '--out', 'sw']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=environment())
+                            env=environment(), preexec_fn=default_sigint)
     runs = tmp_path / 'sw' / 'runs'
     try:
         deadline = time.monotonic() + 120

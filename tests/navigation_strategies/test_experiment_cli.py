@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.io import results_csv as results
+from tests.conftest import default_sigint
 
 from navigation_strategies.experiments.sweep import SweepError, SweepPlan, load_record, run_key, run_sweep, write_sweep_outputs
 
@@ -78,7 +79,8 @@ def test_ctrl_c_writes_the_completed_trials(tmp_path):
     # Up to 25,000 s of simulated time: tens of seconds even at 1,000 simulated s per wall s.
     proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.cli.experiment', '--trials', '5000',
                              '--max-trial-duration', '5', '--out', 'out'], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+                            preexec_fn=default_sigint)
     trials = tmp_path / 'out'
     deadline = time.monotonic() + 60
     time.sleep(2.5)
@@ -141,7 +143,8 @@ def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     # work (seconds of wall time) is left, so the interrupt always lands mid-sweep.
     args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '12',
             '--max-trial-duration', '60', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
-    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+                            preexec_fn=default_sigint)
     runs = tmp_path / 'sw' / 'runs'
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(runs.glob('*.json')) and proc.poll() is None:
