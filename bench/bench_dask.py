@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: the tests' process helpers
+from tests.conftest import end_process, free_port  # noqa: E402
 
 from navigation_strategies.experiments.cluster import connect
 from navigation_strategies.experiments.pool import Task, run_many
@@ -28,11 +30,6 @@ from navigation_strategies.experiments.specs import RunSpec
 
 BIN = Path(sys.executable).parent
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def start_cluster(folder: Path, workers: int) -> tuple[str, list[subprocess.Popen]]:
@@ -55,13 +52,7 @@ def start_cluster(folder: Path, workers: int) -> tuple[str, list[subprocess.Pope
 
 def stop_cluster(procs: list[subprocess.Popen]) -> None:
     for proc in reversed(procs):
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
+        end_process(proc)
 
 
 def measure(tasks: list[Task], **where) -> dict:

@@ -27,7 +27,6 @@ import argparse
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -37,6 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: the tests' process helpers
+from tests.conftest import free_port  # noqa: E402
+
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.experiments.specs import RunSpec, run_spec, world_digest
 from navstrat_sim.world import DEFAULT_WORLD
@@ -44,11 +46,6 @@ from navstrat_sim.world import DEFAULT_WORLD
 STEP = 1 / 30
 SIM_MSG_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navstrat_sim' / 'msg'
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def kept_run(out: Path, gating: str):

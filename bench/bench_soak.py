@@ -32,6 +32,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: the tests' process helpers
+from tests.conftest import children_map, free_port  # noqa: E402
+
 MEMORY_BOUND = 0.10  # growth of RSS from the 10 % to the 100 % point
 POLL = 1.0  # s of wall time between two looks at the graph
 
@@ -119,13 +122,7 @@ def headless_soak(trials: int, seed: int) -> None:
 
 def _process_table(root: int) -> dict[str, int]:
     """name -> pid of every process under ``root`` (nodes by their __name, others by their program)."""
-    children: dict[int, list[int]] = {}
-    for stat in Path('/proc').glob('[0-9]*/stat'):
-        try:
-            fields = stat.read_text().rsplit(')', 1)[1].split()
-        except OSError:
-            continue
-        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    children = children_map()
     table, todo = {}, [root]
     while todo:
         pid = todo.pop()
@@ -147,9 +144,6 @@ def _process_table(root: int) -> dict[str, int]:
 
 
 def graph_soak(trials: int, factor: float, seed: int) -> None:
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from tests.conftest import free_port  # noqa: PLC0415 - the same free-port helper as the tests
-
     port = free_port()
     with tempfile.TemporaryDirectory(prefix='navstrat-soak-') as tmp:
         out = Path(tmp)

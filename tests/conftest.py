@@ -95,7 +95,19 @@ class RosLaunch:
         self._log.close()
 
 
-def _children_map() -> dict[int, list[int]]:
+def end_process(proc: subprocess.Popen) -> None:
+    """SIGTERM, then SIGKILL after 10 s, and reap it (a process started without a group of its own)."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+def children_map() -> dict[int, list[int]]:
+    """pid -> the pids of its children, read from /proc."""
     children: dict[int, list[int]] = {}
     for stat in Path('/proc').glob('[0-9]*/stat'):
         try:
@@ -107,7 +119,7 @@ def _children_map() -> dict[int, list[int]]:
 
 
 def _descendants(pid: int) -> list[int]:
-    children, out, todo = _children_map(), [], [pid]
+    children, out, todo = children_map(), [], [pid]
     while todo:
         for child in children.get(todo.pop(), []):
             out.append(child)

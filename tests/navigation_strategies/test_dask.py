@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
-from tests.conftest import default_sigint, free_port
+from tests.conftest import default_sigint, end_process, free_port
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = REPO / '.venv' / 'bin'
@@ -34,16 +34,6 @@ def environment() -> dict:
 def sweep(*args, cwd, timeout=300):
     return subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout, env=environment())
-
-
-def end(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
 
 
 class DaskCluster:
@@ -89,8 +79,8 @@ class DaskCluster:
         if self.client is not None:
             self.client.close()
         for proc in self.workers.values():
-            end(proc)
-        end(self.scheduler)
+            end_process(proc)
+        end_process(self.scheduler)
 
 
 @pytest.fixture(scope='module')
@@ -112,6 +102,16 @@ def local_tables(tmp_path_factory):
     done = sweep(*PLAN, '--jobs', '2', '--out', 'local', cwd=folder)
     assert done.returncode == 0, done.stderr
     return {name: (folder / 'local' / name).read_bytes() for name in ('sweep.csv', 'summary.csv')}
+
+
+def worker_script(path: Path, *first: Path) -> Path:
+    """A dask-worker script whose Python sees the folders ``first`` and none of the workspace's packages."""
+    prefix = repr([str(folder) for folder in first])
+    path.write_text('import sys\n'
+                    f"sys.path[:] = {prefix} + [p for p in sys.path if 'catkin_ws' not in p]\n"
+                    'from distributed.cli.dask_worker import main\n'
+                    'main()\n')
+    return path
 
 
 def test_a_dask_sweep_writes_the_local_pools_tables(cluster, local_tables, tmp_path):
@@ -210,12 +210,7 @@ def test_a_worker_without_the_projects_packages_is_named(tmp_path):
     """A worker whose Python lacks navigation_strategies: one line naming the missing import, exit 2."""
     bare = DaskCluster(tmp_path)
     try:
-        script = tmp_path / 'bare_worker.py'
-        script.write_text('import sys\n'
-                          "sys.path[:] = [p for p in sys.path if 'catkin_ws' not in p]\n"
-                          'from distributed.cli.dask_worker import main\n'
-                          'main()\n')
-        worker = bare.add_worker([PYTHON, str(script)])
+        worker = bare.add_worker([PYTHON, str(worker_script(tmp_path / 'bare_worker.py'))])
         bare.connect(1)
         done = sweep(*PLAN, '--scheduler', bare.address, '--out', 'out', cwd=tmp_path, timeout=120)
         lines = done.stderr.strip().splitlines()
@@ -237,12 +232,7 @@ def test_a_worker_on_other_code_is_refused(tmp_path):
     trials.write_text(trials.read_text() + '\n# an edit\n')
     other = DaskCluster(tmp_path)
     try:
-        script = tmp_path / 'other_worker.py'
-        script.write_text('import sys\n'
-                          f"sys.path[:] = [{str(copies)!r}] + [p for p in sys.path if 'catkin_ws' not in p]\n"
-                          'from distributed.cli.dask_worker import main\n'
-                          'main()\n')
-        worker = other.add_worker([PYTHON, str(script)])
+        worker = other.add_worker([PYTHON, str(worker_script(tmp_path / 'other_worker.py', copies))])
         other.connect(1)
         done = sweep(*PLAN, '--scheduler', other.address, '--out', 'out', cwd=tmp_path, timeout=120)
         lines = done.stderr.strip().splitlines()
@@ -267,7 +257,7 @@ def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluste
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
-        end(proc)
+        end_process(proc)
     assert proc.returncode == 130 and 'resume' in err and 'Traceback' not in err, err
     kept = len(list(runs.glob('*.json')))
     assert 1 <= kept < 8
@@ -298,7 +288,7 @@ def test_a_worker_killed_mid_run_changes_nothing(cluster, local_tables, tmp_path
         cluster.workers[killed].wait(timeout=10)
         out, err = proc.communicate(timeout=300)
     finally:
-        end(proc)
+        end_process(proc)
     assert proc.returncode == 0, err + cluster.log()
     for name, local in local_tables.items():
         assert (tmp_path / 'dask' / name).read_bytes() == local, name
