@@ -31,7 +31,7 @@ from navigation_strategies.core.records import RunInfo
 from navigation_strategies.envs import GATING_ENV_ID, WHEELS_ENV_ID
 from navigation_strategies.envs.agents import TutorialQLearning
 from navigation_strategies.envs.wheels import StrategyPolicy
-from navigation_strategies.experiments.headless import HeadlessRun
+from navigation_strategies.engine.run import HeadlessRun
 
 TARGET = 1.2
 

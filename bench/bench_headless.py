@@ -39,7 +39,7 @@ import sys
 import tempfile
 import time
 
-from navigation_strategies.experiments.headless import HeadlessRun
+from navigation_strategies.engine.run import HeadlessRun
 from navstrat_sim.contract import LASER_BEAMS
 
 from navigation_strategies.experiments.specs import RunSpec

@@ -82,7 +82,7 @@ def growth_line(name: str, at_10: int | None, at_100: int | None) -> str:
 
 
 def headless_soak(trials: int, seed: int) -> None:
-    from navigation_strategies.experiments.headless import HeadlessRun  # noqa: PLC0415
+    from navigation_strategies.engine.run import HeadlessRun  # noqa: PLC0415
     from navigation_strategies.experiments.specs import RunSpec  # noqa: PLC0415
 
     points: list[tuple[float, float]] = []

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 from bench_sim import best_of
 
-from navstrat_sim.fastsim_world import bitmap_boxes, export_fastsim, parse_pbm, pbm_bytes, read_pbm
+from navstrat_sim.world.fastsim_xml import export_fastsim
+from navstrat_sim.world.pbm import bitmap_boxes, parse_pbm, pbm_bytes, read_pbm
 from navstrat_sim.simulator import Simulator
 from navstrat_sim.world import load_world
 

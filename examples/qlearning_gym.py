@@ -40,7 +40,7 @@ def run_agent(seed: int, trials: int, args) -> tuple[list, int]:
 
 def run_headless(seed: int, trials: int, args) -> list:
     from navigation_strategies.core.records import RunInfo  # noqa: PLC0415
-    from navigation_strategies.experiments.headless import HeadlessRun  # noqa: PLC0415
+    from navigation_strategies.engine.run import HeadlessRun  # noqa: PLC0415
 
     info = RunInfo(f'qlearning-s{seed}', 'qlearning', alpha=args.alpha, beta=args.beta, gamma=args.gamma,
                    nb_trials=trials, seed=seed, terminal=args.terminal, max_trial_duration=args.max_trial_duration)

@@ -77,7 +77,8 @@ def test_every_output_file_and_header_is_in_outputs_md():
 
 def test_the_timing_constants_are_in_timing_md():
     from navigation_strategies.core.contract import TIMING_MODELS
-    from navigation_strategies.experiments.headless import CONTACT_EPISODE_TICKS, P_LATE, P_OLD
+    from navigation_strategies.engine.run import CONTACT_EPISODE_TICKS
+    from navigation_strategies.engine.timing import P_LATE, P_OLD
 
     text = doc('timing.md')
     assert f'`P_LATE` = {P_LATE:g}' in text and f'`P_OLD` = {P_OLD:g}' in text

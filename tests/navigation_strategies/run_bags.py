@@ -8,7 +8,7 @@ from pathlib import Path
 
 from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
 
-from navigation_strategies.io.results_csv import QTable
+from navigation_strategies.core.gating import QTable
 
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.io.bag_writer import RunBagWriter

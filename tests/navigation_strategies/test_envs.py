@@ -17,7 +17,7 @@ from navigation_strategies.envs import GATING_ENV_ID, WHEELS_ENV_ID
 from navigation_strategies.envs.agents import TutorialQLearning
 from navigation_strategies.envs.gating import observation_state
 from navigation_strategies.envs.wheels import StrategyPolicy
-from navigation_strategies.experiments.headless import HeadlessRun
+from navigation_strategies.engine.run import HeadlessRun
 from navstrat_sim.world import Box, World
 
 SHORT = 20.0  # s: max_trial_duration of the quick episodes

@@ -13,7 +13,9 @@ import pytest
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.nodes.gating_node import ChannelMessage, GatingNode, Outputs
 from navigation_strategies.nodes.strategy_nodes import strategy_tick
-from navigation_strategies.experiments.headless import P_LATE, P_OLD, STEPS_PER_TICK, HeadlessError, HeadlessRun, TimingModel, import_simulator
+from navigation_strategies.engine.run import HeadlessError, HeadlessRun, import_simulator
+from navigation_strategies.engine.timing import P_LATE, P_OLD, TimingModel
+from navstrat_sim.contract import STEPS_PER_TICK
 from navigation_strategies.experiments.specs import RunSpec, run_spec
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import RadarGuidance, WallFollower
@@ -340,7 +342,7 @@ def test_a_range_beyond_its_beams_reach_changes_no_decision():
     the margin) reads the max range instead."""
     from navigation_strategies.core.gating import state_string
     from navigation_strategies.core.strategies import Perception, Side
-    from navigation_strategies.experiments.headless import SCAN_REACH, SCAN_SKIP_MARGIN
+    from navigation_strategies.engine.run import SCAN_REACH, SCAN_SKIP_MARGIN
     from navstrat_sim.contract import LASER_MAX_RANGE
 
     cut = SCAN_REACH - SCAN_SKIP_MARGIN
@@ -433,7 +435,7 @@ def _contact_episodes_from(steps: list[bool], boundaries: list[tuple[int, int]],
 
 
 def test_immobile_contact_episodes_are_the_stretches_of_ticks_with_every_step_rejected(tmp_path):
-    from navigation_strategies.experiments.headless import CONTACT_EPISODE_TICKS
+    from navigation_strategies.engine.run import CONTACT_EPISODE_TICKS
     from navigation_strategies.experiments.sweep import load_record, save_record
     from navstrat_sim.world import load_world
 

@@ -60,7 +60,7 @@ def test_run_sources_cover_every_module_a_run_imports():
     done = subprocess.run([PYTHON, '-c', code], capture_output=True, text=True, timeout=120, check=True)
     imported = set(done.stdout.split())
     listed = {module_name(package, name) for package, names in specs.RUN_SOURCES.items() for name in names}
-    assert 'navigation_strategies.experiments.headless' in imported, done.stderr
+    assert 'navigation_strategies.engine.run' in imported, done.stderr
     assert imported <= listed, sorted(imported - listed)
     folders = specs.package_folders()
     assert all((folders[package] / name).is_file() for package, names in specs.RUN_SOURCES.items() for name in names)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.io.results_csv import QTable
+from navigation_strategies.core.gating import QTable
 
 # The tutorial's bump table (50 trials): averages 4.2 / 0.4 / 2.36, quartiles 1.25, 2.75, ...
 from navigation_strategies.core.records import RunInfo, TrialRecord

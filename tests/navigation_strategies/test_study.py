@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from navigation_strategies.experiments.headless import ContactEpisode
+from navigation_strategies.engine.run import ContactEpisode
 from navigation_strategies.experiments.study import __main__ as study_cli
 from navigation_strategies.experiments.study.contacts import Locator, wall_names
 from navigation_strategies.experiments.study.findings import compute_findings, fmt_ci
@@ -62,7 +62,7 @@ def test_contact_episodes_are_placed_at_the_nearest_wall_and_its_lower_end():
 
 def test_a_truncated_run_keeps_only_the_episodes_of_its_trials():
     from navigation_strategies.core.records import RunInfo, TrialRecord
-    from navigation_strategies.experiments.headless import RunResult
+    from navigation_strategies.engine.run import RunResult
 
     trials = [TrialRecord(n, 10.0, 0, False, 0) for n in (1, 2, 3)]
     episodes = [ContactEpisode(1, 1.0, 6, 0, 0, 0), ContactEpisode(3, 25.0, 9, 0, 0, 1)]

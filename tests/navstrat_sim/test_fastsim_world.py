@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from navstrat_sim.export_world import main as export_main
-from navstrat_sim.fastsim_world import bitmap_boxes, parse_pbm, pbm_bytes, read_pbm
+from navstrat_sim.world.pbm import bitmap_boxes, parse_pbm, pbm_bytes, read_pbm
 from navstrat_sim.simulator import ROBOT_RADIUS, Simulator, SimulatorError
 from navstrat_sim.world import Box, WorldError, load_world, parse_world
 
@@ -283,7 +283,7 @@ def test_a_bare_pbm_without_its_yaml_says_what_to_write(tmp_path):
 
 
 def test_a_bare_pbm_with_goal_and_start_passed_by_the_caller(tmp_path):
-    from navstrat_sim.fastsim_world import load_pbm_world
+    from navstrat_sim.world.yaml_format import load_pbm_world
 
     world = load_pbm_world(write_map(tmp_path, size=16), goal=(12, 12), start=(3, 3))
     assert (world.width, world.goal, world.start) == (16, (12, 12), (3, 3))  # 1 unit per pixel by default
@@ -342,7 +342,7 @@ def test_export_errors_are_one_line_and_write_nothing(tmp_path, monkeypatch, cap
 def test_export_refuses_a_field_that_is_not_square(tmp_path):
     world = parse_world({'field': {'width': 200, 'height': 100}, 'walls': [], 'goal': {'x': 1, 'y': 1},
                          'start': {'x': 50, 'y': 50}}, 'rect.yaml')
-    from navstrat_sim.fastsim_world import export_fastsim
+    from navstrat_sim.world.fastsim_xml import export_fastsim
 
     with pytest.raises(WorldError, match='fastsim maps are square, this field is 200 x 100'):
         export_fastsim(world, tmp_path / 'r.xml')

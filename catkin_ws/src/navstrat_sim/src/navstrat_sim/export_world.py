@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from navstrat_sim.fastsim_world import export_fastsim
+from navstrat_sim.world.fastsim_xml import export_fastsim
 from navstrat_sim.world import WorldError, load_world
 
 

@@ -67,7 +67,7 @@ from navstrat_sim.contract import (
     WHEEL_BASE,
     Pose,
 )
-from navstrat_sim.world import Outline, Polygon, World
+from navstrat_sim.world.model import Outline, Polygon, World
 
 MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
 CLEARANCE_QUERY = 20.0  # how far the clearance query looks for walls (world units)

@@ -66,15 +66,14 @@ def load_field(world: str | Path | None = None) -> FieldPicture:
 
     A world that cannot be loaded raises :class:`PlotError`.
     """
-    from navstrat_sim.world import DEFAULT_WORLD, load_world  # noqa: PLC0415
+    from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
 
     try:
-        return field_from_world(load_world(DEFAULT_WORLD if world is None else world))
-    except PlotError:
-        raise
-    except Exception as err:  # WorldError, or a world module that differs from what is expected
-        msg = f'cannot read world {DEFAULT_WORLD if world is None else world}: {err}'
+        loaded = load_world(world)
+    except WorldError as err:
+        msg = f'cannot read world {world or DEFAULT_WORLD}: {err}'
         raise PlotError(msg) from err
+    return field_from_world(loaded)
 
 
 # --------------------------------------------------------------------------- figures

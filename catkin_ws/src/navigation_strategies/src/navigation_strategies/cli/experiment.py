@@ -65,9 +65,10 @@ from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMI
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
 from navigation_strategies.io.output_dir import prepare_output_dir
-from navigation_strategies.experiments.headless import HeadlessError, RunResult
+from navigation_strategies.engine.run import HeadlessError, RunResult
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.io import results_csv as results
+from navstrat_sim.world import WorldError
 
 PROG = 'experiment'
 SWEEP_PROG = 'sweep'
@@ -220,7 +221,7 @@ def _validate(specs: Sequence[RunSpec]) -> None:
     for world in {s.world for s in specs}:
         try:
             check_world(world)
-        except HeadlessError as err:
+        except (HeadlessError, WorldError) as err:
             raise UsageError(str(err)) from None
 
 

@@ -9,7 +9,7 @@
 ==========================  ====================================================================
 
 Both run the headless runner's simulator, strategies, trial logic and timing models
-(:mod:`navigation_strategies.experiments.headless`). Only gymnasium is imported here; the
+(:mod:`navigation_strategies.engine.run`). Only gymnasium is imported here; the
 environments' modules load when ``gymnasium.make`` builds one, and rendering imports its
 drawing libraries only when a frame is asked for.
 """

@@ -1,7 +1,7 @@
 """What both environments share: the run they drive tick by tick, resets, rewards, infos, rendering.
 
 An environment owns one :class:`~navstrat_sim.simulator.Simulator` and drives a
-:class:`~navigation_strategies.experiments.headless.HeadlessRun` on it one tick at a
+:class:`~navigation_strategies.engine.run.HeadlessRun` on it one tick at a
 time (``start`` / ``tick`` / ``next_slot``), so its ticks are the headless runner's:
 the same timing models, sensor latching, strategies, rewards and trial ends. The run's
 gating is replaced by :class:`AgentGating`, which applies whatever the agent chose.
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -37,7 +36,8 @@ from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ, WALL_FOLL
 from navigation_strategies.core.gating import Gating, TickResult
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run, with_goal_radius
-from navigation_strategies.experiments.headless import HeadlessRun, TimingModel, check_timing, import_simulator
+from navigation_strategies.engine.run import HeadlessRun, import_simulator
+from navigation_strategies.engine.timing import TimingModel, check_timing
 
 RENDER_MODES = ('rgb_array', 'human')
 ENV_RUN_ID = 'gym'
@@ -58,22 +58,6 @@ class AgentGating(Gating):
 
     def tick(self, state: str, reward: float = 0.0, goal_reached: bool = False) -> TickResult:
         return TickResult(self.action, None, [])
-
-
-def _load_world(world):
-    from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world  # noqa: PLC0415
-
-    if isinstance(world, World):
-        return world
-    if world is None or world == '':
-        world = DEFAULT_WORLD
-    if not isinstance(world, (str, Path)):
-        msg = f'world must be a world file, a world name or a navstrat_sim.world.World, got {world!r}'
-        raise EnvError(msg)
-    try:
-        return load_world(world)
-    except WorldError as err:
-        raise EnvError(str(err)) from err
 
 
 class NavstratEnv(gymnasium.Env):
@@ -100,7 +84,12 @@ class NavstratEnv(gymnasium.Env):
             msg = f'unknown render mode {render_mode!r}; valid: {", ".join(RENDER_MODES)}'
             raise EnvError(msg)
         check_timing(timing, EnvError)
-        self.world = _load_world(world)
+        from navstrat_sim.world import WorldError, load_world  # noqa: PLC0415
+
+        try:
+            self.world = load_world(world)
+        except WorldError as err:
+            raise EnvError(str(err)) from err
         self.timing = timing
         self.render_mode = render_mode
         self.info = RunInfo(

@@ -1,1 +1,1 @@
-"""Experiments: the headless runner and its timing models, run specs, sweeps and the study."""
+"""Experiments on the tick engine (:mod:`navigation_strategies.engine`): run specs, the local pool, the Dask cluster, sweeps and the study."""

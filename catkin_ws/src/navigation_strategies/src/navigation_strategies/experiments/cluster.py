@@ -3,7 +3,7 @@
 Pure core (dask.distributed, imported only here). Every run is one task
 (:func:`~navigation_strategies.experiments.pool.run_job` of a
 :class:`~navigation_strategies.experiments.pool.Job`: the spec and its loaded
-world); a task returns its :class:`~navigation_strategies.experiments.headless.RunResult`
+world); a task returns its :class:`~navigation_strategies.engine.run.RunResult`
 and this process writes every file, so the workers need no shared
 filesystem, no world file and no ROS: a checkout after ``make setup``
 (``.venv/bin/dask worker ADDRESS``). A worker that dies mid-run loses nothing:
@@ -24,7 +24,7 @@ import socket
 import uuid
 from collections.abc import Callable, Sequence
 
-from navigation_strategies.experiments.headless import RunResult
+from navigation_strategies.engine.run import RunResult
 from navigation_strategies.experiments.pool import Job, Progress, Task, TaskError, run_job
 from navigation_strategies.experiments.specs import sources_digest
 
@@ -190,7 +190,7 @@ def _check_importable() -> str:
 
     for name in WORKER_IMPORTS:
         if name == 'navstrat_sim.simulator':
-            from navigation_strategies.experiments.headless import import_simulator  # noqa: PLC0415
+            from navigation_strategies.engine.run import import_simulator  # noqa: PLC0415
 
             import_simulator()  # pybullet, with its build banner silenced
         else:

@@ -8,7 +8,7 @@ Pure core (concurrent.futures, multiprocessing; dask only inside :mod:`.cluster`
   (``cluster``: a :class:`~navigation_strategies.experiments.cluster.Cluster`).
   Results do not depend on where they ran: a run depends on its spec only.
 * Workers only run: a worker gets a :class:`Job` (the spec, its loaded world,
-  a bag path) and returns its :class:`~navigation_strategies.experiments.headless.RunResult`;
+  a bag path) and returns its :class:`~navigation_strategies.engine.run.RunResult`;
   this process writes each run's CSVs (``Task.out_dir``) and calls ``on_result``
   (the sweeps store their records there), so a cluster needs no shared filesystem.
 * Ctrl-C: local workers ignore SIGINT; this process tells them to stop (one
@@ -34,8 +34,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from navigation_strategies.core.records import TrialRecord
-from navigation_strategies.experiments.headless import RunResult
-from navigation_strategies.experiments.specs import RunSpec, load_spec_world, run_spec, write_outputs
+from navigation_strategies.engine.run import RunResult
+from navigation_strategies.experiments.specs import RunSpec, run_spec, write_outputs
 
 #: Seconds between two looks at the workers' progress messages.
 POLL_INTERVAL = 0.1
@@ -147,7 +147,10 @@ class Task:
     bag_path: Path | None = None
 
     def job(self) -> Job:
-        return Job(self.spec, load_spec_world(self.spec.world), self.bag_path)
+        from navstrat_sim.world import load_world  # noqa: PLC0415
+
+        # Loaded where the plan is made, so a run elsewhere (a Dask worker) needs no copy of the file.
+        return Job(self.spec, load_world(self.spec.world), self.bag_path)
 
 
 def run_job(job: Job, should_stop: Callable[[], bool] | None = None,

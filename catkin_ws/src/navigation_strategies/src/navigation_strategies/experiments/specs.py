@@ -23,7 +23,7 @@ from navigation_strategies.core.contract import RUN_DEFAULTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.settings import RunConfigError, check_setting  # noqa: F401 - RunConfigError: raised
 from navigation_strategies.core.trials import validate_run
-from navigation_strategies.experiments.headless import HeadlessError, HeadlessRun, RunResult, import_simulator
+from navigation_strategies.engine.run import HeadlessError, HeadlessRun, RunResult, import_simulator
 from navigation_strategies.io import results_csv as results
 
 D = RUN_DEFAULTS
@@ -103,9 +103,11 @@ SPEC_DEFAULTS = {f.name: f.default for f in fields(RunSpec)}
 RUN_SOURCES = {
     'navigation_strategies': ('__init__.py', 'core/__init__.py', 'core/contract.py', 'core/gating.py',
                               'core/records.py', 'core/sensing.py', 'core/settings.py', 'core/strategies.py', 'core/trials.py',
-                              'experiments/__init__.py', 'experiments/headless.py', 'experiments/specs.py',
+                              'engine/__init__.py', 'engine/run.py', 'engine/timing.py', 'experiments/__init__.py',
+                              'experiments/specs.py',
                               'io/__init__.py', 'io/results_csv.py'),
-    'navstrat_sim': ('__init__.py', 'contract.py', 'simulator.py', 'world.py'),
+    'navstrat_sim': ('__init__.py', 'contract.py', 'simulator.py', 'world/__init__.py', 'world/fastsim_xml.py',
+                     'world/loader.py', 'world/model.py', 'world/pbm.py', 'world/yaml_format.py'),
 }
 #: Libraries whose version can change a run's numbers (the generators' streams, the physics).
 RUN_LIBRARIES = ('numpy', 'pybullet')
@@ -138,27 +140,19 @@ def sources_digest() -> str:
     return digest.hexdigest()[:16]
 
 
-def load_spec_world(world: str):
-    """The :class:`~navstrat_sim.world.World` of a spec's ``world`` ('' = the default); HeadlessError if it does
-    not load. Loaded where the plan is made, so a run elsewhere (a Dask worker) needs no copy of the file.
-    Not cached: an edited world file is read again."""
-    from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
-
-    try:
-        return load_world(world or DEFAULT_WORLD)
-    except WorldError as err:
-        raise HeadlessError(str(err)) from err
-
-
 def world_digest(world: str) -> str:
     """A hash of what the world is (walls, goal, start, size), not of where its file lies."""
-    loaded = load_spec_world(world)
+    from navstrat_sim.world import load_world  # noqa: PLC0415
+
+    loaded = load_world(world)
     return hashlib.sha256(repr(replace(loaded, source='')).encode()).hexdigest()[:16]
 
 
 def check_world(world: str) -> None:
-    """Loads the world (and places the robot at its start) once; HeadlessError with the loader's message."""
-    loaded = load_spec_world(world)
+    """Loads the world (WorldError) and places the robot at its start once (HeadlessError if it cannot be)."""
+    from navstrat_sim.world import load_world  # noqa: PLC0415
+
+    loaded = load_world(world)
     simulator = import_simulator()
     try:
         simulator.Simulator(loaded).close()

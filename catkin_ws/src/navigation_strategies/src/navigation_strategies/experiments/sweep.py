@@ -34,7 +34,7 @@ import numpy as np
 
 from navigation_strategies.analysis.statistics import mean_spread
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.experiments.headless import ContactEpisode, RunResult
+from navigation_strategies.engine.run import ContactEpisode, RunResult
 from navigation_strategies.experiments.pool import Interrupted, Progress, RunFailed, Task, run_many
 from navigation_strategies.experiments.specs import RunSpec, sources_digest, world_digest
 from navigation_strategies.core.records import TrialRecord

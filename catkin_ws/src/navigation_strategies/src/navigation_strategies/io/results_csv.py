@@ -37,8 +37,9 @@ channel was silent for more than 0.5 s of sim time during the trial).
 
 Use from the gating node, at the end of a run::
 
+    from navigation_strategies.core.gating import QTable
     from navigation_strategies.io import results_csv as results
-    q_table = results.QTable()              # core.gating.QTable; feed it as the run goes:
+    q_table = QTable()                      # feed it as the run goes:
     q_table.record_update(state, action, next_state, value)   # each QUpdate
     q_table.record_choice(state)                               # each Choice
     ...
@@ -62,7 +63,6 @@ from typing import NamedTuple
 import numpy as np
 
 from navigation_strategies.core.contract import PINNED_STATES, STRATEGY_NAMES, TRIAL_BLOCK
-from navigation_strategies.core.gating import QTable  # noqa: F401 - part of this API: what the Q-values are kept in
 from navigation_strategies.core.records import RunInfo, TrialRecord, params_tag  # noqa: F401 - part of this API
 
 TRIALS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls')

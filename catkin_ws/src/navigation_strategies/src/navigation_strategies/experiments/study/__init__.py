@@ -5,7 +5,7 @@ Usage::
     python -m navigation_strategies.experiments.study [--out study] [--cache results/study-cache] [--jobs N | --scheduler ADDRESS]
                                           [--seeds 20] [--grid-seeds 6] [--max-trial-duration 300]
 
-Every run is a headless run (:mod:`navigation_strategies.experiments.headless`) stored as a sweep record in the
+Every run is a headless run (:mod:`navigation_strategies.engine.run`) stored as a sweep record in the
 cache, so a second ``make study`` only regenerates the report (and an interrupted one resumes). The modules:
 
 * :mod:`.plan`: which runs (the main comparison on two worlds, timing, parameter and variant grids, the combination

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from navigation_strategies.experiments.headless import ContactEpisode
+from navigation_strategies.engine.run import ContactEpisode
 from navstrat_sim.contract import ROBOT_RADIUS
 
 TIP_REACH = 2.5 * ROBOT_RADIUS  # robot centre to the wall's lowest vertex (world units)

@@ -25,7 +25,7 @@ import numpy as np
 
 from navigation_strategies.analysis.statistics import mean_ci
 from navigation_strategies.core.contract import TRIAL_BLOCK
-from navigation_strategies.experiments.headless import RunResult
+from navigation_strategies.engine.run import RunResult
 from navigation_strategies.experiments.specs import RunSpec
 from navigation_strategies.experiments.sweep import SweepPlan, load_record, result_spec, run_key, run_sweep
 from navigation_strategies.io import results_csv as results

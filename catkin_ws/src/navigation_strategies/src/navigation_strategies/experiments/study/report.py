@@ -16,7 +16,8 @@ import numpy as np
 
 from navigation_strategies.analysis.statistics import bootstrap_over_runs, mean_ci, quartiles, within
 from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, STRATEGY_NAMES, WALL_FOLLOWER
-from navigation_strategies.experiments.headless import CONTACT_EPISODE_TICKS, P_LATE, P_OLD
+from navigation_strategies.engine.run import CONTACT_EPISODE_TICKS
+from navigation_strategies.engine.timing import P_LATE, P_OLD
 from navigation_strategies.experiments.specs import world_digest
 from navigation_strategies.experiments.study import figures
 from navigation_strategies.experiments.study.contacts import TIP_REACH

@@ -1,4 +1,4 @@
-"""The headless runner: simulator, strategies and gating wired in one process, with the ROS graph's timing.
+"""One headless run: simulator, strategies and gating wired in one process, tick by tick.
 
 Pure core (numpy, pybullet through :mod:`navstrat_sim.simulator`; no rospy,
 no messages, no matplotlib). It runs the very objects the nodes run:
@@ -25,37 +25,10 @@ laser, radar and pose published after step s, and the bumpers OR-ed over every
 step since its previous read (one latch for the gating, one for the two
 strategies, as each node has its own subscribers).
 
-Timing models (``timing``; docs/timing.md)
------------------------------------------------
-
-``lockstep``
-    Tick n at boundary 3n; every node reads step 3n (fresh data: the data
-    age, first applied step minus read step, is 1); the strategies compute
-    first and the gating applies the values they computed at this very tick.
-
-``ros`` (default)
-    A seeded model of the graph's asynchrony, drawn from its own generator
-    ``np.random.default_rng([seed, 1])`` (so the gating's generator gives the
-    same sequence as in the node). The three nodes run ``rospy.Rate(10)`` on
-    sim time: its sleep targets stay on a fixed 0.1 s grid, but a node wakes
-    at the /clock message of its target step or one step later, and the sim's
-    sensor messages of the latest step may not have reached it yet. So, for
-    grid tick n >= 1 (draws in this order, one pair per grid tick):
-
-    * ``late`` ~ Bernoulli(``P_LATE`` = 0.15): the tick is at boundary
-      ``3n + late``, so consecutive ticks are 2, 3 or 4 steps apart
-      (probabilities 0.1275, 0.745, 0.1275; 3 on average, no drift);
-    * ``age`` = 1 + Bernoulli(``P_OLD`` = 0.4): every node reads step
-      ``boundary + 1 - age``, i.e. data 1 or 2 steps old relative to the first
-      step its command drives (never older than the previous tick's read);
-    * the strategies compute from that data, but the gating applies the
-      channel values the strategies published at their *previous* tick (their
-      new message has not reached it yet), i.e. from data of the previous
-      read step.
-
-    Both probabilities were calibrated on bags recorded from the ROS graph
-    (see ``P_LATE``). All three nodes share the tick's draws (the sim publishes every sensor at
-    once, and the nodes' grids coincide), so one laser scan serves a tick.
+Timing models (``timing``; docs/timing.md): :mod:`navigation_strategies.engine.timing`
+(``lockstep``: 3 steps per tick, fresh data; ``ros``: the graph's seeded asynchrony). All three
+nodes share the tick's draws (the sim publishes every sensor at once, and the nodes' grids
+coincide), so one laser scan serves a tick.
 
 Trial ends and resets (both models mirror ``gating_node``): at the tick where
 the trial ends, the speeds become 0 and the robot is teleported at that
@@ -90,7 +63,7 @@ Usage::
 
     run = HeadlessRun(RunInfo('qlearning-s0', 'qlearning', nb_trials=50, seed=0), timing='ros')
     result = run.run()            # a RunResult: trials, Q-values, sim time, wall time
-    results.write_run_outputs('results', run.info, result.trials, result.q_values)
+    results_csv.write_run_outputs('results', run.info, result.trials, result.q_values)  # (io, above this layer)
 """
 
 from __future__ import annotations
@@ -105,23 +78,16 @@ from typing import NamedTuple
 import numpy as np
 
 from navstrat_sim import STEP_DT
-from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE, STEPS_PER_TICK
-from navigation_strategies.io import results_csv as results
+from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE
 from navigation_strategies.core.contract import GUIDANCE, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR, STATE_RIGHT_SECTOR, \
     STATE_WALL_THRESHOLD, WALL_FOLLOWER
-from navigation_strategies.core.settings import check_setting
+from navigation_strategies.core.gating import QTable
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import DECISIVE_RANGES, RadarGuidance, WallFollower
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
+from navigation_strategies.engine.timing import P_LATE, P_OLD, TickSlot, TimingModel, check_timing
 
-# ros model, calibrated on bags of the ROS graph (bench/bench_graph_vs_headless.py --record; real_time_factor 20,
-# this 2-core machine): the gating's speed commands were 2 / 3 / 4 steps apart in 13 / 70 / 13 % of its ticks
-# (1 and 5+ steps: 4 %), and the simulator first drove a command 1 step after the recorder saw it in 60 % of the
-# cases, 2 steps in 40 %.
-P_LATE = 0.15  # a node wakes one step after its grid target: tick lengths 2 / 3 / 4 with p(1-p) / 1-2p(1-p) / p(1-p)
-P_OLD = 0.4  # the nodes' newest data is one step older (data 2 steps old instead of 1)
-DRAW_BLOCK = 1024  # uniform draws of the timing generator fetched at once
 STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker processes)
 # Farther than this from every wall, no range of the scan can change a decision (float32 ranges and the two
 # geometry queries, rays on a mesh and closest points on boxes, agree far better than the margin).
@@ -181,84 +147,6 @@ def _float32(value: float) -> float:
 
 class HeadlessError(ValueError):
     """A headless run that cannot be set up (bad timing model, world, start pose)."""
-
-
-class TickSlot(NamedTuple):
-    """Where a tick falls: its boundary (``now = boundary / 30``) and the step whose data it reads."""
-
-    boundary: int
-    read_step: int
-    kind: str  # 'first', 'grid' or 'reset'
-
-    @property
-    def age(self) -> int:
-        """Data age: the first step the tick's command drives minus the step read (1 = fresh)."""
-        return self.boundary + 1 - self.read_step
-
-
-def check_timing(name: str, error: type[ValueError]) -> None:
-    """Raises ``error`` (with the shared message) unless ``name`` is one of TIMING_MODELS."""
-    check_setting('timing', name, error)
-
-
-class TimingModel:
-    """Draws the tick slots of a run (see the module docstring)."""
-
-    def __init__(self, name: str, rng: np.random.Generator | None = None,
-                 p_late: float = P_LATE, p_old: float = P_OLD) -> None:
-        check_timing(name, HeadlessError)
-        if name == 'ros' and rng is None:
-            msg = 'the ros timing model needs a generator'
-            raise HeadlessError(msg)
-        self.name = name
-        self.rng = rng
-        self.p_late = p_late
-        self.p_old = p_old
-        self.grid_index = 0
-        self.last_boundary = -1
-        self.last_read = 0
-        self._block: list[float] = []
-        self._next = 0
-
-    @property
-    def stale_channels(self) -> bool:
-        """True when the gating applies the strategies' previous values (ros), False for fresh ones."""
-        return self.name == 'ros'
-
-    def _draw(self) -> float:
-        """The next uniform draw of the model's generator (drawn in blocks: the same sequence, faster)."""
-        if self._next >= len(self._block):
-            self._block = self.rng.random(DRAW_BLOCK).tolist()
-            self._next = 0
-        self._next += 1
-        return self._block[self._next - 1]
-
-    def _age(self) -> int:
-        return 2 if self._draw() < self.p_old else 1
-
-    def first(self) -> TickSlot:
-        self.last_boundary, self.last_read = 0, 0
-        return TickSlot(0, 0, 'first')
-
-    def grid(self) -> TickSlot:
-        self.grid_index += 1
-        boundary = STEPS_PER_TICK * self.grid_index
-        read = boundary
-        if self.name == 'ros':
-            boundary += 1 if self._draw() < self.p_late else 0
-            read = boundary + 1 - self._age()
-        boundary = max(boundary, self.last_boundary + 1)
-        read = min(max(read, self.last_read), boundary)
-        self.last_boundary, self.last_read = boundary, read
-        return TickSlot(boundary, read, 'grid')
-
-    def reset(self, teleport_boundary: int) -> TickSlot:
-        if self.name == 'ros':
-            slot = TickSlot(teleport_boundary + self._age(), teleport_boundary + 1, 'reset')
-        else:
-            slot = TickSlot(teleport_boundary, teleport_boundary, 'reset')
-        self.last_boundary, self.last_read = slot.boundary, slot.read_step
-        return slot
 
 
 class TickTrace(NamedTuple):
@@ -351,7 +239,7 @@ class HeadlessRun:
     _sim: object | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world  # noqa: PLC0415
+        from navstrat_sim.world import WorldError, load_world  # noqa: PLC0415
 
         simulator = import_simulator()
         Simulator, SimulatorError = simulator.Simulator, simulator.SimulatorError  # noqa: N806
@@ -362,7 +250,7 @@ class HeadlessRun:
         validate_run(self.info)
         if self.world is None:
             try:
-                self.world = load_world(self.info.world or DEFAULT_WORLD)
+                self.world = load_world(self.info.world)
             except WorldError as err:
                 raise HeadlessError(str(err)) from err
         seed = int(self.info.seed)
@@ -378,7 +266,7 @@ class HeadlessRun:
         self.guidance = RadarGuidance()
         self.gating_latch = SensorLatch()
         self.strategy_latch = SensorLatch()
-        self.q_record = results.QTable()
+        self.q_record = QTable()
         self.speeds = (0.0, 0.0)
         self.channels: tuple[tuple[float, float], tuple[float, float]] | None = None
         self.ticks = 0

@@ -1,30 +1,9 @@
-"""World files: the field, its walls, the goal and the start pose.
+"""The world model: the field, its walls (boxes, thick segments, convex polygons), the goal and the start.
 
-Three formats, chosen by the file's suffix (:func:`load_world`):
-
-* ``.yaml`` / ``.yml``, ours::
-
-    name: entonnoir
-    field: {width: 600, height: 600}
-    walls:
-      - {box: [xmin, ymin, xmax, ymax]}
-      - {segment: [x1, y1, x2, y2], thickness: 12}   # flat ends at the points
-      - {polygon: [[x, y], [x, y], [x, y], ...]}     # convex, CW or CCW
-    goal: {x: 300, y: 480, radius: 30}
-    start: {x: 300, y: 40}
-
-  A YAML world may also take its walls from a fastsim bitmap:
-  ``map: {name: map.pbm, size: 600}`` (name relative to the YAML's folder)
-  replaces ``field``; ``walls`` then adds walls to the bitmap's.
-* ``.xml``: a fastsim settings file (see :mod:`navstrat_sim.fastsim_world`).
-* ``.pbm``: a bare fastsim bitmap; goal and start come from the YAML file
-  beside it with the same stem (``map.yaml`` for ``map.pbm``).
-
-World units throughout (the original's pixels), x right, y up. Any number of
-walls; a malformed file raises :class:`WorldError` naming the file and the
-offending entry. Every wall has one outline (:func:`wall_outline`,
-:meth:`World.outlines`): the simulator's laser mesh, the pybullet window and
-every picture are drawn from it.
+No file format here (:mod:`.yaml_format`, :mod:`.pbm`, :mod:`.fastsim_xml` read them; :mod:`.loader` picks
+one). World units throughout (the original's pixels), x right, y up. Every wall has one outline
+(:func:`wall_outline`, :meth:`World.outlines`): the simulator's laser mesh, the pybullet window and every
+picture are drawn from it.
 """
 
 from __future__ import annotations
@@ -32,15 +11,9 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Sequence, Union
 
-from navstrat_sim.contract import share_dir
-
-WORLDS_DIR = share_dir() / 'worlds'
-DEFAULT_WORLD = WORLDS_DIR / 'entonnoir.yaml'
 DEFAULT_GOAL_RADIUS = 30.0  # the tutorial's reward radius, when a world file gives none
-WORLD_SUFFIXES = ('.yaml', '.yml', '.xml', '.pbm')
 
 # Relative tolerance below which two edges of a polygon count as collinear:
 # far below any coordinate a user writes, far above float rounding.
@@ -187,21 +160,21 @@ class World:
 # --------------------------------------------------------------------------- validation
 
 
-def _number(value, where: str) -> float:
+def check_number(value, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         msg = f'{where}: expected a finite number, got {value!r}'
         raise WorldError(msg)
     return float(value)
 
 
-def _numbers(value, count: int, where: str) -> list[float]:
+def check_numbers(value, count: int, where: str) -> list[float]:
     if not isinstance(value, (list, tuple)) or len(value) != count:
         msg = f'{where}: expected a list of {count} numbers, got {value!r}'
         raise WorldError(msg)
-    return [_number(v, f'{where}[{i}]') for i, v in enumerate(value)]
+    return [check_number(v, f'{where}[{i}]') for i, v in enumerate(value)]
 
 
-def _mapping(value, keys: tuple[str, ...], where: str) -> dict:
+def check_mapping(value, keys: tuple[str, ...], where: str) -> dict:
     if not isinstance(value, dict):
         msg = f'{where}: expected a mapping with {", ".join(keys)}, got {value!r}'
         raise WorldError(msg)
@@ -223,7 +196,7 @@ def convex_outline(points, where: str) -> Outline:
     if not isinstance(points, (list, tuple)):
         msg = f'{where}: expected a list of [x, y] vertices, got {points!r}'
         raise WorldError(msg)
-    pts = [tuple(_numbers(p, 2, f'{where}[{i}]')) for i, p in enumerate(points)]
+    pts = [tuple(check_numbers(p, 2, f'{where}[{i}]')) for i, p in enumerate(points)]
     if len(pts) > 3 and pts[0] == pts[-1]:
         pts.pop()  # a closed ring, as drawing tools write it
     if len(pts) < 3:
@@ -265,32 +238,6 @@ def convex_outline(points, where: str) -> Outline:
     return tuple(keep)
 
 
-def _wall(entry, where: str) -> Wall:
-    if isinstance(entry, dict) and 'box' in entry:
-        xmin, ymin, xmax, ymax = _numbers(entry['box'], 4, f'{where}.box')
-        if not (xmin < xmax and ymin < ymax):
-            msg = f'{where}.box: needs xmin < xmax and ymin < ymax, got {entry["box"]!r}'
-            raise WorldError(msg)
-        return Box(xmin, ymin, xmax, ymax)
-    if isinstance(entry, dict) and 'segment' in entry:
-        x1, y1, x2, y2 = _numbers(entry['segment'], 4, f'{where}.segment')
-        thickness = _number(entry.get('thickness'), f'{where}.thickness')
-        if thickness <= 0 or (x1, y1) == (x2, y2):
-            msg = f'{where}: a segment needs two distinct points and a thickness > 0'
-            raise WorldError(msg)
-        return Segment(x1, y1, x2, y2, thickness)
-    if isinstance(entry, dict) and 'polygon' in entry:
-        return Polygon(convex_outline(entry['polygon'], f'{where}.polygon'))
-    msg = (f'{where}: a wall is {{box: [xmin, ymin, xmax, ymax]}}, {{segment: [x1, y1, x2, y2], thickness: t}} '
-           f'or {{polygon: [[x, y], ...]}}, got {entry!r}')
-    raise WorldError(msg)
-
-
-def _point(data, what: str, source: str) -> tuple[float, float]:
-    entry = _mapping(data.get(what), ('x', 'y'), f'{source}: {what}')
-    return _number(entry['x'], f'{source}: {what}.x'), _number(entry['y'], f'{source}: {what}.y')
-
-
 def make_world(*, name: str, width: float, height: float, walls: Sequence[Wall], goal: tuple[float, float],
                start: tuple[float, float], source: str, goal_radius: float = DEFAULT_GOAL_RADIUS,
                start_theta: float = 0.0, warnings: Sequence[str] = ()) -> World:
@@ -311,117 +258,3 @@ def make_world(*, name: str, width: float, height: float, walls: Sequence[Wall],
                  goal=(float(goal[0]), float(goal[1])), goal_radius=float(goal_radius),
                  start=(float(start[0]), float(start[1])), source=source, start_theta=float(start_theta),
                  warnings=tuple(warnings))
-
-
-def parse_world(data, source: str = '<world>', *, bitmap: str | Path | None = None) -> World:
-    """Builds a :class:`World` from the parsed YAML mapping ``data``.
-
-    ``bitmap``: the fastsim bitmap this mapping describes (a bare ``.pbm``
-    being loaded with its YAML beside it); otherwise a ``map`` entry names one.
-    """
-    try:
-        map_entry = data.get('map') if isinstance(data, dict) else None
-        if bitmap is not None or map_entry is not None:
-            return _parse_bitmap_world(data, source, bitmap)
-        data = _mapping(data, ('field', 'walls', 'goal', 'start'), source)
-        field_ = _mapping(data['field'], ('width', 'height'), f'{source}: field')
-        width = _number(field_['width'], f'{source}: field.width')
-        height = _number(field_['height'], f'{source}: field.height')
-        if not isinstance(data['walls'], list):
-            msg = f'{source}: walls must be a list'
-            raise WorldError(msg)
-        walls = tuple(_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(data['walls']))
-        return _finish(data, source, width, height, walls)
-    except WorldError:
-        raise
-    except (TypeError, AttributeError) as err:
-        msg = f'{source}: malformed world ({err})'
-        raise WorldError(msg) from err
-
-
-def _finish(data: dict, source: str, width: float, height: float, walls, warnings=()) -> World:
-    gx, gy = _point(data, 'goal', source)
-    radius = _number(data['goal'].get('radius', DEFAULT_GOAL_RADIUS), f'{source}: goal.radius')
-    sx, sy = _point(data, 'start', source)
-    theta = _number(data['start'].get('theta', 0.0), f'{source}: start.theta')
-    return make_world(name=str(data.get('name', Path(source).stem)), width=width, height=height, walls=walls,
-                      goal=(gx, gy), goal_radius=radius, start=(sx, sy), source=source, start_theta=theta,
-                      warnings=warnings)
-
-
-def _parse_bitmap_world(data, source: str, bitmap: str | Path | None) -> World:
-    from navstrat_sim import fastsim_world  # noqa: PLC0415 - it imports this module
-
-    data = _mapping(data, ('goal', 'start'), source)
-    entry = data.get('map') or {}
-    if not isinstance(entry, dict):
-        msg = f'{source}: map: expected {{name: file.pbm, size: world units}}, got {entry!r}'
-        raise WorldError(msg)
-    if bitmap is None:
-        if 'name' not in entry:
-            msg = f'{source}: map: missing name'
-            raise WorldError(msg)
-        path = Path(source).parent / str(entry['name'])
-    else:
-        path = Path(bitmap)
-    image = fastsim_world.read_pbm(path)
-    size = _number(entry.get('size', image.width), f'{source}: map.size')
-    if size <= 0:
-        msg = f'{source}: map.size must be > 0'
-        raise WorldError(msg)
-    walls = list(fastsim_world.bitmap_boxes(image, size / image.width))
-    extra = data.get('walls', [])
-    if not isinstance(extra, list):
-        msg = f'{source}: walls must be a list'
-        raise WorldError(msg)
-    walls += [_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(extra)]
-    world = _finish(data, source, size, size, walls)
-    fastsim_world.check_start_pixel(image, size, world.start, str(path))
-    return world
-
-
-def resolve_world_path(path: str | Path) -> Path:
-    """A world path; a bare name such as ``entonnoir`` means the first of worlds/entonnoir.{yaml,yml,xml,pbm}."""
-    path = Path(path)
-    if not path.suffix and not path.exists():
-        for suffix in WORLD_SUFFIXES:
-            if (WORLDS_DIR / f'{path}{suffix}').exists():
-                return WORLDS_DIR / f'{path}{suffix}'
-    return path
-
-
-def load_world(path: str | Path = DEFAULT_WORLD) -> World:
-    """Loads a world file of any format (by suffix: .yaml/.yml, .xml, .pbm); a bare name looks in WORLDS_DIR."""
-    path = resolve_world_path(path)
-    suffix = path.suffix.lower()
-    if not path.is_file():
-        reason = 'it is a directory' if path.is_dir() else 'no such file'
-        msg = f'cannot read world file {path}: {reason}'
-        raise WorldError(msg)
-    if suffix in ('.xml', '.pbm'):
-        from navstrat_sim import fastsim_world  # noqa: PLC0415 - it imports this module
-
-        return fastsim_world.load_fastsim_xml(path) if suffix == '.xml' else fastsim_world.load_pbm_world(path)
-    if suffix not in ('.yaml', '.yml') and not path.exists():
-        msg = f'cannot read world file {path}: no such file, and no world of that name in {WORLDS_DIR}'
-        raise WorldError(msg)
-    if suffix not in ('.yaml', '.yml'):
-        msg = f'world file {path}: unknown format {path.suffix or "(no suffix)"!r} (expected {", ".join(WORLD_SUFFIXES)})'
-        raise WorldError(msg)
-    return parse_world(read_yaml(path), str(path))
-
-
-def read_yaml(path: Path):
-    """The parsed YAML of a world file, or a :class:`WorldError` saying why not."""
-    import yaml  # noqa: PLC0415 - only needed here
-
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        msg = f'cannot read world file {path}: {getattr(err, "strerror", None) or err}'
-        raise WorldError(msg) from err
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        msg = f'world file {path} is not valid YAML: {err}'.replace('\n', ' ')
-        raise WorldError(msg) from err
