@@ -33,9 +33,12 @@ $(STAMPS)/build: $(STAMPS)/venv $(PKG_SOURCES)
 	@echo "workspace built: source catkin_ws/devel/setup.bash"
 	@touch $@
 
-# The README's main job: a 50-trial Q-learning run, outputs in results/.
+# The README's main job: a 50-trial Q-learning run, outputs in results/. Exits non-zero when the run was refused at
+# start: by the launch check (roslaunch then exits non-zero) or by the gating node, which says so in the file
+# NAVSTRAT_RUN_STATUS names (roslaunch itself exits 0 whatever its nodes did).
 run: setup
-	@$(ROS) && roslaunch navigation_strategies qlearning.launch $(ARGS)
+	@$(ROS) && status=$$(mktemp) && rc=0 && { NAVSTRAT_RUN_STATUS=$$status roslaunch navigation_strategies qlearning.launch $(ARGS) || rc=$$?; } \
+	  && code=$$(cat $$status) && rm -f $$status && exit $$(( rc ? rc : $${code:-1} ))
 
 # The README's test command (also what .ci/run calls).
 test: setup

@@ -33,7 +33,7 @@ class RosLaunch:
     """A roslaunch (with its own roscore) in its own process group, on a free port."""
 
     def __init__(self, tmp_path: Path, *args: str, port: int | None = None, cwd: Path | None = None,
-                 command: tuple[str, ...] = ('roslaunch',)):
+                 command: tuple[str, ...] = ('roslaunch',), env: dict[str, str] | None = None):
         self.port = port or free_port()
         self.env = dict(os.environ)
         self.env['ROS_MASTER_URI'] = f'http://127.0.0.1:{self.port}'
@@ -41,6 +41,7 @@ class RosLaunch:
         self.env['ROS_HOME'] = str(tmp_path / 'ros_home')
         self.cwd = cwd or tmp_path
         self.env['PWD'] = str(self.cwd)  # as a shell started in cwd would set it
+        self.env.update(env or {})
         self.log_path = tmp_path / f'roslaunch_{self.port}.log'
         self._log = open(self.log_path, 'wb')  # noqa: SIM115 - closed in stop()
         self.proc = subprocess.Popen(

@@ -1,7 +1,8 @@
 """Writes the gating launch files (qlearning.launch, ...) from the run defaults: the arguments are listed once, here.
 
-roslaunch refuses command-line arguments that the top-level file does not declare, so each gating launch file
-must declare every argument; they are generated instead of written by hand. The shared
+roslaunch takes from its command line only the arguments the top-level file declares (it ignores any other, which
+``launch_check`` then reports), so each gating launch file must declare every argument; they are generated instead
+of written by hand. The shared
 ``navstrat.launch.xml`` takes them all, without defaults. ``tests/navigation_strategies/test_launch_files.py``
 checks that the committed files are what this writes.
 
@@ -15,7 +16,14 @@ import sys
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS, WORLD_GOAL_RADIUS
+from navigation_strategies.core.contract import (
+    DEFAULT_OUTPUT_DIR,
+    GATING_TYPES,
+    RUN_DEFAULTS,
+    TIMING_MODELS,
+    VARIANTS,
+    WORLD_GOAL_RADIUS,
+)
 
 LAUNCH_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navigation_strategies' / 'launch'
 SHARED = 'navstrat.launch.xml'
@@ -38,10 +46,10 @@ LAUNCH_ARGS = (
     LaunchArg('beta', _number(RUN_DEFAULTS.beta), 'softmax inverse temperature, >= 0'),
     LaunchArg('gamma', _number(RUN_DEFAULTS.gamma), 'discount factor, in [0, 1)'),
     LaunchArg('seed', str(RUN_DEFAULTS.seed), "the gating's random generator"),
-    LaunchArg('output_dir', '$(optenv PWD .)/results', 'CSVs and bag; results/ under the current directory'),
+    LaunchArg('output_dir', DEFAULT_OUTPUT_DIR, 'CSVs and bag (a relative path: from where roslaunch was started)'),
     LaunchArg('real_time_factor', _number(RUN_DEFAULTS.real_time_factor), 'simulated s per wall s'),
     LaunchArg('record', 'true', 'record a bag of the run'),
-    LaunchArg('world', '$(find navstrat_sim)/worlds/entonnoir.yaml', 'world file'),
+    LaunchArg('world', '$(find navstrat_sim)/worlds/entonnoir.yaml', 'world file (relative: from where roslaunch was started), or a built-in name'),
     LaunchArg('max_trial_duration', _number(RUN_DEFAULTS.max_trial_duration), 's of sim time before a timeout'),
     LaunchArg('gui', 'false', "pybullet's window"),
     LaunchArg('rviz', 'false', 'RViz view: field, robot, laser, trail, status'),
@@ -50,14 +58,6 @@ LAUNCH_ARGS = (
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius),
               f"reward radius around the goal (world units); {_number(WORLD_GOAL_RADIUS)}: the world file's goal.radius"),
 )
-
-
-def timing_check() -> str:
-    """``$(eval ...)`` giving ``timing`` if it is a timing model; otherwise roslaunch stops before starting anything,
-    with an error naming the value and the valid ones (a KeyError's message is its key)."""
-    models = ', '.join(f"'{m}'" for m in TIMING_MODELS)
-    message = f"'timing:=' + timing + ' is not a timing model; valid: {', '.join(TIMING_MODELS)}'"
-    return f'$(eval timing if timing in ({models}) else {{}}[{message}])'
 
 
 def gating_launch_file(gating_type: str) -> str:
@@ -74,7 +74,6 @@ def gating_launch_file(gating_type: str) -> str:
     lines += [
         f'  <include file="$(find navigation_strategies)/launch/{SHARED}" pass_all_args="true">',
         f'    <arg name="gating_type" value="{gating_type}"/>',
-        f'    <arg name="timing" value="{timing_check()}"/>  <!-- an unknown timing stops roslaunch at once -->',
         '  </include>',
         '</launch>',
         '',

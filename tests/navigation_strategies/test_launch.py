@@ -105,17 +105,6 @@ def test_out_of_range_params_stop_the_node_with_exit_2(roscore, tmp_path, param,
     assert not (tmp_path / 'r').exists()
 
 
-def test_a_bad_launch_argument_ends_the_launch_with_the_nodes_message_and_writes_nothing(roslaunch, tmp_path):
-    results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'alpha:=1.5', 'record:=false',
-                       f'output_dir:={results}')
-    assert launch.wait(120) is not None, 'roslaunch did not end'  # the gating node is required
-    log = launch.log()
-    assert 'strategy_gating: alpha must be in (0, 1], got 1.5' in log  # the CLI and the node say the same
-    assert 'Traceback' not in log
-    assert not results.exists()
-
-
 def test_no_simulator_gives_up_with_a_clear_message(roscore, tmp_path):
     result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', '_sim_timeout:=2',
                          f'_output_dir:={tmp_path}/r', timeout=60)

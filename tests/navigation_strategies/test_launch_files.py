@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib.util
+import re
+import shlex
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -38,8 +40,7 @@ def test_every_gating_launch_file_defaults_to_the_run_defaults(gating_type):
     include = root.find('include')
     assert include.get('pass_all_args') == 'true'
     passed = {a.get('name'): a.get('value') for a in include.findall('arg')}
-    assert set(passed) == {'gating_type', 'timing'} and passed['gating_type'] == gating_type
-    assert passed['timing'] == _generator().timing_check()
+    assert passed == {'gating_type': gating_type}
 
 
 def test_the_shared_file_takes_every_argument_and_passes_each_run_setting_to_the_gating_node():
@@ -51,3 +52,9 @@ def test_the_shared_file_takes_every_argument_and_passes_each_run_setting_to_the
     params = {p.get('name'): p.get('value') for p in gating.findall('param')}
     for name in RUN_PARAMS:
         assert params.get(name) == f'$(arg {name})', name
+    # The launch check comes before everything else and is given every argument's value.
+    first = next(e for e in root if e.tag != 'arg')
+    assert first.tag == 'param' and first.get('name') == 'launch_check'
+    words = shlex.split(re.sub(r'\$\(arg (\w+)\)', r'<\1>', first.get('command')))  # as roslaunch substitutes, then splits
+    assert words[:4] == ['rosrun', 'navigation_strategies', 'launch_check', '<gating_type>.launch']
+    assert words[4:] == [f'{a.name}:=<{a.name}>' for a in _generator().LAUNCH_ARGS]

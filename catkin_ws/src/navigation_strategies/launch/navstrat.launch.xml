@@ -25,6 +25,12 @@
   <arg name="reward"/>
   <arg name="goal_radius"/>
 
+  <!-- First, before roslaunch starts anything: a misspelled argument, a bad value, a world or an output directory
+       that cannot be used, or a run going on this ROS master stop the launch here, in one line
+       (nodes/launch_check.py). -->
+  <param name="launch_check" command="rosrun navigation_strategies launch_check $(arg gating_type).launch
+         'nb_trials:=$(arg nb_trials)' 'alpha:=$(arg alpha)' 'beta:=$(arg beta)' 'gamma:=$(arg gamma)' 'seed:=$(arg seed)' 'output_dir:=$(arg output_dir)' 'real_time_factor:=$(arg real_time_factor)' 'record:=$(arg record)' 'world:=$(arg world)' 'max_trial_duration:=$(arg max_trial_duration)' 'gui:=$(arg gui)' 'rviz:=$(arg rviz)' 'timing:=$(arg timing)' 'bump_reward:=$(arg bump_reward)' 'wall_follower:=$(arg wall_follower)' 'start_heading:=$(arg start_heading)' 'terminal:=$(arg terminal)' 'reward:=$(arg reward)' 'goal_radius:=$(arg goal_radius)'"/>
+
   <param name="/use_sim_time" value="true"/>
   <include file="$(find navstrat_sim)/launch/sim.launch">
     <arg name="world" value="$(arg world)"/>

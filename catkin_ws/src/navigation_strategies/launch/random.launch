@@ -6,10 +6,10 @@
   <arg name="beta" default="8"/>                                           <!-- softmax inverse temperature, >= 0 -->
   <arg name="gamma" default="0.9"/>                                        <!-- discount factor, in [0, 1) -->
   <arg name="seed" default="0"/>                                           <!-- the gating's random generator -->
-  <arg name="output_dir" default="$(optenv PWD .)/results"/>               <!-- CSVs and bag; results/ under the current directory -->
+  <arg name="output_dir" default="results"/>                               <!-- CSVs and bag (a relative path: from where roslaunch was started) -->
   <arg name="real_time_factor" default="20"/>                              <!-- simulated s per wall s -->
   <arg name="record" default="true"/>                                      <!-- record a bag of the run -->
-  <arg name="world" default="$(find navstrat_sim)/worlds/entonnoir.yaml"/> <!-- world file -->
+  <arg name="world" default="$(find navstrat_sim)/worlds/entonnoir.yaml"/> <!-- world file (relative: from where roslaunch was started), or a built-in name -->
   <arg name="max_trial_duration" default="600"/>                           <!-- s of sim time before a timeout -->
   <arg name="gui" default="false"/>                                        <!-- pybullet's window -->
   <arg name="rviz" default="false"/>                                       <!-- RViz view: field, robot, laser, trail, status -->
@@ -22,6 +22,5 @@
   <arg name="goal_radius" default="0"/>                                    <!-- reward radius around the goal (world units); 0: the world file's goal.radius -->
   <include file="$(find navigation_strategies)/launch/navstrat.launch.xml" pass_all_args="true">
     <arg name="gating_type" value="random"/>
-    <arg name="timing" value="$(eval timing if timing in ('ros', 'lockstep') else {}['timing:=' + timing + ' is not a timing model; valid: ros, lockstep'])"/>  <!-- an unknown timing stops roslaunch at once -->
   </include>
 </launch>

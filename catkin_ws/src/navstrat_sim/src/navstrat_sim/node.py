@@ -37,7 +37,7 @@ import math
 import threading
 import time
 
-from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, sync_publisher
+from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, sync_publisher, user_world
 from navstrat_sim.tick_barrier import TickBarrier
 from navstrat_sim.contract import (
     BASE_FRAME,
@@ -110,7 +110,7 @@ class SimNode:
                      'Clock': Clock, 'TFMessage': TFMessage, 'TransformStamped': TransformStamped}
         self._TeleportResponse = TeleportResponse
 
-        world_path = param('~world', str(DEFAULT_WORLD), str)
+        world_path = user_world(param('~world', str(DEFAULT_WORLD), str))
         self.real_time_factor = param('~real_time_factor', 1.0, float)
         gui = param('~gui', False, bool)
         watchdog = param('~watchdog', 1.0, float)

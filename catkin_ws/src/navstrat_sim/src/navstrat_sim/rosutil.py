@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import time
+from pathlib import Path
 
 from navstrat_sim.contract import STEP_DT, TICK_TOPIC
 
@@ -12,6 +14,42 @@ def exit_with(message: str, code: int = 1) -> None:
     """Ends the node with one clear line on stderr, no traceback."""
     print(message, file=sys.stderr, flush=True)
     raise SystemExit(code)
+
+
+def launch_directory() -> Path:
+    """The directory a user's relative paths mean: the one roslaunch was started from, or this process's own.
+
+    roslaunch runs its nodes in ROS_HOME (``~/.ros``), not where the user typed the command; a node it started is
+    its child, whose working directory is the user's (read from ``/proc``). A node started otherwise (``rosrun``, by
+    hand) runs where it was started.
+    """
+    parent = Path('/proc') / str(os.getppid())
+    try:
+        argv = (parent / 'cmdline').read_bytes().split(b'\0')
+        if any(Path(os.fsdecode(word)).name == 'roslaunch' for word in argv[:2]):
+            return Path(os.readlink(parent / 'cwd'))
+    except OSError:
+        pass
+    return Path.cwd()
+
+
+def user_path(text: str | Path) -> Path:
+    """A path as the user typed it (a launch argument, a param), made absolute: ``~`` expanded, a relative path
+    taken from :func:`launch_directory`."""
+    path = Path(text).expanduser()
+    return path if path.is_absolute() else Path(os.path.normpath(launch_directory() / path))
+
+
+def user_world(text: str) -> str:
+    """A world as the user typed it: a path made absolute as :func:`user_path` does; a bare name with no such file
+    (``entonnoir``) is left as the name of a built-in world; '' (the default world) stays ''."""
+    if not text:
+        return text
+    path = Path(text).expanduser()
+    if not path.is_absolute() and not path.suffix and len(path.parts) == 1 \
+            and not (launch_directory() / path).exists():
+        return text
+    return str(user_path(path))
 
 
 def init_node_or_exit(name: str, master_timeout: float = 10.0, **kwargs) -> None:
@@ -34,8 +72,48 @@ def init_node_or_exit(name: str, master_timeout: float = 10.0, **kwargs) -> None
             print(f'{name}: waiting for the ROS master at {rosgraph.get_master_uri()} ...', file=sys.stderr, flush=True)
             warned = True
         time.sleep(0.2)
+    if not kwargs.get('anonymous'):
+        _refuse_a_second(name)
     _publish_without_nagle()
     rospy.init_node(name, **kwargs)
+
+
+def _refuse_a_second(name: str) -> None:
+    """Ends this node with one line if a node of its name is running on the master already.
+
+    The master would stop that one (a new node of the same name replaces it): another run's node, started with
+    rosrun on a master where a run is going. A node that died without unregistering (killed outright) does not
+    answer, and is replaced as usual.
+    """
+    import rosgraph  # noqa: PLC0415
+    from rosgraph.names import get_ros_namespace, ns_join  # noqa: PLC0415
+
+    own = next((word.split(':=', 1)[1] for word in sys.argv if word.startswith('__name:=')), name)
+    full = ns_join(get_ros_namespace(), own)
+    try:
+        uri = rosgraph.Master('/navstrat_check').lookupNode(full)
+    except (rosgraph.MasterError, OSError):
+        return  # no such node
+    if node_answers(uri):
+        exit_with(f'{name}: a node {full} is already running on the ROS master at {rosgraph.get_master_uri()} '
+                  '(another run?); a second one would stop it: give this one a master of its own '
+                  '(roslaunch -p PORT, or ROS_MASTER_URI)')
+
+
+def node_answers(uri: str, timeout: float = 2.0) -> bool:
+    """Whether the XML-RPC server of a ROS master or node answers at ``uri`` within ``timeout`` s."""
+    import socket  # noqa: PLC0415
+    from xmlrpc.client import ServerProxy  # noqa: PLC0415
+
+    previous = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(timeout)
+    try:
+        ServerProxy(uri).getPid('/navstrat_check')
+    except Exception:  # noqa: BLE001 - refused, timed out, not XML-RPC: nothing there
+        return False
+    finally:
+        socket.setdefaulttimeout(previous)
+    return True
 
 
 def _publish_without_nagle() -> None:

@@ -53,6 +53,12 @@ Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
 CHOICE_TOPIC = f'{NAMESPACE}/choice'
 RUN_INFO_TOPIC = f'{NAMESPACE}/run_info'
 GATING_NODE = 'strategy_gating'
+#: Where a graph run writes its CSVs and bag (``~output_dir``, ``output_dir:=``); a relative path is taken from the
+#: directory roslaunch was started from.
+DEFAULT_OUTPUT_DIR = 'results'
+#: An environment variable naming a file where the gating node writes 0 if its run began, 1 if it was refused at
+#: start (``make run`` sets it: roslaunch exits 0 whatever its nodes did).
+RUN_STATUS_ENV = 'NAVSTRAT_RUN_STATUS'
 #: The live view (node ``viz``): the field (latched), the robot, its trail and the status line, frame odom.
 VIZ_NODE = 'viz'
 VIZ_FIELD_TOPIC = f'{NAMESPACE}/viz/field'

@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from navstrat_sim.rosutil import user_path
+
 NODE_NAME = 'play_bag'
 BAG_MAGIC = b'#ROSBAG V2.0\n'
 # On an error, the launch ends with this node (it is required): it waits so that the view's nodes, started
@@ -67,7 +69,7 @@ def main() -> None:
     if len(args) != 2:
         print(f'{NODE_NAME}: usage: play_bag BAG RATE', file=sys.stderr)
         sys.exit(2)
-    bag, rate_text = Path(args[0]).expanduser(), args[1]
+    bag, rate_text = user_path(args[0]), args[1]  # a relative path: from where roslaunch was started
     try:
         rate = float(rate_text)
     except ValueError:

@@ -5,11 +5,10 @@ The nodes never import each other: what two of them convert the same way lives h
 
 from __future__ import annotations
 
-import time
 from dataclasses import fields
 
 from navstrat_sim import contract as sim
-from navstrat_sim.rosutil import param
+from navstrat_sim.rosutil import param, user_world
 from navigation_strategies.core.contract import RUN_DEFAULTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.sensing import SensorLatch
@@ -39,10 +38,11 @@ def latch_lockstep_tick(tick, latch: SensorLatch) -> None:
 RUN_PARAMS = {f.name: type(getattr(RUN_DEFAULTS, f.name)) for f in fields(RunInfo) if hasattr(RUN_DEFAULTS, f.name)}
 
 
-def run_info_from_params(world: str) -> RunInfo:
-    """The run's settings from the node's private parameters (``~alpha`` ...), defaults :data:`RUN_DEFAULTS`."""
+def run_info_from_params(world: str, run_id: str = '') -> RunInfo:
+    """The run's settings from the node's private parameters (``~alpha`` ...), defaults :data:`RUN_DEFAULTS`; a
+    relative ``~world`` is the launch directory's (:func:`~navstrat_sim.rosutil.user_world`)."""
     values = {name: param(f'~{name}', getattr(RUN_DEFAULTS, name), kind) for name, kind in RUN_PARAMS.items()}
-    return RunInfo(run_id=time.strftime('%Y%m%d-%H%M%S'), world=param('~world', world, str), **values)
+    return RunInfo(run_id=run_id, world=user_world(param('~world', world, str)), **values)
 
 
 def run_info_message(info: RunInfo):

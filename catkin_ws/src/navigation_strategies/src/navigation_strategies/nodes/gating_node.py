@@ -30,7 +30,9 @@ completed trials are written.
 from __future__ import annotations
 
 import math
+import os
 import time
+from dataclasses import replace
 from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
@@ -39,13 +41,15 @@ import numpy as np
 
 from navstrat_sim import contract as sim
 from navstrat_sim.contract import Pose
-from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher
+from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher, user_path
 from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world
 from navigation_strategies.core.contract import (
     CHANNELS,
+    DEFAULT_OUTPUT_DIR,
     GATING_NODE,
     LOCKSTEP_CHANNEL_TOPICS,
     N_STRATEGIES,
+    RUN_STATUS_ENV,
     STRATEGY_NAMES,
     TICK_HZ,
 )
@@ -54,7 +58,7 @@ from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import CHANNEL_GAP, ChannelWatch, SensorLatch
 from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
 from navigation_strategies.io import results_csv as results
-from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
+from navigation_strategies.io.output_dir import OutputDirError, claim_run_id, prepare_output_dir
 from navigation_strategies.nodes.conversions import (
     latch_lockstep_tick,
     run_info_from_params,
@@ -126,6 +130,10 @@ class GatingNode:
         self.channel_watch.heard(index, received)
 
     # -- the run ------------------------------------------------------------------------
+
+    def name_run(self, run_id: str) -> None:
+        """Gives the run its id (before :meth:`begin`): the one the output directory had free at its start."""
+        self.runner.info = self.info = replace(self.info, run_id=run_id)
 
     def begin(self, now: float) -> Pose:
         """Starts the first trial; returns the pose to teleport the robot to."""
@@ -250,7 +258,7 @@ class _RosGating:
 
         self.rospy = rospy
         info = run_info_from_params(str(DEFAULT_WORLD))
-        self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
+        self.output_dir = user_path(param('~output_dir', DEFAULT_OUTPUT_DIR, str))
         try:
             prepare_output_dir(self.output_dir)
         except OutputDirError as err:
@@ -288,7 +296,7 @@ class _RosGating:
         except (RunConfigError, WorldError) as err:
             exit_with(f'{NODE_NAME}: {err}', 2)
         node = self.node
-        self._run_info_msg = run_info_message(node.info)  # the settings used (the world's goal radius if unset)
+        self.run_id_claim: Path | None = None  # holds the run's id in the output directory until its files exist
 
         self.lockstep = node.info.timing == 'lockstep'
         if self.lockstep:  # the lockstep ticks are its only inputs (latched: subscribed before anything is missed)
@@ -333,7 +341,9 @@ class _RosGating:
             time.sleep(0.05)
         if not self.lockstep:  # (in lockstep the gating waits for the strategies' answers at every tick)
             self.wait_for_strategies()
-        self.pub_run_info.publish(self._run_info_msg)  # latched; the recorder names the bag from it
+        run_id, self.run_id_claim = claim_run_id(self.output_dir)
+        node.name_run(run_id)
+        self.pub_run_info.publish(run_info_message(node.info))  # latched; the recorder names the bag from it
         if self.wait_for_recorder:
             # rosbag subscribes them one by one: a choice of the first tick published before it listens to
             # choice would be missing from the bag's Q-values.
@@ -429,29 +439,50 @@ class _RosGating:
     def finish(self) -> None:
         """Writes the CSVs of the trials completed so far (also after Ctrl-C); nothing if the run never began."""
         node = self.node
-        if not node.started:
-            return
         try:
-            node.outputs.speeds(0.0, 0.0)
-        except Exception:  # noqa: BLE001 - publishers may be gone at shutdown; the CSVs matter more
+            if not node.started:
+                return
+            try:
+                node.outputs.speeds(0.0, 0.0)
+            except Exception:  # noqa: BLE001 - publishers may be gone at shutdown; the CSVs matter more
+                pass
+            try:
+                paths = node.write_outputs(self.output_dir)
+            except OSError as err:
+                exit_with(f'{NODE_NAME}: cannot write the results in {self.output_dir}: {err}')
+            print(f'{node.summary()}; wrote ' + ', '.join(str(p) for p in paths), flush=True)
+            time.sleep(FLUSH_DELAY)
+        finally:
+            if self.run_id_claim is not None:
+                self.run_id_claim.unlink(missing_ok=True)
+
+
+def report_run_status(began: bool) -> None:
+    """Writes into the file ``$NAVSTRAT_RUN_STATUS`` names (if set) 0 if the run began, 1 if it was refused at start.
+
+    roslaunch exits 0 whatever its nodes did; ``make run`` reads this to exit non-zero for a refused run.
+    """
+    path = os.environ.get(RUN_STATUS_ENV)
+    if path:
+        try:
+            Path(path).write_text('0\n' if began else '1\n')
+        except OSError:
             pass
-        try:
-            paths = node.write_outputs(self.output_dir)
-        except OSError as err:
-            exit_with(f'{NODE_NAME}: cannot write the results in {self.output_dir}: {err}')
-        print(f'{node.summary()}; wrote ' + ', '.join(str(p) for p in paths), flush=True)
-        time.sleep(FLUSH_DELAY)
 
 
 def main() -> None:
-    init_node_or_exit(NODE_NAME)
-    import rospy  # noqa: PLC0415
-
-    graph = _RosGating()
+    graph = None
     try:
-        graph.wait_for_sim()
-        graph.run()
-    except (rospy.ROSInterruptException, KeyboardInterrupt):
-        pass
+        init_node_or_exit(NODE_NAME)
+        import rospy  # noqa: PLC0415
+
+        graph = _RosGating()
+        try:
+            graph.wait_for_sim()
+            graph.run()
+        except (rospy.ROSInterruptException, KeyboardInterrupt):
+            pass
+        finally:
+            graph.finish()
     finally:
-        graph.finish()
+        report_run_status(graph is not None and graph.node.started)

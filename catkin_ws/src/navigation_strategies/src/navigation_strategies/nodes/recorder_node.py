@@ -23,7 +23,8 @@ import subprocess
 import time
 from pathlib import Path
 
-from navstrat_sim.rosutil import init_node_or_exit, param
+from navstrat_sim.rosutil import init_node_or_exit, param, user_path
+from navigation_strategies.core.contract import DEFAULT_OUTPUT_DIR
 from navigation_strategies.io import results_csv as results
 
 NODE_NAME = 'bag_recorder'
@@ -56,7 +57,7 @@ def main() -> None:
 
     from navigation_strategies.msg import RunInfo  # noqa: PLC0415
 
-    output_dir = Path(param('~output_dir', 'results', str)).expanduser()
+    output_dir = user_path(param('~output_dir', DEFAULT_OUTPUT_DIR, str))
     topics = param('~topics', DEFAULT_TOPICS, str)
     exclude = param('~exclude', DEFAULT_EXCLUDE, str)
     got: list = []

@@ -23,7 +23,7 @@ import threading
 from pathlib import Path
 
 from navstrat_sim import contract as sim
-from navstrat_sim.rosutil import exit_with, init_node_or_exit, param
+from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, user_world
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
 from navigation_strategies.analysis import scene
 from navigation_strategies.core.contract import (
@@ -87,7 +87,7 @@ class VizNode:
         self.rate = param('~rate', 10.0, float)
         if not self.rate > 0:
             exit_with(f'{NODE_NAME}: ~rate must be > 0, got {self.rate:g}', 2)
-        world = param('~world', str(DEFAULT_WORLD), str)
+        world = user_world(param('~world', str(DEFAULT_WORLD), str))
         self.lock = threading.Lock()
         self.view = scene.LiveView()
         self.world_source = ''
