@@ -216,6 +216,29 @@ def test_recording_that_misses_the_first_choice_is_warned_about(tmp_path):
     assert analysis.runs[0].first_messages_missing
 
 
+def test_trials_are_split_by_the_messages_own_stamps_not_when_the_recorder_got_them(tmp_path):
+    """On a busy machine rosbag received the gating's messages 8 s late; the odometry came in time."""
+    late = 8.0
+    path = tmp_path / 'late.bag'
+    with RunBagWriter(path) as bag:
+        bag.run_info(0.0, RunInfo('late', 'qlearning', nb_trials=2))
+        bag.choice(late, WALL_FOLLOWER, '0000', stamp=0.0)
+        bag.choice(late + 5.0, GUIDANCE, '0007', stamp=5.0)
+        for k in range(301):  # trial 1: 0-10 s up from the start; trial 2: 10-20 s up again from the start
+            t = k / 15
+            bag.odom(t, 300.0, 40.0 + 10 * (t if t <= 10 else t - 10), 1.57)
+        bag.q_update(late + 10.0, '0007', GUIDANCE, 0.4, next_state='0000', reward=1.0, stamp=10.0)
+        bag.trial(late + 10.0, TrialRecord(1, 10.0, 0, start=0.0, end=10.0))
+        bag.trial(late + 20.0, TrialRecord(2, 10.0, 0, start=10.0, end=20.0))
+    (run,) = analyse_bags([path]).runs
+    first, second = run.trajectory(1), run.trajectory(2)
+    assert (first.y[0], first.y[-1]) == pytest.approx((40.0, 140.0))  # not cut 8 s late, into trial 2
+    assert second.y[0] == pytest.approx(40.0, abs=1) and second.y[-1] == pytest.approx(140.0)  # from its start
+    assert 0 < second.t[0] < 0.1
+    assert list(first.strategy[[0, 74, 76]]) == [WALL_FOLLOWER, WALL_FOLLOWER, GUIDANCE]  # guidance from 5 s on
+    assert run.q_values == {'0000': (0.0, 0.0), '0007': (0.0, 0.4)}
+
+
 def test_same_bag_twice_is_read_once(run_bag):
     analysis = analyse_bags([run_bag[0], run_bag[0]])
     assert len(analysis.runs) == 1 and analysis.problems == []
@@ -224,7 +247,7 @@ def test_same_bag_twice_is_read_once(run_bag):
 def test_odometry_fast_path_matches_the_generic_decoder(tmp_path):
     path = tmp_path / 'odom.bag'
     with RunBagWriter(path) as bag:
-        bag.odom(1.0, 123.25, 456.5, -2.5)
+        bag.odom(1.0, 123.25, 456.5, -2.5, stamp=0.75)
         bag.odom(1.1, 0.0, 0.0, math.pi)
     with BagFile(path) as bag:
         (connection,) = bag.connections
@@ -232,8 +255,10 @@ def test_odometry_fast_path_matches_the_generic_decoder(tmp_path):
     generic = bag_analysis._typestore_for(connection)
     for data in raw:
         message = generic.deserialize_ros1(data, connection.msgtype)
-        assert bag_analysis.decode_odometry_pose(data) == pytest.approx(bag_analysis._pose_from_odometry(message))
-    assert bag_analysis.decode_odometry_pose(raw[0]) == pytest.approx((123.25, 456.5, -2.5))
+        fast, slow = bag_analysis.decode_odometry(data), bag_analysis._odometry_sample(message)
+        assert fast.stamp_ns == slow.stamp_ns and fast.pose == pytest.approx(slow.pose)
+    first = bag_analysis.decode_odometry(raw[0])
+    assert first.stamp_ns == 750_000_000 and first.pose == pytest.approx((123.25, 456.5, -2.5))
 
 
 def test_bag_written_by_ros_itself(tmp_path):
@@ -257,18 +282,22 @@ def test_bag_written_by_ros_itself(tmp_path):
                                   terminal='tutorial', reward='tutorial', goal_radius=30.0, max_trial_duration=600.0,
                                   world='')
         bag.write('/navigation_strategies/run_info', info, stamp(0.5))
-        bag.write('/navigation_strategies/choice', classes['Choice'](strategy=1, state='0000'), stamp(0.6))
+        bag.write('/navigation_strategies/choice', classes['Choice'](strategy=1, state='0000', stamp=stamp(0.6)),
+                  stamp(0.6))
         for k in range(30):
             odom = nav_msgs.Odometry()
             odom.header.frame_id, odom.child_frame_id = 'odom', 'base_link'
+            odom.header.stamp = stamp(0.6 + k / 30)
             odom.pose.pose.position.x, odom.pose.pose.position.y = 300.0, 40.0 + k
             odom.pose.pose.orientation.w = 1.0
             bag.write('/simu_fastsim/odom', odom, stamp(0.6 + k / 30))
         bag.write('/navigation_strategies/q_update',
-                  classes['QUpdate'](state='0000', action=1, reward=1.0, next_state='0007', delta=1.0, value=0.4),
+                  classes['QUpdate'](state='0000', action=1, reward=1.0, next_state='0007', delta=1.0, value=0.4,
+                                     stamp=stamp(1.6)),
                   stamp(1.6))
         bag.write('/navigation_strategies/trial', classes['Trial'](trial=1, duration=1.0, bumps=2, timed_out=False,
-                                                                   stalls=0), stamp(1.6))
+                                                                   stalls=0, start=stamp(0.6), end=stamp(1.6)),
+                  stamp(1.6))
     analysis = analyse_bags([path])
     assert analysis.problems == []
     (run,) = analysis.runs

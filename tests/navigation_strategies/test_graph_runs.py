@@ -183,3 +183,21 @@ def test_make_run_exits_non_zero_when_the_run_is_refused_at_start(tmp_path):
                               env=env, capture_output=True, text=True, timeout=300)
         assert made.returncode != 0, (args, made.stdout, made.stderr)
     assert 'simu_fastsim' in made.stdout + made.stderr and not (tmp_path / 'r').exists()
+
+
+# -- the bag ------------------------------------------------------------------------------------
+
+
+@pytest.mark.ros
+def test_with_rviz_the_bag_still_holds_the_whole_run(roslaunch, tmp_path, python):
+    """The live view listens to the gating's topics from the start: the gating waits for rosbag itself."""
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'rviz:=true', 'nb_trials:=2',
+                       'max_trial_duration:=20', 'seed:=4', env={'DISPLAY': ''})  # RViz says it cannot open
+    assert launch.wait(240) == 0, launch.log()
+    found = outputs(tmp_path / 'results')
+    analysed = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(found['bag']), '--out',
+                          str(tmp_path / 'analysis'), '--no-plots', timeout=120)
+    assert analysed.returncode == 0, analysed.stderr
+    assert 'misses the first learning messages' not in analysed.stdout + analysed.stderr
+    for kind in ('Trials', 'Q-values'):
+        assert (tmp_path / 'analysis' / found[kind].name).read_bytes() == found[kind].read_bytes(), kind

@@ -1,3 +1,4 @@
 # Published at every new action choice.
 uint8 strategy        # 0 wall follower, 1 guidance
 string state
+time stamp            # (sim) time of the tick that made it; 0 in bags recorded before this field

@@ -53,6 +53,8 @@ Q_UPDATE_TOPIC = f'{NAMESPACE}/q_update'
 CHOICE_TOPIC = f'{NAMESPACE}/choice'
 RUN_INFO_TOPIC = f'{NAMESPACE}/run_info'
 GATING_NODE = 'strategy_gating'
+#: The ``rosbag record`` of the bag recorder node (``bag_recorder``), in the recorder's namespace.
+ROSBAG_NODE = 'rosbag_record'
 #: Where a graph run writes its CSVs and bag (``~output_dir``, ``output_dir:=``); a relative path is taken from the
 #: directory roslaunch was started from.
 DEFAULT_OUTPUT_DIR = 'results'

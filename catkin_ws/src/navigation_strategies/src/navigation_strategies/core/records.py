@@ -5,7 +5,7 @@ Pure (standard library only); the defaults come from :data:`~navigation_strategi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from navigation_strategies.core.contract import RUN_DEFAULTS
 
@@ -25,6 +25,10 @@ class TrialRecord:
     timed_out: bool = False  # ended by max_trial_duration, not by the goal
     stalls: int = 0  # stall episodes
     channel_gap: bool = False  # a strategy's channel fell silent for more than CHANNEL_GAP s during the trial (graph)
+    # When it happened (s of sim time; None: not known, e.g. read from a CSV): not what the trial was, so two records
+    # of the same trial compare equal whatever their clocks.
+    start: float | None = field(default=None, compare=False)
+    end: float | None = field(default=None, compare=False)  # its last tick
 
 
 @dataclass(frozen=True)

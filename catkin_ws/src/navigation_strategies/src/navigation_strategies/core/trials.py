@@ -172,7 +172,8 @@ class TrialRunner:
         c = self._counters
         # A timed-out trial lasted the limit: not the limit plus where the tick grid happened to fall.
         duration = self.info.max_trial_duration if timed_out else now - c.start_time
-        record = TrialRecord(len(self.trials) + 1, duration, c.bumps, timed_out, c.stalls, c.channel_gap)
+        record = TrialRecord(len(self.trials) + 1, duration, c.bumps, timed_out, c.stalls, c.channel_gap,
+                             start=c.start_time, end=now)
         self.trials.append(record)
         return record
 

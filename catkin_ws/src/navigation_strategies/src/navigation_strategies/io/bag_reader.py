@@ -97,38 +97,53 @@ class BagConnection(NamedTuple):
 
 
 class BagMessage(NamedTuple):
-    """A decoded message: its topic, bag time (ns) and message object (rosbags' generated class)."""
+    """A decoded message: its topic, bag time (ns) and message object (rosbags' generated class; odometry: an
+    :class:`OdomSample`)."""
 
     topic: str
     time_ns: int
     message: object
 
 
+class OdomSample(NamedTuple):
+    """What the analysis reads of an odometry message: its header's stamp (ns) and the pose."""
+
+    stamp_ns: int
+    pose: Pose
+
+
+def stamp_ns(stamp) -> int | None:
+    """A decoded ``time`` field (rosbags' ``sec`` / ``nanosec``) in ns; None for a field the message does not have
+    (a bag recorded before it was added)."""
+    return None if stamp is None else int(stamp.sec) * 10**9 + int(stamp.nanosec)
+
+
 _odom_strlen = struct.Struct('<I').unpack_from
+_odom_stamp = struct.Struct('<II').unpack_from
 _odom_pose = struct.Struct('<7d').unpack_from
 
 
-def decode_odometry_pose(data: bytes | memoryview) -> Pose:
-    """The pose of a serialized standard nav_msgs/Odometry, read without building the message."""
-    (frame_len,) = _odom_strlen(data, 12)  # after seq, stamp.sec, stamp.nsec
-    offset = 16 + frame_len
-    (child_len,) = _odom_strlen(data, offset)
-    x, y, _z, qx, qy, qz, qw = _odom_pose(data, offset + 4 + child_len)
+def _checked(stamp: int, x: float, y: float, qx: float, qy: float, qz: float, qw: float) -> OdomSample:
     theta = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
-    return Pose(x, y, theta)
+    return OdomSample(stamp, Pose(x, y, theta))
 
 
-def _pose_from_odometry(message) -> Pose:
-    pose = message.pose.pose
-    q = pose.orientation
-    theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-    if not (math.isfinite(pose.position.x) and math.isfinite(pose.position.y) and math.isfinite(theta)):
-        msg = 'a non-finite pose'
-        raise ValueError(msg)
-    return Pose(pose.position.x, pose.position.y, theta)
+def decode_odometry(data: bytes | memoryview) -> OdomSample:
+    """The stamp and pose of a serialized standard nav_msgs/Odometry, read without building the message."""
+    sec, nsec = _odom_stamp(data, 4)  # after the header's seq
+    (frame_len,) = _odom_strlen(data, 12)
+    offset = 16 + frame_len
+    (child_len,) = _odom_strlen(data, offset)
+    x, y, _z, qx, qy, qz, qw = _odom_pose(data, offset + 4 + child_len)
+    return _checked(sec * 10**9 + nsec, x, y, qx, qy, qz, qw)
+
+
+def _odometry_sample(message) -> OdomSample:
+    pose, q = message.pose.pose, message.pose.pose.orientation
+    return _checked(stamp_ns(message.header.stamp), pose.position.x, pose.position.y, q.x, q.y, q.z, q.w)
 
 
 _typestores: dict[tuple[str, str], object] = {}
@@ -168,10 +183,10 @@ class _Decoder:
 
     def __call__(self, data: bytes | memoryview) -> object:
         if self.fast_odometry:
-            return decode_odometry_pose(data)
+            return decode_odometry(data)
         message = self.store.deserialize_ros1(data, self.connection.msgtype)
         if self.connection.msgtype == ODOMETRY_TYPE:
-            return _pose_from_odometry(message)
+            return _odometry_sample(message)
         return message
 
 

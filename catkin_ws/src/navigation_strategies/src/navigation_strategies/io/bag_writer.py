@@ -11,9 +11,11 @@ ones: ROS Noetic's, as rosbags generates them) with the matching md5sums::
         bag.choice(0.1, GUIDANCE, '0000')
         bag.trial(52.3, TrialRecord(1, 52.3, 4))
 
-Times are bag (record) times in seconds. ``legacy=True`` writes the
-RunInfo and Trial definitions without the fields that came later (the
-variants, ``stalls``), as an older recording has them. ``abort()``
+Times are bag (record) times in seconds; the messages' own stamps (headers,
+the Trial / Choice / QUpdate stamps) are the same unless given. ``legacy=True``
+writes the RunInfo, Trial, Choice and QUpdate definitions without the fields
+that came later (the variants, ``stalls``, the stamps), as an older recording
+has them. ``abort()``
 instead of closing leaves the bag unindexed (its chunks complete);
 ``kill()`` leaves it as a killed ``rosbag record`` leaves a ``.bag.active``:
 unindexed, and the last chunk's records after a header that says size 0.
@@ -41,6 +43,8 @@ from navigation_strategies.core.records import RunInfo, TrialRecord
 LEGACY_FIELDS = {
     'RunInfo': ('run_id', 'gating_type', 'alpha', 'beta', 'gamma', 'nb_trials', 'seed'),
     'Trial': ('trial', 'duration', 'bumps', 'timed_out'),
+    'Choice': ('strategy', 'state'),
+    'QUpdate': ('state', 'action', 'reward', 'next_state', 'delta', 'value'),
 }
 
 
@@ -151,24 +155,31 @@ class RunBagWriter:
         self.write(RUN_INFO_TOPIC, msgtype, time_s, self.message(msgtype, **fields), latching=True)
 
     def trial(self, time_s: float, trial: TrialRecord) -> None:
+        """Its stamps are the record's ``start`` / ``end`` (unknown: the trial ends at ``time_s``)."""
         msgtype = f'{PACKAGE}/msg/Trial'
         fields = {name: getattr(trial, name) for name in trial.__dataclass_fields__}
+        end = time_s if trial.end is None else trial.end
+        fields.update(start=self._stamp(end - trial.duration if trial.start is None else trial.start),
+                      end=self._stamp(end))
         self.write(TRIAL_TOPIC, msgtype, time_s, self.message(msgtype, **fields))
 
     def q_update(
         self, time_s: float, state: str, action: int, value: float, *, next_state: str = '', reward: float = 0.0,
-        delta: float = 0.0,
+        delta: float = 0.0, stamp: float | None = None,
     ) -> None:
+        """``stamp``: the tick's time the message says (default: ``time_s``, when it is recorded)."""
         msgtype = f'{PACKAGE}/msg/QUpdate'
         message = self.message(
             msgtype, state=state, action=action, reward=reward, next_state=next_state or state, delta=delta,
-            value=value,
+            value=value, stamp=self._stamp(time_s if stamp is None else stamp),
         )
         self.write(Q_UPDATE_TOPIC, msgtype, time_s, message)
 
-    def choice(self, time_s: float, strategy: int, state: str) -> None:
+    def choice(self, time_s: float, strategy: int, state: str, *, stamp: float | None = None) -> None:
         msgtype = f'{PACKAGE}/msg/Choice'
-        self.write(CHOICE_TOPIC, msgtype, time_s, self.message(msgtype, strategy=strategy, state=state))
+        message = self.message(msgtype, strategy=strategy, state=state,
+                               stamp=self._stamp(time_s if stamp is None else stamp))
+        self.write(CHOICE_TOPIC, msgtype, time_s, message)
 
     def channel(self, time_s: float, index: int, activated: bool, speed_left: float, speed_right: float) -> None:
         msgtype = f'{PACKAGE}/msg/Channel'
@@ -176,7 +187,8 @@ class RunBagWriter:
         self.write(CHANNEL_TOPICS[index], msgtype, time_s, message)
 
     # -- simulator topics
-    def odom(self, time_s: float, x: float, y: float, theta: float) -> None:
+    def odom(self, time_s: float, x: float, y: float, theta: float, *, stamp: float | None = None) -> None:
+        """``stamp``: the header's (default: ``time_s``, when it is recorded)."""
         t = self.store.types
         pose = t['geometry_msgs/msg/Pose'](
             position=t['geometry_msgs/msg/Point'](x=float(x), y=float(y), z=0.0),
@@ -184,7 +196,7 @@ class RunBagWriter:
         )
         zero = t['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
         message = t['nav_msgs/msg/Odometry'](
-            header=self._header(time_s, 'odom'),
+            header=self._header(time_s if stamp is None else stamp, 'odom'),
             child_frame_id='base_link',
             pose=t['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
             twist=t['geometry_msgs/msg/TwistWithCovariance'](

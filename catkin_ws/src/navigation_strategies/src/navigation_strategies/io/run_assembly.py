@@ -13,13 +13,15 @@ From the messages of all bags, bag after bag in the order given
 * a bag whose first message is older than the last one seen starts a new
   recording (runs recorded with sim time all start near 0), so its
   messages before its own ``run_info`` are not added to the previous run;
-* trials come from the Trial messages (deduplicated by number); trial k
-  spans the bag time from the end of trial k-1 (the first one: from
-  ``end - duration``, not before the run's first message) to its Trial
-  message; the Q-table is the replay of QUpdate messages (value = Q after
-  the update), with states in first-visit order (as state or next_state of
-  an update, or state of a choice: :class:`~navigation_strategies.core.gating.QTable`); the active
-  strategy at a time is the one of the latest Choice message.
+* trials come from the Trial messages (deduplicated by number); the Q-table is the replay of QUpdate messages
+  (value = Q after the update), with states in first-visit order (as state or next_state of an update, or state of
+  a choice: :class:`~navigation_strategies.core.gating.QTable`); the active strategy at a time is the one of the
+  latest Choice message;
+* times are the messages' own (sim) stamps: each Trial says when it started and ended, each Choice and QUpdate the
+  tick that made it, each odometry its header's stamp; the recorder may receive a message seconds after it was
+  published (a busy machine), so the bag time would cut trials in the wrong place. A run recorded before Trial,
+  Choice and QUpdate had stamps is timed by the bag time: trial k spans from the end of trial k-1 (the first one:
+  from ``end - duration``, not before the run's first message) to its Trial message.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ from navigation_strategies.io.bag_reader import (
     Problem,
     error_problem,
     iter_bag_messages,
+    stamp_ns,
     warning_problem,
 )
 from navigation_strategies.core.gating import QTable
@@ -152,6 +155,10 @@ def _run_info_from_message(message) -> RunInfo:
     return RunInfo(**values)
 
 
+def _seconds(ns: int | None) -> float | None:
+    return None if ns is None else ns / 1e9
+
+
 def _trial_from_message(message) -> TrialRecord:
     return TrialRecord(
         trial=int(message.trial),
@@ -159,11 +166,23 @@ def _trial_from_message(message) -> TrialRecord:
         bumps=int(message.bumps),
         timed_out=bool(message.timed_out),
         stalls=int(getattr(message, 'stalls', 0)),
+        start=_seconds(stamp_ns(getattr(message, 'start', None))),
+        end=_seconds(stamp_ns(getattr(message, 'end', None))),
     )
 
 
+class _Timed(NamedTuple):
+    """When a message was recorded (bag time) and the time it says it is of (its stamp; None: it has none), in ns."""
+
+    bag_ns: int
+    stamp_ns: int | None
+
+    def at(self, stamped: bool) -> int:
+        return self.stamp_ns if stamped else self.bag_ns
+
+
 class _QEvent(NamedTuple):
-    time_ns: int
+    time: _Timed
     state: str
     action: int | None  # None: a choice
     next_state: str
@@ -177,12 +196,12 @@ class _RunBuilder:
     info: RunInfo | None
     bags: list[Path] = field(default_factory=list)
     first_time_ns: int | None = None
-    trials: dict[int, tuple[TrialRecord, int]] = field(default_factory=dict)
+    trials: dict[int, tuple[TrialRecord, int]] = field(default_factory=dict)  # (record, bag time of its message)
     q_events: list[_QEvent] = field(default_factory=list)
     q_update_count: int = 0
-    choice_times: list[int] = field(default_factory=list)
-    choice_strategies: list[int] = field(default_factory=list)
-    odom_times: list[int] = field(default_factory=list)
+    choices: list[tuple[_Timed, int]] = field(default_factory=list)
+    odom_bag_times: list[int] = field(default_factory=list)
+    odom_stamps: list[int] = field(default_factory=list)  # the headers' (odometry always has one)
     odom_poses: list[Pose] = field(default_factory=list)
     duplicate_trials: int = 0
 
@@ -196,19 +215,19 @@ class _RunBuilder:
         self.touch(bag, message.time_ns)
         topic, time_ns, body = message
         if topic == ODOM_TOPIC:
-            self.odom_times.append(time_ns)
-            self.odom_poses.append(body)
+            self.odom_bag_times.append(time_ns)
+            self.odom_stamps.append(body.stamp_ns)
+            self.odom_poses.append(body.pose)
         elif topic == TRIAL_TOPIC:
             self._add_trial(_trial_from_message(body), time_ns)
         elif topic == Q_UPDATE_TOPIC:
             self.q_update_count += 1
-            self.q_events.append(
-                _QEvent(time_ns, str(body.state), int(body.action), str(body.next_state), float(body.value))
-            )
+            self.q_events.append(_QEvent(_Timed(time_ns, stamp_ns(getattr(body, 'stamp', None))), str(body.state),
+                                         int(body.action), str(body.next_state), float(body.value)))
         elif topic == CHOICE_TOPIC:
-            self.q_events.append(_QEvent(time_ns, str(body.state), None, '', 0.0))
-            self.choice_times.append(time_ns)
-            self.choice_strategies.append(int(body.strategy))
+            timed = _Timed(time_ns, stamp_ns(getattr(body, 'stamp', None)))
+            self.q_events.append(_QEvent(timed, str(body.state), None, '', 0.0))
+            self.choices.append((timed, int(body.strategy)))
 
     def _add_trial(self, trial: TrialRecord, end_ns: int) -> None:
         if trial.trial in self.trials:
@@ -225,55 +244,72 @@ class _RunBuilder:
         self.duplicate_trials += other.duplicate_trials
         self.q_events += other.q_events
         self.q_update_count += other.q_update_count
-        self.choice_times += other.choice_times
-        self.choice_strategies += other.choice_strategies
-        self.odom_times += other.odom_times
+        self.choices += other.choices
+        self.odom_bag_times += other.odom_bag_times
+        self.odom_stamps += other.odom_stamps
         self.odom_poses += other.odom_poses
 
     def has_trials_or_learning(self) -> bool:
         return bool(self.trials or self.q_update_count)
 
-    def build(self, fallback_id: str) -> RunRecording:
-        info = self.info
-        if info is None:
-            gating = 'qlearning' if self.q_update_count else 'unknown'
-            info = RunInfo(run_id=fallback_id, gating_type=gating, nb_trials=len(self.trials))
-        trials_by_number = dict(sorted(self.trials.items()))
+    def stamped(self) -> bool:
+        """Whether the run's gating stamped its messages: then every time comes from the stamps."""
+        trials = [t for t, _ in self.trials.values()]
+        if not trials and not self.q_events:
+            return False
+        return all(t.start is not None and t.end is not None for t in trials) \
+            and all(e.time.stamp_ns is not None for e in self.q_events)
+
+    def _spans(self, stamped: bool) -> dict[int, TrialSpan]:
         spans: dict[int, TrialSpan] = {}
         previous: tuple[int, int] | None = None  # (number, end)
         run_start = self.first_time_ns or 0
-        for number, (trial, end_ns) in trials_by_number.items():
+        for number, (trial, end_ns) in sorted(self.trials.items()):
+            if stamped:
+                spans[number] = TrialSpan(number, round(trial.start * 1e9), round(trial.end * 1e9))
+                continue
             if previous is not None and previous[0] == number - 1:
                 start_ns = previous[1]
             else:
                 start_ns = max(run_start, end_ns - round(trial.duration * 1e9))
             spans[number] = TrialSpan(number, start_ns, end_ns)
             previous = (number, end_ns)
+        return spans
+
+    def build(self, fallback_id: str) -> RunRecording:
+        info = self.info
+        if info is None:
+            gating = 'qlearning' if self.q_update_count else 'unknown'
+            info = RunInfo(run_id=fallback_id, gating_type=gating, nb_trials=len(self.trials))
+        stamped = self.stamped()
         q_table = QTable()
         update_before_its_choice = False  # the node chooses in a state before it updates it
-        for event in sorted(self.q_events, key=lambda e: e.time_ns):  # stable: ties keep bag order
+        # A tick's updates come before its choice (the gating's order); ties otherwise keep the bag's order.
+        order = (lambda e: (e.time.at(True), e.action is None)) if stamped else (lambda e: e.time.bag_ns)
+        for event in sorted(self.q_events, key=order):
             if event.action is None:
                 q_table.record_choice(event.state)
             else:
                 update_before_its_choice = update_before_its_choice or not q_table.has_visited(event.state)
                 q_table.record_update(event.state, event.action, event.next_state, event.value)
-        odom_times = np.asarray(self.odom_times, dtype=np.int64)
+        odom_times = np.asarray(self.odom_stamps if stamped else self.odom_bag_times, dtype=np.int64)
         odom_order = np.argsort(odom_times, kind='stable')
-        choice_times = np.asarray(self.choice_times, dtype=np.int64)
+        choice_times = np.asarray([timed.at(stamped) for timed, _ in self.choices], dtype=np.int64)
         choice_order = np.argsort(choice_times, kind='stable')
         return RunRecording(
             info=info,
             info_recorded=self.info is not None,
             bags=tuple(self.bags),
-            trials=[trial for trial, _ in trials_by_number.values()],
+            trials=[trial for _, (trial, _) in sorted(self.trials.items())],
             q_values=q_table.q_values(),
             q_update_count=self.q_update_count,
             first_messages_missing=update_before_its_choice,
-            spans=spans,
+            spans=self._spans(stamped),
             odom_times_ns=odom_times[odom_order],
             odom_poses=np.asarray(self.odom_poses, dtype=float).reshape(-1, 3)[odom_order],
             strategies=StrategyTrack(
-                choice_times[choice_order], np.asarray(self.choice_strategies, dtype=np.int8)[choice_order]
+                choice_times[choice_order],
+                np.asarray([strategy for _, strategy in self.choices], dtype=np.int8)[choice_order],
             ),
         )
 

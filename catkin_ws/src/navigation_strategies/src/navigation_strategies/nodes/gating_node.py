@@ -49,6 +49,7 @@ from navigation_strategies.core.contract import (
     GATING_NODE,
     LOCKSTEP_CHANNEL_TOPICS,
     N_STRATEGIES,
+    ROSBAG_NODE,
     RUN_STATUS_ENV,
     STRATEGY_NAMES,
     TICK_HZ,
@@ -118,6 +119,7 @@ class GatingNode:
         self.started = False  # a trial began: from then on the run has results to write
         self._progress_due = (0, PROGRESS_PERIOD)  # (trial, its time at which the next progress line is due)
         self._action: int | None = None  # the strategy driving since the last tick
+        self.tick_time = 0.0  # the sim time of the tick being done (what its messages are stamped with)
 
     # -- inputs -------------------------------------------------------------------------
 
@@ -187,6 +189,7 @@ class GatingNode:
         again at once, on the sensors after the teleport); after the last trial (``done``) nothing is sent.
         """
         out = self.outputs
+        self.tick_time = now
         self.watch_channels(now)
         self._log_progress(now)
         outcome = self.runner.tick(now, *self.pose, self.latch.read())
@@ -273,8 +276,9 @@ class _RosGating:
         pub_q_update = rospy.Publisher('q_update', QUpdate, queue_size=100)
         pub_choice = rospy.Publisher('choice', ChoiceMsg, queue_size=100)
         self.pub_run_info = rospy.Publisher('run_info', RunInfoMsg, queue_size=1, latch=True)
-        # The topics the bag analysis rebuilds the CSVs from: the recorder must listen to all before the run begins.
-        self.recorded = (self.pub_trial, pub_q_update, pub_choice)
+        # What the bag analysis reads: the recorder must record each before the first trial.
+        self.recorded = (*(p.resolved_name for p in (self.pub_run_info, self.pub_trial, pub_q_update, pub_choice)),
+                         sim.ODOM_TOPIC)
         self.last_speeds = (0.0, 0.0)
 
         def speeds(left: float, right: float) -> None:
@@ -282,12 +286,16 @@ class _RosGating:
             pub_left.publish(Float32(left))
             pub_right.publish(Float32(right))
 
+        stamp = rospy.Time.from_sec  # the messages carry the sim time of their tick: the bag analysis splits by it
+
         outputs = Outputs(
             speeds=speeds,
-            q_update=lambda update: pub_q_update.publish(QUpdate(*update)),
-            choice=lambda choice: pub_choice.publish(ChoiceMsg(strategy=choice.strategy, state=choice.state)),
+            q_update=lambda update: pub_q_update.publish(QUpdate(*update, stamp=stamp(self.node.tick_time))),
+            choice=lambda choice: pub_choice.publish(ChoiceMsg(strategy=choice.strategy, state=choice.state,
+                                                               stamp=stamp(self.node.tick_time))),
             trial=lambda t: self.pub_trial.publish(Trial(trial=t.trial, duration=t.duration, bumps=t.bumps,
-                                                         timed_out=t.timed_out, stalls=t.stalls)),
+                                                         timed_out=t.timed_out, stalls=t.stalls,
+                                                         start=stamp(t.start), end=stamp(t.end))),
             info=rospy.loginfo,
             warn=rospy.logwarn,
         )
@@ -345,13 +353,30 @@ class _RosGating:
         node.name_run(run_id)
         self.pub_run_info.publish(run_info_message(node.info))  # latched; the recorder names the bag from it
         if self.wait_for_recorder:
-            # rosbag subscribes them one by one: a choice of the first tick published before it listens to
-            # choice would be missing from the bag's Q-values.
-            deadline = time.monotonic() + RECORDER_WAIT
-            while not all(p.get_num_connections() for p in self.recorded) and time.monotonic() < deadline:
+            self.wait_for_rosbag()
+
+    def wait_for_rosbag(self) -> None:
+        """The first trial starts once the bag recorder's rosbag listens to every topic the analysis reads.
+
+        rosbag subscribes them one by one: a choice of the first tick published before it listens to choice would
+        be missing from the bag's Q-values. Other listeners (the live view) do not count.
+        """
+        import rosgraph  # noqa: PLC0415
+        from rosgraph.names import ns_join  # noqa: PLC0415
+
+        rospy = self.rospy
+        rosbag = ns_join(rospy.get_namespace(), ROSBAG_NODE)
+        master = rosgraph.Master(rospy.get_name())
+        deadline = time.monotonic() + RECORDER_WAIT
+        missing = list(self.recorded)
+        while missing and time.monotonic() < deadline and not rospy.is_shutdown():
+            subscribers = dict(master.getSystemState()[1])
+            missing = [topic for topic in self.recorded if rosbag not in subscribers.get(topic, ())]
+            if missing:
                 time.sleep(0.1)
-            if not all(p.get_num_connections() for p in self.recorded):
-                rospy.logwarn(f'{NODE_NAME}: no bag recorder subscribed after {RECORDER_WAIT:g} s; starting anyway')
+        if missing:
+            rospy.logwarn(f'{NODE_NAME}: the bag recorder ({rosbag}) does not record {", ".join(missing)} after '
+                          f'{RECORDER_WAIT:g} s; starting anyway')
 
     def wait_for_strategies(self) -> None:
         """The first trial starts with both strategies up (nodes still starting would make it a silent-channel trial)."""

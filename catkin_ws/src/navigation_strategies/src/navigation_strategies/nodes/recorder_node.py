@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from navstrat_sim.rosutil import init_node_or_exit, param, user_path
-from navigation_strategies.core.contract import DEFAULT_OUTPUT_DIR
+from navigation_strategies.core.contract import DEFAULT_OUTPUT_DIR, ROSBAG_NODE
 from navigation_strategies.io import results_csv as results
 
 NODE_NAME = 'bag_recorder'
@@ -71,7 +71,7 @@ def main() -> None:
     path = free_bag_path(output_dir, info.run_id, info.gating_type)
     rosbag = subprocess.Popen(
         # rosrun execs the recorder itself, so the SIGINT below reaches the process that closes the bag.
-        ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '-x', exclude, '--lz4', '__name:=rosbag_record'],
+        ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '-x', exclude, '--lz4', f'__name:={ROSBAG_NODE}'],
         start_new_session=True,  # Ctrl-C reaches it through us, after the last messages
         preexec_fn=_interrupt_when_orphaned,
     )
