@@ -61,6 +61,87 @@ def test_every_private_parameter_a_node_reads_is_in_topics_md():
     assert not missing, f'docs/topics.md lacks the params {missing}'
 
 
+#: The node modules and the nodes they are (a module can be several nodes).
+NODE_MODULES = {
+    'navstrat_sim.node': ('simu_fastsim',),
+    'navigation_strategies.nodes.gating_node': ('strategy_gating',),
+    'navigation_strategies.nodes.recorder_node': ('bag_recorder',),
+    'navigation_strategies.nodes.viz_node': ('viz',),
+    'navigation_strategies.nodes.strategy_nodes': ('wall_follower', 'radar_guidance'),
+}
+
+
+def code_defaults() -> dict[tuple[str, str], object]:
+    """(node, param) -> the default a node's ``param('~name', default, ...)`` call gives, evaluated in its module."""
+    import ast
+    import importlib
+
+    from navigation_strategies.core.contract import RUN_DEFAULTS
+    from navigation_strategies.nodes.conversions import RUN_PARAMS
+
+    found = {}
+    for name, nodes in NODE_MODULES.items():
+        module = importlib.import_module(name)
+        tree = ast.parse(Path(module.__file__).read_text())
+        owner = {}  # a call inside main_<node>() is that node's only
+        for function in ast.walk(tree):
+            if isinstance(function, ast.FunctionDef) and function.name.removeprefix('main_') in nodes:
+                owner.update({id(n): (function.name.removeprefix('main_'),) for n in ast.walk(function)})
+        for call in ast.walk(tree):
+            if isinstance(call, ast.Call) and getattr(call.func, 'id', '') == 'param' and len(call.args) >= 2 \
+                    and isinstance(call.args[0], ast.Constant) and str(call.args[0].value).startswith('~'):
+                value = eval(compile(ast.Expression(call.args[1]), name, 'eval'), vars(module))  # noqa: S307
+                for node in owner.get(id(call), nodes):
+                    found[(node, call.args[0].value[1:])] = value
+    for param in RUN_PARAMS:  # the gating's run settings (nodes.conversions)
+        found[('strategy_gating', param)] = getattr(RUN_DEFAULTS, param)
+    found[('strategy_gating', 'world')] = ''  # run_info_from_params(''): the simulator's
+    return found
+
+
+def documented_defaults(text: str) -> dict[tuple[str, str], str]:
+    """(node, param) -> the default column of topics.md's parameter tables."""
+    found, node = {}, None
+    for line in text.splitlines():
+        heading = re.match(r'Private parameters of `(\w+)`', line)
+        if heading:
+            node = heading[1]
+        cells = [c.strip() for c in re.split(r'(?<!\\)\|', line)[1:-1]]
+        if len(cells) == 3 and cells[0].startswith('`~') and node:
+            found[(node, cells[0].strip('`~'))] = cells[1]
+        elif len(cells) == 4 and cells[1].startswith('`~'):
+            for each in re.findall(r'`(\w+)`', cells[0]):
+                found[(each, cells[1].strip('`~'))] = cells[2].replace('\\|', '|')
+    return found
+
+
+def says(cell: str, value: object) -> bool:
+    """Whether a documented default says ``value``."""
+    from navstrat_sim.world import DEFAULT_WORLD
+
+    if isinstance(value, bool):
+        return cell.strip('`').lower().startswith(str(value).lower())
+    if isinstance(value, (int, float)):
+        number = re.match(r'`?(-?[\d.]+)', cell)
+        return number is not None and float(number[1]) == value
+    if value == str(DEFAULT_WORLD):
+        return 'default world' in cell
+    if value == '':
+        return cell.startswith('unset')
+    return f'`{value}`' in cell
+
+
+def test_every_parameter_default_in_topics_md_is_the_codes():
+    documented = documented_defaults(doc('topics.md'))
+    defaults = code_defaults()
+    assert len(defaults) > 30
+    missing = sorted(f'{node} ~{param}' for node, param in defaults if (node, param) not in documented)
+    assert not missing, f'docs/topics.md has no default for {missing}'
+    wrong = {f'{node} ~{param}': (documented[(node, param)], value) for (node, param), value in defaults.items()
+             if not says(documented[(node, param)], value)}
+    assert not wrong, f'docs/topics.md says (documented, code): {wrong}'
+
+
 def test_every_output_file_and_header_is_in_outputs_md():
     from navigation_strategies.io.results_csv import TRIAL_DETAILS_HEADER
     from navigation_strategies.io import results_csv as results

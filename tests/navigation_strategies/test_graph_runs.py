@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import time
 from pathlib import Path
@@ -76,7 +77,7 @@ def test_relative_paths_of_a_launch_are_the_users_directorys_and_the_logs_say_th
     assert {'Trials', 'bag'} <= set(found), (sorted(p.name for p in (work / 'graph').iterdir()), log)
     assert f'world near_goal ({work / "my.yaml"})' in log
     assert f'bag_recorder: recording {work / "graph"}/' in log
-    assert f'wrote {work / "graph"}/' in log
+    assert f"strategy_gating: results in {work / 'graph'}/: " in log
     assert not list((work / 'graph').glob(f'{CLAIM_PREFIX}*'))  # the run id's claim is gone with the run
     rows = found['Trials'].read_text().splitlines()
     assert len(rows) == 3 and not (tmp_path / 'ros_home' / 'graph').exists()
@@ -201,3 +202,65 @@ def test_with_rviz_the_bag_still_holds_the_whole_run(roslaunch, tmp_path, python
     assert 'misses the first learning messages' not in analysed.stdout + analysed.stderr
     for kind in ('Trials', 'Q-values'):
         assert (tmp_path / 'analysis' / found[kind].name).read_bytes() == found[kind].read_bytes(), kind
+
+
+# -- trials that cannot go wrong silently -------------------------------------------------------
+
+
+def test_a_failed_reset_teleport_is_tried_again_then_stops_the_run():
+    from navstrat_sim.contract import Pose
+    from navigation_strategies.nodes.gating_node import RunStopped, teleport_or_stop
+
+    answers, warnings = ['refused', None], []
+    teleport_or_stop(Pose(300, 40, 1.0), lambda pose: answers.pop(0), warnings.append, delay=0)
+    assert answers == [] and len(warnings) == 1 and 'failed (refused); trying again' in warnings[0]
+    attempts = []
+    with pytest.raises(RunStopped, match=r'could not be teleported to the start \(300, 40\) in 3 attempt\(s\) '
+                                         r'\(no odometry\): the run stops here, with the trials completed'):
+        teleport_or_stop(Pose(300, 40, 1.0), lambda pose: attempts.append(pose) or 'no odometry', warnings.append,
+                         delay=0)
+    assert len(attempts) == 3
+
+
+@pytest.mark.ros
+def test_the_gating_judges_the_goal_on_the_simulators_world_and_refuses_another(roslaunch, tmp_path):
+    near = near_goal_world(tmp_path / 'near.yaml')
+    sim = roslaunch('navigation_strategies', 'sim_and_strategies.launch', f'world:={near}', 'real_time_factor:=10')
+    refused = sim.run('rosrun', 'navigation_strategies', 'strategy_gating', '_world:=entonnoir',  # (its params stay:
+                      f'_output_dir:={tmp_path}/refused', '__name:=another_gating', timeout=120)  # another name)
+    assert refused.returncode == 2, refused.stderr
+    assert f'~world is entonnoir, but the simulator runs {near}' in refused.stderr
+    assert not (tmp_path / 'refused').exists()
+    taken = sim.run('rosrun', 'navigation_strategies', 'strategy_gating', '_gating_type:=guidance', '_nb_trials:=1',
+                    '_max_trial_duration:=60', f'_output_dir:={tmp_path}/r', '__ns:=/navigation_strategies',  # (the
+                    timeout=180)  # strategies' channels are there) and no ~world: the simulator's
+    assert taken.returncode == 0, taken.stderr
+    rows = outputs(tmp_path / 'r')['Trials'].read_text().splitlines()
+    assert float(rows[1].split(',')[1]) < 30, rows  # the goal 80 units ahead: reached in seconds, no timeout
+
+
+# -- the end of a run ---------------------------------------------------------------------------
+
+#: What roslaunch itself prints once the gating has said its last words.
+ROSLAUNCH_TAIL = re.compile(r'\[[\w/-]+\] killing on exit|shutting down processing monitor\.\.\.|'
+                            r'\.\.\. shutting down processing monitor complete|done|')
+
+
+@pytest.mark.ros
+def test_a_finished_run_ends_with_its_summary_and_the_next_command_not_a_death(roslaunch, tmp_path):
+    launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'nb_trials:=2', 'max_trial_duration:=30',
+                       'rviz:=true', env={'DISPLAY': ''})
+    assert launch.wait(240) == 0, launch.log()
+    log = launch.log()
+    assert 'REQUIRED' not in log and 'has died' not in log and 'Traceback' not in log
+    lines = [re.sub(r'\x1b\[[0-9;]*m', '', line).strip() for line in log.splitlines()]
+    summary = next(i for i, line in enumerate(lines) if line.startswith('strategy_gating: 2/2 trials'))
+    assert re.fullmatch(r'strategy_gating: 2/2 trials, 0 with a silent strategy channel; median [\d.]+ s; '
+                        r'\d timed out', lines[summary])
+    results = tmp_path / 'results'
+    bag = outputs(results)['bag']
+    assert lines[summary + 1].startswith(f'strategy_gating: results in {results}/: ')
+    assert lines[summary + 1].endswith(f'_TrialDetails_randomPersist_a_0.4_b_8.0_g_0.9.csv, {bag.name}')
+    assert lines[summary + 2] == f'next: rosrun navigation_strategies analyze_bag {bag} --out analysis'
+    assert f'bag_recorder: bag {bag} closed' in '\n'.join(lines[:summary])  # the recorder's last line came before
+    assert all(ROSLAUNCH_TAIL.fullmatch(line) for line in lines[summary + 3:]), lines[summary + 3:]

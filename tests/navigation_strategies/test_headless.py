@@ -485,3 +485,36 @@ def test_a_sweep_record_without_contact_episodes_loads_with_none(tmp_path):
     loaded = load_record(path)
     assert loaded is not None and loaded.trials == result.trials
     assert loaded.contact_episodes is None
+
+
+def test_the_headless_runner_teleports_to_the_float32_pose_the_teleport_service_carries():
+    """In the graph the start pose crosses navstrat_sim/Teleport (float32 x, y, theta): the runner rounds it alike."""
+    import struct
+
+    from navigation_strategies.core.records import RunInfo
+    from navigation_strategies.core.trials import draw_start_heading
+
+    run = HeadlessRun(RunInfo('f32', 'qlearning', nb_trials=1, seed=3), timing='lockstep')
+    try:
+        run.start()
+        drawn = draw_start_heading(np.random.default_rng(3), 'uniform')
+        as_float32 = struct.unpack('f', struct.pack('f', drawn))[0]
+        assert as_float32 != drawn  # (the seed's heading is not a float32 already)
+        assert run.sim.pose[2] == as_float32
+    finally:
+        run.close()
+
+
+def test_the_last_trials_goal_reward_is_learned_as_every_other_trials(tmp_path):
+    """Each goal gives the gating +1 at the tick after it, the last one too: as many +1 updates as goals."""
+    updates = []
+    run = HeadlessRun(RunSpec(trials=3, seed=1, max_trial_duration=300).run_info(),
+                      timing='lockstep', trace=lambda t: updates.extend(t.outcome.updates))
+    try:
+        result = run.run()
+    finally:
+        run.close()
+    goals = sum(not t.timed_out for t in result.trials)
+    assert goals >= 1
+    assert sum(u.reward >= 1.0 for u in updates) == goals
+    assert result.q_values[updates[-1].state][updates[-1].action] == updates[-1].value  # in the CSV's values

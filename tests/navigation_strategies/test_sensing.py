@@ -65,3 +65,28 @@ def test_the_scan_is_stale_after_the_sensor_timeout():
     assert latch.stale(10.0 + SENSOR_TIMEOUT + 0.01)
     latch.on_laser(SCAN, 11.5)
     assert not latch.stale(11.6)
+
+
+def test_a_bump_that_arrives_while_the_tick_reads_the_latch_is_kept_for_the_next_read(monkeypatch):
+    """The subscriber thread ORs a bump in between the tick's read and its clear: it must not be lost."""
+    import threading
+
+    from navigation_strategies.core import sensing
+
+    latch = SensorLatch()
+    latch.on_laser(SCAN, 0.1)
+    latch.on_radar([0])
+    real_perception, bumper = sensing.Perception, []
+
+    def perception_while_a_bump_arrives(*fields):
+        bumper.append(threading.Thread(target=latch.on_bumpers, kwargs={'left': True}))
+        bumper[0].start()
+        bumper[0].join(timeout=0.5)  # the subscriber's bump comes now, while the tick is reading
+        return real_perception(*fields)
+
+    monkeypatch.setattr(sensing, 'Perception', perception_while_a_bump_arrives)
+    during = latch.read()
+    monkeypatch.setattr(sensing, 'Perception', real_perception)
+    bumper[0].join()
+    assert not during.left_bumper  # it arrived after this read had begun ...
+    assert latch.read().left_bumper  # ... and is read at the next tick

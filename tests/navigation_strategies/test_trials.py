@@ -81,13 +81,19 @@ def test_timeout_ends_the_trial_without_goal_reward():
     assert r.tick(5.1, 300, 40, see(radar=3)).reward == 0
 
 
-def test_run_is_done_after_nb_trials():
+def test_run_is_done_after_nb_trials_and_a_closing_tick_that_gives_the_last_goal_reward():
     r = runner(nb_trials=2)
     r.begin(0.0)
+    r.tick(0.5, 300, 40, see())
     assert not r.tick(1.0, 300, 470, see()).done
-    last = r.tick(2.0, 300, 470, see())
-    assert last.done and last.reset_pose is None
-    assert [t.trial for t in r.trials] == [1, 2]
+    assert [u.reward for u in r.tick(1.0, 300, 40, see(radar=3)).updates] == [1.0]  # trial 1's goal, after the reset
+    r.tick(1.5, 300, 40, see())
+    last = r.tick(2.0, 300, 470, see())  # the last trial ends: the robot goes back to the start all the same
+    assert last.trial_end.trial == 2 and last.reset_pose is not None and not last.done
+    closing = r.tick(2.0, 300, 40, see(radar=3))  # on the state after the reset, as every trial's goal reward
+    assert closing.done and closing.reward == 1.0 and closing.choice is None and closing.trial_end is None
+    assert [u.reward for u in closing.updates] == [1.0]
+    assert [t.trial for t in r.trials] == [1, 2] and r.progress(2.0) is None
 
 
 def test_distance_reward_shapes_by_progress():

@@ -132,7 +132,7 @@ def write_map(folder, name='map.pbm', size=8):
     return path
 
 
-SENSORS = '<laser_scanner angle_min="-100" angle_max="99" angle_inc="1" range="3000"/>\n<radar color="0" slices="8"/>'
+SENSORS = '<laser_scanner angle_min="-100" angle_max="100" angle_inc="1" range="3000"/>\n<radar color="0" slices="8"/>'
 
 
 def write_xml(path, map_name='map.pbm', size=400, robot='x="100" y="60" theta="90" diameter="10"',
@@ -168,25 +168,45 @@ def test_the_robots_diameter_is_its_radius_for_libfastsim(tmp_path, caplog):
     assert caplog.messages == list(world.warnings)  # logged too, for callers that print nothing
 
 
+def test_a_world_loaded_once_per_seed_logs_its_warnings_once(tmp_path, caplog):
+    write_map(tmp_path, size=16)
+    xml = write_xml(tmp_path / 'w.xml', robot='x="100" y="60" theta="0" diameter="30"')
+    with caplog.at_level(logging.WARNING, logger='navstrat_sim.world'):
+        worlds = [load_world(xml) for _seed in range(3)]
+    assert all(len(world.warnings) == 1 for world in worlds)  # each world still says it
+    assert caplog.messages == list(worlds[0].warnings)  # the log once
+
+
 SENSOR_MISMATCHES = {
-    'angle_min': ('<laser_scanner angle_min="-90" angle_max="109" angle_inc="1" range="3000"/><radar slices="8" color="0"/>',
+    'angle_min': ('<laser_scanner angle_min="-90" angle_max="110" angle_inc="1" range="3000"/><radar slices="8" color="0"/>',
                   ['angle_min is -90']),
-    'range': ('<laser_scanner angle_min="-100" angle_max="99" angle_inc="1" range="100"/><radar slices="8" color="0"/>',
+    'range': ('<laser_scanner angle_min="-100" angle_max="100" angle_inc="1" range="100"/><radar slices="8" color="0"/>',
               ['range is 100']),
-    'beams': ('<laser_scanner angle_min="-100" angle_max="100" angle_inc="1" range="3000"/><radar slices="8" color="0"/>',
-              ['beams is 201']),
-    'increment': ('<laser_scanner angle_min="-100" angle_max="98" angle_inc="2" range="3000"/><radar slices="8" color="0"/>',
+    'beams': ('<laser_scanner angle_min="-100" angle_max="99" angle_inc="1" range="3000"/><radar slices="8" color="0"/>',
+              ['beams is 199']),  # libfastsim's float loop: -100 to 99 every 1 deg is 199 beams
+    'increment': ('<laser_scanner angle_min="-100" angle_max="100" angle_inc="2" range="3000"/><radar slices="8" color="0"/>',
                   ['angle_inc is 2', 'beams is 100']),
-    'radar': ('<laser_scanner angle_min="-100" angle_max="99" angle_inc="1" range="3000"/><radar slices="4" color="0"/>',
+    'radar': ('<laser_scanner angle_min="-100" angle_max="100" angle_inc="1" range="3000"/><radar slices="4" color="0"/>',
               ['<radar> slices is 4']),
     'nothing': ('', ['no <laser_scanner>', 'no <radar>']),
     'single lasers': (SENSORS + '<laser range="100" angle="45"/><laser range="100" angle="-45"/>',
                       ['2 single <laser> element(s) are not simulated']),
     'other elements': (SENSORS + '<light_sensor angle="100" color="0" angular_range="50"/>',
                        ['<light_sensor> is not simulated']),
-    'scanner without range': ('<laser_scanner angle_min="-100" angle_max="99" angle_inc="1"/><radar slices="8" color="0"/>',
+    'scanner without range': ('<laser_scanner angle_min="-100" angle_max="100" angle_inc="1"/><radar slices="8" color="0"/>',
                               ['<laser_scanner> has no range attribute']),
 }
+
+
+@pytest.mark.parametrize('attributes, beams', [
+    ((-100, 100, 1), 200),  # the original practical's entonnoir.xml: our 200 beams, no warning
+    ((-100, 99, 1), 199), ((-100, 99.5, 1), 200), ((-100, 101, 1), 201), ((-100, 100, 2), 100), ((0, 0, 1), 1),
+    ((10, 0, 1), 0), ((-100, 100, 0), 0),
+])
+def test_beams_are_counted_as_libfastsims_single_precision_loop_counts_them(attributes, beams):
+    from navstrat_sim.world.fastsim_xml import libfastsim_beams
+
+    assert libfastsim_beams(*attributes) == beams
 
 
 @pytest.mark.parametrize('name', sorted(SENSOR_MISMATCHES))

@@ -1,4 +1,4 @@
 # Published at every new action choice.
 uint8 strategy        # 0 wall follower, 1 guidance
 string state
-time stamp            # (sim) time of the tick that made it; 0 in bags recorded before this field
+time stamp            # (sim) time of the tick that made it (bags older than this field: analysed by bag time)

@@ -5,4 +5,4 @@ float64 reward
 string next_state     # S(t)
 float64 delta         # prediction error
 float64 value         # Q(state, action) after the update
-time stamp            # (sim) time of the tick that made it; 0 in bags recorded before this field
+time stamp            # (sim) time of the tick that made it (bags older than this field: analysed by bag time)

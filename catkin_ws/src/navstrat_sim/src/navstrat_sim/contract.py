@@ -50,6 +50,8 @@ ODOM_TOPIC = f'{NAMESPACE}/odom'
 SPEED_LEFT_TOPIC = f'{NAMESPACE}/speed_left'
 SPEED_RIGHT_TOPIC = f'{NAMESPACE}/speed_right'
 TELEPORT_SERVICE = f'{NAMESPACE}/teleport'
+#: Set by the simulator: the world file it runs (absolute), so that a gating judges the goal on the same field.
+WORLD_FILE_PARAM = f'{NAMESPACE}/world_file'
 TICK_TOPIC = f'{NAMESPACE}/tick_done'
 #: std_msgs/ColorRGBA: the colour of the pybullet window's trail from now on (whoever knows what it means sends it).
 TRAIL_COLOUR_TOPIC = f'{NAMESPACE}/trail_colour'

@@ -130,6 +130,7 @@ class SimNode:
             exit_with(f'{NODE_NAME}: {err}')
         for warning in world.warnings:  # e.g. a fastsim file's laser that differs from ours
             rospy.logwarn(f'{NODE_NAME}: {warning}')
+        rospy.set_param('~world_file', world.source)  # WORLD_FILE_PARAM: the gating takes the same world
         rospy.loginfo(f'{NODE_NAME}: world {world.name} ({world.source}), real_time_factor {self.real_time_factor:g}, '
                       f'sim time {"on" if self.use_sim_time else "off"}, timing {self.timing}')
 

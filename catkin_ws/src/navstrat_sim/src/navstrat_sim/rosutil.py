@@ -16,6 +16,16 @@ def exit_with(message: str, code: int = 1) -> None:
     raise SystemExit(code)
 
 
+def _roslaunch_parent() -> int | None:
+    """The pid of the roslaunch that started this process (None: started otherwise)."""
+    parent = os.getppid()
+    try:
+        argv = (Path('/proc') / str(parent) / 'cmdline').read_bytes().split(b'\0')
+    except OSError:
+        return None
+    return parent if any(Path(os.fsdecode(word)).name == 'roslaunch' for word in argv[:2]) else None
+
+
 def launch_directory() -> Path:
     """The directory a user's relative paths mean: the one roslaunch was started from, or this process's own.
 
@@ -23,14 +33,56 @@ def launch_directory() -> Path:
     its child, whose working directory is the user's (read from ``/proc``). A node started otherwise (``rosrun``, by
     hand) runs where it was started.
     """
-    parent = Path('/proc') / str(os.getppid())
-    try:
-        argv = (parent / 'cmdline').read_bytes().split(b'\0')
-        if any(Path(os.fsdecode(word)).name == 'roslaunch' for word in argv[:2]):
-            return Path(os.readlink(parent / 'cwd'))
-    except OSError:
-        pass
+    parent = _roslaunch_parent()
+    if parent is not None:
+        try:
+            return Path(os.readlink(f'/proc/{parent}/cwd'))
+        except OSError:
+            pass
     return Path.cwd()
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _roslaunch_core(pid: int) -> bool:
+    """Whether ``pid`` is one of the processes roslaunch stops last (the master, rosout)."""
+    try:
+        argv = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+    except OSError:
+        return True  # gone already
+    return any(Path(os.fsdecode(word)).name in ('rosmaster', 'rosout') for word in argv[:2])
+
+
+def end_the_launch(timeout: float) -> bool:
+    """Ends the launch this node belongs to as Ctrl-C does, and waits (at most ``timeout`` s) for its other nodes.
+
+    A required node that simply exits makes roslaunch print, in red, that it died; asked to stop, roslaunch stops
+    every node instead. SIGINT is ignored here from now on (roslaunch sends it to this node too: it ends by itself,
+    once it has said its last words). False if this node was not started by roslaunch (nothing to end).
+    """
+    import signal  # noqa: PLC0415
+
+    parent = _roslaunch_parent()
+    if parent is None:
+        return False
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.kill(parent, signal.SIGINT)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if all(pid == os.getpid() or _roslaunch_core(pid) for pid in _children(parent)):
+            break
+        time.sleep(0.1)
+    return True
 
 
 def user_path(text: str | Path) -> Path:

@@ -7,6 +7,8 @@ set it, so the latch ORs bumper messages until it is read.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from navigation_strategies.core.contract import TICK_HZ
@@ -18,13 +20,18 @@ CHANNEL_GAP = 0.5
 
 
 class SensorLatch:
-    """The newest laser and radar, and the bumpers OR-ed since the last read."""
+    """The newest laser and radar, and the bumpers OR-ed since the last read.
+
+    The bumpers are OR-ed in by the subscriber threads while the tick reads and clears them: both under one
+    lock, so a bump that arrives during a read is kept for the next one instead of being cleared unseen.
+    """
 
     def __init__(self) -> None:
         self.laser: np.ndarray | None = None
         self.radar: int | None = None
         self.laser_time: float | None = None
         self._left = self._right = False
+        self._bumpers = threading.Lock()
 
     def on_laser(self, ranges, stamp: float) -> None:
         self.laser = np.asarray(ranges, dtype=float)
@@ -35,8 +42,9 @@ class SensorLatch:
             self.radar = int(slices[0])
 
     def on_bumpers(self, left: bool | None = None, right: bool | None = None) -> None:
-        self._left |= bool(left)
-        self._right |= bool(right)
+        with self._bumpers:
+            self._left |= bool(left)
+            self._right |= bool(right)
 
     def ready(self) -> bool:
         """True once a scan and a radar reading have arrived (never use them before)."""
@@ -47,8 +55,9 @@ class SensorLatch:
 
     def read(self) -> Perception:
         """The perception for this decision; clears the bumper latch."""
-        perception = Perception(self.laser, self.radar, self._left, self._right)
-        self._left = self._right = False
+        with self._bumpers:
+            perception = Perception(self.laser, self.radar, self._left, self._right)
+            self._left = self._right = False
         return perception
 
 

@@ -24,6 +24,10 @@ goal / timeout tick         the trial ends (:class:`TrialRecord`; a timed-out
                             run at this tick, and the goal reward reaches it
                             at the next tick, with the state seen after the
                             reset (the ``terminal`` variant's ``tutorial``)
+after the last trial        the same reset, and one more tick on the state seen
+                            after it: the gating learns the last trial's reward
+                            as it learned every other's (an update, no choice),
+                            then ``done``
 out                         :class:`TickOutcome`
 ==========================  ==================================================
 
@@ -134,6 +138,7 @@ class TrialRunner:
         self._counters: _TrialCounters | None = None
         self._pending_reward = 0.0
         self._pending_goal = False
+        self._closing = False  # the last trial ended: one more tick gives the gating its reward
         self._bumping = False
         self._last_distance: float | None = None
         start_to_goal = math.dist(self.start, self.goal)
@@ -197,6 +202,8 @@ class TrialRunner:
         if self._counters is None:
             msg = 'TrialRunner.tick before begin()'
             raise RunConfigError(msg)
+        if self._closing:
+            return self._closing_tick(perception)
         c = self._counters
         contact = bool(perception.left_bumper or perception.right_bumper)
         reward = self._pending_reward
@@ -223,10 +230,22 @@ class TrialRunner:
             self._pending_goal = at_goal
             if timed_out:
                 self.gating.reset_trial()
-            reset = None if self.done else self._new_trial(now)
+            if self.done:  # the reset all the same: the closing tick reads the state after it
+                self._closing = True
+                reset = Pose(*self.start, draw_start_heading(self.rng, self.info.start_heading))
+            else:
+                reset = self._new_trial(now)
             action = self.gating.action if self.gating.action is not None else WALL_FOLLOWER
-            return TickOutcome(action, state, 0.0, None, [], record, reset, self.done)
+            return TickOutcome(action, state, 0.0, None, [], record, reset, False)
 
         result = self.gating.tick(state, reward, goal_reached)
         return TickOutcome(result.action, state, reward, result.choice, result.updates, None, None, False)
+
+    def _closing_tick(self, perception: Perception) -> TickOutcome:
+        """The tick after the last trial: its reward reaches the gating, then the run is done (no choice is kept)."""
+        reward, goal_reached = self._pending_reward, self._pending_goal
+        self._pending_reward, self._pending_goal, self._closing = 0.0, False, False
+        state = state_string(perception.laser, perception.radar)
+        result = self.gating.tick(state, reward, goal_reached)
+        return TickOutcome(result.action, state, reward, None, result.updates, None, None, True)
 

@@ -43,8 +43,9 @@ boundary after the reset tick). The first tick of a run (boundary 0) reads
 step 0 after the start teleport; there the strategies' "previous" values are
 those of the same data (the robot has not moved since the teleport).
 
-Values cross the process as they cross the graph: the laser ranges and the
-wheel speeds (Channel, Float32) as float32, the pose as float64.
+Values cross the process as they cross the graph: the laser ranges, the
+wheel speeds (Channel, Float32) and the teleported pose (Teleport's fields)
+as float32, the odometry's pose as float64.
 
 Laser scans are taken only at the steps a node reads (one 200-ray batch per
 10 Hz decision, two at a reset); the other steps only move the robot and
@@ -332,6 +333,8 @@ class HeadlessRun:
             self.bag.radars(stamp, radar)
 
     def _teleport(self, pose) -> None:
+        # The Teleport service's fields are float32: the graph's simulator gets the pose rounded so.
+        pose = type(pose)(*(_float32(value) for value in pose))
         if not self.sim.teleport(pose.x, pose.y, pose.theta):
             msg = f'the simulator refused the start pose ({pose.x:g}, {pose.y:g})'
             raise HeadlessError(msg)

@@ -29,8 +29,10 @@ completed trials are written.
 
 from __future__ import annotations
 
+import glob
 import math
 import os
+import sys
 import time
 from dataclasses import replace
 from collections.abc import Callable
@@ -41,7 +43,15 @@ import numpy as np
 
 from navstrat_sim import contract as sim
 from navstrat_sim.contract import Pose
-from navstrat_sim.rosutil import TickRate, exit_with, init_node_or_exit, param, sync_publisher, user_path
+from navstrat_sim.rosutil import (
+    TickRate,
+    end_the_launch,
+    exit_with,
+    init_node_or_exit,
+    param,
+    sync_publisher,
+    user_path,
+)
 from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world
 from navigation_strategies.core.contract import (
     CHANNELS,
@@ -49,6 +59,7 @@ from navigation_strategies.core.contract import (
     GATING_NODE,
     LOCKSTEP_CHANNEL_TOPICS,
     N_STRATEGIES,
+    PACKAGE,
     ROSBAG_NODE,
     RUN_STATUS_ENV,
     STRATEGY_NAMES,
@@ -73,7 +84,41 @@ RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
 STRATEGY_WAIT = 10.0  # s of wall time to wait for the strategies' first channel messages before starting anyway
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
+END_WAIT = 12.0  # s of wall time for the other nodes to end (roslaunch escalates to SIGTERM after 15 s)
 PROGRESS_PERIOD = 30.0  # s of sim time between two progress lines inside a trial
+
+
+TELEPORT_ATTEMPTS = 3  # a reset teleport tried this many times before the run stops
+TELEPORT_RETRY_DELAY = 0.5  # s of wall time between two attempts
+TELEPORT_SHOW_TIMEOUT = 5.0  # s of wall time for the odometry to show the teleported pose
+
+
+class RunStopped(Exception):
+    """The run cannot go on; the message is the one line that says why (the trials completed are written)."""
+
+
+def teleport_or_stop(pose: Pose, attempt: Callable[[Pose], str | None], warn: Callable[[str], None],
+                     attempts: int = TELEPORT_ATTEMPTS, delay: float = TELEPORT_RETRY_DELAY) -> None:
+    """Moves the robot to ``pose``: ``attempt(pose)`` returns None once it is there, else why not.
+
+    A robot left where its trial ended (at the goal) would end the next trials at once: after ``attempts`` failures
+    the run stops (:class:`RunStopped`) instead of going on with trials that mean nothing.
+    """
+    for number in range(1, attempts + 1):
+        problem = attempt(pose)
+        if problem is None:
+            return
+        if number < attempts:
+            warn(f'{NODE_NAME}: the teleport to ({pose.x:g}, {pose.y:g}) failed ({problem}); trying again')
+            time.sleep(delay)
+    msg = (f'{NODE_NAME}: the robot could not be teleported to the start ({pose.x:g}, {pose.y:g}) in {attempts} '
+           f'attempt(s) ({problem}): the run stops here, with the trials completed')
+    raise RunStopped(msg)
+
+
+def same_field(a: World, b: World) -> bool:
+    """Whether two worlds are the same field (walls, goal, start, size), whatever their files are called."""
+    return replace(a, name='', source='') == replace(b, name='', source='')
 
 
 class Outputs(NamedTuple):
@@ -105,9 +150,8 @@ class GatingNode:
 
     def __init__(self, info: RunInfo, world: World, outputs: Outputs) -> None:
         validate_run(info)  # before the generator is seeded from it
-        self.runner = TrialRunner(info, world.goal, world.start, np.random.default_rng(info.seed),
-                                  world_goal_radius=world.goal_radius)
-        self.info = self.runner.info  # the settings used: the world's goal radius if unset
+        self._asked = info  # the settings as given (goal_radius 0: the world's)
+        self.use_world(world, info.world)
         self.outputs = outputs
         self.q_record = QTable()  # what the q_update / choice messages say, as the analyser replays them
         self.latch = SensorLatch()
@@ -132,6 +176,14 @@ class GatingNode:
         self.channel_watch.heard(index, received)
 
     # -- the run ------------------------------------------------------------------------
+
+    def use_world(self, world: World, source: str) -> None:
+        """Runs on ``world`` (before :meth:`begin`): its goal, start and goal radius; ``source`` names it in RunInfo."""
+        self.world = world
+        info = replace(self._asked, world=source, run_id=getattr(self, 'info', self._asked).run_id)
+        self.runner = TrialRunner(info, world.goal, world.start, np.random.default_rng(info.seed),
+                                  world_goal_radius=world.goal_radius)
+        self.info = self.runner.info  # the settings used: the world's goal radius if unset
 
     def name_run(self, run_id: str) -> None:
         """Gives the run its id (before :meth:`begin`): the one the output directory had free at its start."""
@@ -235,12 +287,24 @@ class GatingNode:
         paths = results.write_run_outputs(output_dir, self.info, self.runner.trials, q_values)
         return [*paths, results.write_trial_details(output_dir, self.info, self.runner.trials)]
 
-    def summary(self) -> str:
-        """The run's last line: trials done, and those a silent strategy channel affected."""
-        trials = self.runner.trials
+    def summary(self, outputs: list[Path], bags: list[Path]) -> list[str]:
+        """The run's last lines: trials and their median, where the files are, and the command to run next."""
+        trials, info = self.runner.trials, self.info
         gaps = [str(t.trial) for t in trials if t.channel_gap]
-        affected = f'{len(gaps)} with a silent strategy channel' + (f' (trials {" ".join(gaps)})' if gaps else '')
-        return f'{NODE_NAME}: {len(trials)}/{self.info.nb_trials} trials, {affected}'
+        first = f'{NODE_NAME}: {len(trials)}/{info.nb_trials} trials, {len(gaps)} with a silent strategy channel' + \
+            (f' (trials {" ".join(gaps)})' if gaps else '')
+        if trials:
+            rows = results.duration_stats_rows([t.duration for t in trials])
+            blocks = ''.join(f', {r.trials}: {r.median} s' for r in rows if r.trials != 'All')
+            first += f'; median {rows[0].median} s{blocks}; {sum(t.timed_out for t in trials)} timed out'
+        files = [*outputs, *bags]
+        folder = files[0].parent if files else self.info.run_id
+        lines = [first, f'{NODE_NAME}: results in {folder}/: ' + ', '.join(p.name for p in files)]
+        if bags:
+            lines.append(f'next: rosrun {PACKAGE} analyze_bag {" ".join(str(b) for b in bags)} --out analysis')
+        elif outputs:
+            lines.append(f'next: rosrun {PACKAGE} compare_runs {outputs[0]} --out analysis')
+        return lines
 
 
 # --------------------------------------------------------------------------- the ROS wiring
@@ -260,12 +324,13 @@ class _RosGating:
         from navigation_strategies.msg import RunInfo as RunInfoMsg  # noqa: PLC0415
 
         self.rospy = rospy
-        info = run_info_from_params(str(DEFAULT_WORLD))
+        info = run_info_from_params('')  # '': the simulator's world, once it answers
         self.output_dir = user_path(param('~output_dir', DEFAULT_OUTPUT_DIR, str))
         try:
             prepare_output_dir(self.output_dir)
         except OutputDirError as err:
             exit_with(f'{NODE_NAME}: {err}')
+        self.world_given = rospy.has_param('~world')
         self.sim_timeout = param('~sim_timeout', 30.0, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
 
@@ -339,6 +404,7 @@ class _RosGating:
             exit_with(f'{NODE_NAME}: no simulator answered on {sim.TELEPORT_SERVICE} within {self.sim_timeout:g} s '
                       '(is simu_fastsim running? roslaunch navstrat_sim sim.launch)')
         self.teleport = rospy.ServiceProxy(sim.TELEPORT_SERVICE, Teleport)
+        self.take_simulators_world()
         deadline = time.monotonic() + self.sim_timeout
         # (lockstep: the simulator publishes nothing more until the start teleport announces the first tick)
         while not self.lockstep and not (node.latch.ready() and node.pose is not None):
@@ -354,6 +420,24 @@ class _RosGating:
         self.pub_run_info.publish(run_info_message(node.info))  # latched; the recorder names the bag from it
         if self.wait_for_recorder:
             self.wait_for_rosbag()
+
+    def take_simulators_world(self) -> None:
+        """The goal is judged on the simulator's world: the node takes it; a ``~world`` of its own must be the same."""
+        rospy, node = self.rospy, self.node
+        source = rospy.get_param(sim.WORLD_FILE_PARAM, '')
+        if not source:
+            rospy.logwarn(f'{NODE_NAME}: the simulator does not say which world it runs ({sim.WORLD_FILE_PARAM} is '
+                          f'unset: not simu_fastsim?); judging the goal on {node.info.world or DEFAULT_WORLD}')
+            return
+        try:
+            theirs = load_world(source)
+        except WorldError as err:
+            exit_with(f"{NODE_NAME}: cannot read the simulator's world: {err}")
+        if self.world_given and not same_field(theirs, node.world):
+            exit_with(f'{NODE_NAME}: ~world is {node.info.world}, but the simulator runs {source}: the goal would be '
+                      'judged on another field than the robot drives in; give both the same world (or leave ~world '
+                      "unset: the simulator's is taken)", 2)
+        node.use_world(theirs, source)
 
     def wait_for_rosbag(self) -> None:
         """The first trial starts once the bag recorder's rosbag listens to every topic the analysis reads.
@@ -390,39 +474,55 @@ class _RosGating:
                               f'{STRATEGY_WAIT:g} s; starting anyway')
 
     def do_teleport(self, pose: Pose) -> None:
+        """Teleports the robot to ``pose`` and waits until the sensors show it there, or stops the run."""
+        # (lockstep: one attempt; the simulator announces a tick at every teleport, a second one would be unanswered)
+        teleport_or_stop(pose, self._teleport_once, self.rospy.logwarn, attempts=1 if self.lockstep else
+                         TELEPORT_ATTEMPTS)
+        if not self.lockstep:  # (in lockstep the ticks are the latch's only input)
+            self.node.latch.read()  # bumpers from before the reset belong to the old trial
+
+    def _teleport_once(self, pose: Pose) -> str | None:
+        """One teleport; None once done, else what went wrong."""
         rospy, node = self.rospy, self.node
         try:
             ok = self.teleport(pose.x, pose.y, pose.theta).ack
         except rospy.ServiceException as err:
-            rospy.logerr(f'{NODE_NAME}: teleport failed: {err}')
-            return
+            return f'the teleport service failed: {err}'
         if not ok:
-            rospy.logerr(f'{NODE_NAME}: the simulator refused the start pose ({pose.x:g}, {pose.y:g})')
+            return 'the simulator refused it: outside the field or overlapping a wall'
         if self.lockstep:
-            return  # the simulator announces the tick after the teleport, from the new pose
+            return None  # the simulator announces the tick after the teleport, from the new pose
         # Wait for an odometry showing the new pose and a scan of the same step,
         # so the next tick sees the state (and the pose) after the reset. (The
         # stamps alone can't tell: our /clock may lag the simulator's.)
-        deadline = time.monotonic() + 5.0
+        deadline = time.monotonic() + TELEPORT_SHOW_TIMEOUT
         arrived = None
         while time.monotonic() < deadline and not rospy.is_shutdown():
             if arrived is None and math.dist(node.pose, (pose.x, pose.y)) < TELEPORT_TOLERANCE:
                 arrived = node.odom_time
             if arrived is not None and (node.latch.laser_time or 0.0) >= arrived:
-                break
+                return None
             time.sleep(0.002)
-        else:
-            rospy.logwarn(f'{NODE_NAME}: no odometry at the teleported pose yet; going on')
-        node.latch.read()  # bumpers from before the reset belong to the old trial
+        if rospy.is_shutdown():
+            return None  # the run is ending anyway
+        return f'no odometry and scan at the new pose within {TELEPORT_SHOW_TIMEOUT:g} s'
 
     # -- the loop ---------------------------------------------------------------------------
+
+    def start_run(self, now: float) -> None:
+        """Begins the first trial at the start pose; a robot that cannot be put there refuses the run (no outputs)."""
+        try:
+            self.do_teleport(self.node.begin(now))
+        except RunStopped:
+            self.node.started = False  # refused at start: nothing to write
+            raise
 
     def run(self) -> None:
         rospy, node = self.rospy, self.node
         if self.lockstep:
             self.run_lockstep()
             return
-        self.do_teleport(node.begin(rospy.get_time()))
+        self.start_run(rospy.get_time())
         # The simulator waits for its ticks; each tick acts on a scan and an odometry of the previous step or newer.
         rate = TickRate(TICK_HZ, published=self.speed_topics, inputs=[lambda: node.latch.laser_time,
                                                                        lambda: node.odom_time])
@@ -443,7 +543,7 @@ class _RosGating:
     def run_lockstep(self) -> None:
         """The run under the lockstep protocol: one tick per tick announced, none skipped, no clock read."""
         node = self.node
-        self.do_teleport(node.begin(0.0))  # the simulator has not stepped: its first tick is at step 0
+        self.start_run(0.0)  # the simulator has not stepped: its first tick is at step 0
         first = True
         while not self.rospy.is_shutdown():
             tick = self.ticks.next()
@@ -475,8 +575,12 @@ class _RosGating:
                 paths = node.write_outputs(self.output_dir)
             except OSError as err:
                 exit_with(f'{NODE_NAME}: cannot write the results in {self.output_dir}: {err}')
-            print(f'{node.summary()}; wrote ' + ', '.join(str(p) for p in paths), flush=True)
-            time.sleep(FLUSH_DELAY)
+            time.sleep(FLUSH_DELAY)  # the recorder receives the last messages
+            # The run's end, not a death: roslaunch stops the other nodes (the recorder closes its bag, RViz goes)
+            # as on Ctrl-C, and the summary comes after their last lines.
+            end_the_launch(END_WAIT)
+            bags = sorted(self.output_dir.glob(f'{glob.escape(node.info.run_id)}_{node.info.gating_type}*.bag'))
+            print('\n'.join(node.summary(paths, bags)), flush=True)
         finally:
             if self.run_id_claim is not None:
                 self.run_id_claim.unlink(missing_ok=True)
@@ -502,12 +606,18 @@ def main() -> None:
         import rospy  # noqa: PLC0415
 
         graph = _RosGating()
+        stopped = None
         try:
             graph.wait_for_sim()
             graph.run()
         except (rospy.ROSInterruptException, KeyboardInterrupt):
             pass
+        except RunStopped as err:
+            stopped = err
+            print(err, file=sys.stderr, flush=True)  # before the summary of what was done
         finally:
             graph.finish()
+        if stopped is not None:
+            raise SystemExit(1)
     finally:
         report_run_status(graph is not None and graph.node.started)

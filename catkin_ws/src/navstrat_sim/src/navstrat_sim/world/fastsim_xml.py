@@ -15,6 +15,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import NamedTuple
 
+import numpy as np
+
 from navstrat_sim import contract
 from navstrat_sim.world.model import World, WorldError, make_world
 from navstrat_sim.world.pbm import bitmap_boxes, check_start_pixel, pbm_bytes, rasterise, read_pbm
@@ -71,6 +73,32 @@ def map_candidates(xml_path: Path, name: str) -> list[Path]:
     return candidates
 
 
+def _libfastsim_radians(degrees: float) -> np.float32:
+    """An angle attribute as libfastsim's settings reader makes it: ``float(attr) / 180 * M_PI``, kept as a float."""
+    return np.float32(float(np.float32(degrees) / np.float32(180)) * math.pi)
+
+
+MAX_COUNTED_BEAMS = 100_000  # past this a scanner is nonsense anyway: counted by division, not by the loop
+
+
+def libfastsim_beams(angle_min: float, angle_max: float, angle_inc: float) -> int:
+    """How many beams libfastsim's laser scanner has for these attributes (degrees).
+
+    It loops ``for (float a = angle_min; a <= angle_max; a += angle_increment)`` on the angles in radians, in
+    single precision: the rounding decides the last beam (-100 to 100 every 1 deg gives 200 beams, not 201).
+    """
+    lo, hi, inc = (_libfastsim_radians(v) for v in (angle_min, angle_max, angle_inc))
+    if not inc > 0:
+        return 0
+    if (hi - lo) / inc > MAX_COUNTED_BEAMS:
+        return math.floor((hi - lo) / inc) + 1
+    beams, angle = 0, lo
+    while angle <= hi:
+        beams += 1
+        angle = np.float32(angle + inc)
+    return beams
+
+
 def _sensor_warnings(root: ET.Element, source: str, facts: SensorFacts) -> list[str]:
     out = []
     last_deg = facts.laser_first_deg + (facts.laser_beams - 1) * facts.laser_increment_deg
@@ -86,8 +114,7 @@ def _sensor_warnings(root: ET.Element, source: str, facts: SensorFacts) -> list[
         except WorldError as err:
             out.append(f'{err}; the simulation has ours ({ours})')
             continue
-        # libfastsim's beams: a = angle_min, then += angle_inc while a <= angle_max
-        beams = math.floor((hi - lo) / inc + 1e-9) + 1 if inc > 0 else 0
+        beams = libfastsim_beams(lo, hi, inc)
         for what, theirs, mine in (('angle_min', lo, facts.laser_first_deg), ('angle_inc', inc, facts.laser_increment_deg),
                                    ('beams', beams, facts.laser_beams), ('range', reach, facts.laser_range)):
             if not math.isclose(theirs, mine, abs_tol=1e-6):
@@ -173,7 +200,8 @@ def load_fastsim_xml(path: str | Path) -> World:
 
 
 def fastsim_xml_text(world: World, map_name: str, facts: SensorFacts) -> str:
-    last_deg = facts.laser_first_deg + (facts.laser_beams - 1) * facts.laser_increment_deg
+    # Half a step past the last beam: libfastsim's single-precision loop (libfastsim_beams) then counts ours exactly.
+    last_deg = facts.laser_first_deg + (facts.laser_beams - 0.5) * facts.laser_increment_deg
     return f"""<?xml version="1.0"?>
 <!-- {world.name}: written by navstrat_sim export_world{f' from {Path(world.source).name}' if world.source else ''} -->
 <fastsim>

@@ -20,6 +20,7 @@ DEFAULT_GOAL_RADIUS = 30.0  # the tutorial's reward radius, when a world file gi
 _COLLINEAR_EPS = 1e-9
 
 log = logging.getLogger(__name__)
+_logged_warnings: set[str] = set()  # each world warning is logged once per process (World.warnings keeps them all)
 
 Point = tuple[float, float]
 Outline = tuple[Point, ...]
@@ -253,7 +254,9 @@ def make_world(*, name: str, width: float, height: float, walls: Sequence[Wall],
             msg = f'{source}: {what} ({x:g}, {y:g}) is outside the {width:g} x {height:g} field'
             raise WorldError(msg)
     for warning in warnings:
-        log.warning('%s', warning)
+        if warning not in _logged_warnings:  # a file loaded once per seed of a study says it once
+            _logged_warnings.add(warning)
+            log.warning('%s', warning)
     return World(name=name, width=float(width), height=float(height), walls=tuple(walls),
                  goal=(float(goal[0]), float(goal[1])), goal_radius=float(goal_radius),
                  start=(float(start[0]), float(start[1])), source=source, start_theta=float(start_theta),
