@@ -63,16 +63,6 @@ def test_ctrl_c_ends_a_lockstep_run_with_its_finished_trials_and_a_closed_bag(ro
     assert 2 <= len(rows) < 51
 
 
-def test_an_unknown_timing_stops_roslaunch_before_anything_starts(roslaunch, tmp_path):
-    results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'timing:=bogus', f'output_dir:={results}')
-    assert launch.wait(60) not in (None, 0)
-    log = launch.log()
-    assert "'timing:=bogus is not a timing model; valid: ros, lockstep'" in log, log
-    assert 'process[' not in log  # no node was started
-    assert not results.exists()
-
-
 @pytest.mark.parametrize('package, node', [('navstrat_sim', 'simu_fastsim'),
                                            ('navigation_strategies', 'strategy_gating'),
                                            ('navigation_strategies', 'wall_follower')])

@@ -16,14 +16,22 @@ def exit_with(message: str, code: int = 1) -> None:
     raise SystemExit(code)
 
 
+def roslaunch_words(pid: int) -> list[str] | None:
+    """The command-line arguments of process ``pid`` after ``roslaunch`` if it is roslaunch (None: it is not)."""
+    try:
+        argv = [os.fsdecode(w) for w in (Path('/proc') / str(pid) / 'cmdline').read_bytes().split(b'\0')[:-1]]
+    except OSError:
+        return None
+    for index, word in enumerate(argv[:2]):  # (``/usr/bin/python3 /usr/bin/roslaunch ...``)
+        if Path(word).name == 'roslaunch':
+            return argv[index + 1:]
+    return None
+
+
 def _roslaunch_parent() -> int | None:
     """The pid of the roslaunch that started this process (None: started otherwise)."""
     parent = os.getppid()
-    try:
-        argv = (Path('/proc') / str(parent) / 'cmdline').read_bytes().split(b'\0')
-    except OSError:
-        return None
-    return parent if any(Path(os.fsdecode(word)).name == 'roslaunch' for word in argv[:2]) else None
+    return parent if roslaunch_words(parent) is not None else None
 
 
 def launch_directory() -> Path:

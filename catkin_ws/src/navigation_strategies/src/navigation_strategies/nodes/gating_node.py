@@ -180,13 +180,14 @@ class GatingNode:
     def use_world(self, world: World, source: str) -> None:
         """Runs on ``world`` (before :meth:`begin`): its goal, start and goal radius; ``source`` names it in RunInfo."""
         self.world = world
-        info = replace(self._asked, world=source, run_id=getattr(self, 'info', self._asked).run_id)
-        self.runner = TrialRunner(info, world.goal, world.start, np.random.default_rng(info.seed),
+        self._asked = replace(self._asked, world=source)
+        self.runner = TrialRunner(self._asked, world.goal, world.start, np.random.default_rng(self._asked.seed),
                                   world_goal_radius=world.goal_radius)
         self.info = self.runner.info  # the settings used: the world's goal radius if unset
 
     def name_run(self, run_id: str) -> None:
         """Gives the run its id (before :meth:`begin`): the one the output directory had free at its start."""
+        self._asked = replace(self._asked, run_id=run_id)
         self.runner.info = self.info = replace(self.info, run_id=run_id)
 
     def begin(self, now: float) -> Pose:
@@ -287,7 +288,7 @@ class GatingNode:
         paths = results.write_run_outputs(output_dir, self.info, self.runner.trials, q_values)
         return [*paths, results.write_trial_details(output_dir, self.info, self.runner.trials)]
 
-    def summary(self, outputs: list[Path], bags: list[Path]) -> list[str]:
+    def summary(self, output_dir: Path, outputs: list[Path], bags: list[Path]) -> list[str]:
         """The run's last lines: trials and their median, where the files are, and the command to run next."""
         trials, info = self.runner.trials, self.info
         gaps = [str(t.trial) for t in trials if t.channel_gap]
@@ -297,9 +298,7 @@ class GatingNode:
             rows = results.duration_stats_rows([t.duration for t in trials])
             blocks = ''.join(f', {r.trials}: {r.median} s' for r in rows if r.trials != 'All')
             first += f'; median {rows[0].median} s{blocks}; {sum(t.timed_out for t in trials)} timed out'
-        files = [*outputs, *bags]
-        folder = files[0].parent if files else self.info.run_id
-        lines = [first, f'{NODE_NAME}: results in {folder}/: ' + ', '.join(p.name for p in files)]
+        lines = [first, f'{NODE_NAME}: results in {output_dir}/: ' + ', '.join(p.name for p in [*outputs, *bags])]
         if bags:
             lines.append(f'next: rosrun {PACKAGE} analyze_bag {" ".join(str(b) for b in bags)} --out analysis')
         elif outputs:
@@ -342,8 +341,7 @@ class _RosGating:
         pub_choice = rospy.Publisher('choice', ChoiceMsg, queue_size=100)
         self.pub_run_info = rospy.Publisher('run_info', RunInfoMsg, queue_size=1, latch=True)
         # What the bag analysis reads: the recorder must record each before the first trial.
-        self.recorded = (*(p.resolved_name for p in (self.pub_run_info, self.pub_trial, pub_q_update, pub_choice)),
-                         sim.ODOM_TOPIC)
+        self.recorded = (self.pub_run_info, self.pub_trial, pub_q_update, pub_choice)
         self.last_speeds = (0.0, 0.0)
 
         def speeds(left: float, right: float) -> None:
@@ -355,7 +353,7 @@ class _RosGating:
 
         outputs = Outputs(
             speeds=speeds,
-            q_update=lambda update: pub_q_update.publish(QUpdate(*update, stamp=stamp(self.node.tick_time))),
+            q_update=lambda update: pub_q_update.publish(QUpdate(*update, stamp(self.node.tick_time))),  # (its last field)
             choice=lambda choice: pub_choice.publish(ChoiceMsg(strategy=choice.strategy, state=choice.state,
                                                                stamp=stamp(self.node.tick_time))),
             trial=lambda t: self.pub_trial.publish(Trial(trial=t.trial, duration=t.duration, bumps=t.bumps,
@@ -452,10 +450,14 @@ class _RosGating:
         rosbag = ns_join(rospy.get_namespace(), ROSBAG_NODE)
         master = rosgraph.Master(rospy.get_name())
         deadline = time.monotonic() + RECORDER_WAIT
-        missing = list(self.recorded)
+        missing = ['...']
         while missing and time.monotonic() < deadline and not rospy.is_shutdown():
-            subscribers = dict(master.getSystemState()[1])
-            missing = [topic for topic in self.recorded if rosbag not in subscribers.get(topic, ())]
+            # Our topics: connected to rosbag (a subscriber registered with the master is connected only later, and
+            # misses what is published meanwhile); the simulator's odometry: rosbag has subscribed.
+            missing = [p.resolved_name for p in self.recorded
+                       if not any(c.endpoint_id == rosbag for c in p.impl.connections)]
+            if rosbag not in dict(master.getSystemState()[1]).get(sim.ODOM_TOPIC, ()):
+                missing.append(sim.ODOM_TOPIC)
             if missing:
                 time.sleep(0.1)
         if missing:
@@ -580,7 +582,7 @@ class _RosGating:
             # as on Ctrl-C, and the summary comes after their last lines.
             end_the_launch(END_WAIT)
             bags = sorted(self.output_dir.glob(f'{glob.escape(node.info.run_id)}_{node.info.gating_type}*.bag'))
-            print('\n'.join(node.summary(paths, bags)), flush=True)
+            print('\n'.join(node.summary(self.output_dir, paths, bags)), flush=True)
         finally:
             if self.run_id_claim is not None:
                 self.run_id_claim.unlink(missing_ok=True)

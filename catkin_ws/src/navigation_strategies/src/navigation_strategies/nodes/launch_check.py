@@ -27,11 +27,10 @@ import os
 import signal
 import socket
 import sys
-from pathlib import Path
 from typing import NamedTuple
 from urllib.parse import urlsplit, urlunsplit
 
-from navstrat_sim.rosutil import node_answers, user_path, user_world
+from navstrat_sim.rosutil import node_answers, roslaunch_words, user_path, user_world
 from navigation_strategies.core.contract import GATING_NODE, NAMESPACE
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.nodes.conversions import RUN_PARAMS
@@ -78,14 +77,8 @@ def parse_roslaunch_words(words: list[str]) -> RoslaunchCall:
 
 def roslaunch_call(pid: int) -> RoslaunchCall | None:
     """The call of the roslaunch process ``pid`` (None: ``pid`` is not roslaunch, or cannot be read)."""
-    try:
-        argv = [os.fsdecode(w) for w in Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')[:-1]]
-    except OSError:
-        return None
-    for index, word in enumerate(argv[:2]):
-        if Path(word).name == 'roslaunch':
-            return parse_roslaunch_words(argv[index + 1:])
-    return None
+    words = roslaunch_words(pid)
+    return None if words is None else parse_roslaunch_words(words)
 
 
 def check_argument_names(declared: dict[str, str], typed: dict[str, str]) -> None:

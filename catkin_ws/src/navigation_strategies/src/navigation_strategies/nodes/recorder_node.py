@@ -73,6 +73,7 @@ def main() -> None:
         # rosrun execs the recorder itself, so the SIGINT below reaches the process that closes the bag.
         ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '-x', exclude, '--lz4', f'__name:={ROSBAG_NODE}'],
         start_new_session=True,  # Ctrl-C reaches it through us, after the last messages
+        stdout=subprocess.DEVNULL,  # its INFO lines ("Subscribing to ..."), flushed at the very end; errors stay
         preexec_fn=_interrupt_when_orphaned,
     )
     rospy.loginfo(f'{NODE_NAME}: recording {path}')
