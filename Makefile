@@ -9,7 +9,7 @@ WS := $(ROOT)/catkin_ws
 ROS := source $(WS)/devel/setup.bash
 PKG_SOURCES := $(shell find $(WS)/src -maxdepth 3 \( -name package.xml -o -name CMakeLists.txt -o -name setup.py -o -name '*.msg' -o -name '*.srv' -o -path '*/scripts/*' -o -name '*.sh.em' \) 2>/dev/null)
 
-.PHONY: setup run test bench bench-graph bench-soak study clean
+.PHONY: setup run test bench bench-graph bench-soak study wheel clean
 setup: $(STAMPS)/build
 
 $(STAMPS)/apt: $(ROOT)/debian-packages.txt
@@ -42,8 +42,10 @@ test: setup
 	@$(ROS) && cd $(ROOT) && $(PY) -m pytest $(PYTEST_ARGS)
 
 # The quick benchmarks (a few minutes): simulator step, headless runner (in-process with and without the scan skip,
-# and the whole experiment process), bag analysis, worlds, local pool vs Dask, Gymnasium envs.
-BENCH_QUICK := bench/bench_sim.py bench/bench_headless.py bench/bench_bag_analysis.py bench/bench_world.py bench/bench_dask.py bench/bench_envs.py
+# and the whole experiment process), bag analysis, worlds, local pool vs Dask, Gymnasium envs, the pip install (wheel,
+# a venv without ROS, the notebook).
+BENCH_QUICK := bench/bench_sim.py bench/bench_headless.py bench/bench_bag_analysis.py bench/bench_world.py bench/bench_dask.py bench/bench_envs.py \
+  bench/bench_pip.py
 # The ROS graph at real-time factors 1 / 10 / 20 and against the headless model (tens of minutes).
 BENCH_GRAPH := bench/bench_real_time_factor.py bench/bench_graph_vs_headless.py
 bench: setup
@@ -61,5 +63,11 @@ bench-soak: setup
 study: setup
 	@cd $(ROOT) && $(PY) -m navigation_strategies.experiments.study --out study --cache results/study-cache $(ARGS)
 
+# The pip distribution (docs/python.md): dist/navstrat-<version>.tar.gz and the wheel built from it (no ROS needed).
+wheel: $(STAMPS)/venv
+	@cd $(ROOT) && rm -rf build dist && $(PY) -m build --no-isolation --outdir dist . > $(STAMPS)/wheel.log 2>&1 \
+	  || { tail -20 $(STAMPS)/wheel.log; echo "building the wheel failed (log: $(STAMPS)/wheel.log)"; exit 1; }
+	@ls $(ROOT)/dist
+
 clean:
-	rm -rf $(WS)/build $(WS)/devel $(STAMPS)
+	rm -rf $(WS)/build $(WS)/devel $(STAMPS) $(ROOT)/build $(ROOT)/dist

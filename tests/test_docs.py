@@ -93,6 +93,15 @@ def test_cli_md_is_generated_from_the_tools_help():
     assert result.returncode == 0, result.stderr
 
 
+def test_every_name_of_import_navstrat_is_in_python_md():
+    import navstrat
+
+    text = doc('python.md')
+    missing = [name for name in navstrat.__all__ if f'`{name}' not in text]
+    assert not missing, f'docs/python.md lacks {missing}'
+    assert all(hasattr(navstrat, name) for name in navstrat.__all__ if name != 'TutorialQLearning')
+
+
 def test_every_page_of_docs_is_in_its_index_and_every_link_resolves():
     index = doc('README.md')
     pages = sorted(p.name for p in DOCS.glob('*.md') if p.name != 'README.md')
@@ -104,13 +113,15 @@ def test_every_page_of_docs_is_in_its_index_and_every_link_resolves():
 
 
 def _user_visible_files():
-    for folder in ('catkin_ws/src', 'docs', 'bench', 'tests', 'tools', 'study'):
+    for folder in ('catkin_ws/src', 'docs', 'bench', 'tests', 'tools', 'study', 'examples'):
         for path in (ROOT / folder).rglob('*'):
-            if path.is_file() and path.suffix in {'.py', '.md', '.msg', '.srv', '.launch', '.xml', '.yaml', ''} \
+            if path.is_file() and path.suffix in {'.py', '.md', '.msg', '.srv', '.launch', '.xml', '.yaml', '.ipynb',
+                                                  ''} \
                     and path != Path(__file__):
                 yield path
     yield ROOT / 'README.md'
     yield ROOT / 'Makefile'
+    yield ROOT / 'pyproject.toml'
 
 
 @pytest.mark.parametrize('needle', ['DESIGN.md', '../shared', 'DESIGN section'])

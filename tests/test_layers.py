@@ -4,6 +4,8 @@ navigation_strategies' folders are its layers (the README's layout): ``core`` at
 tick ``engine`` (side by side: neither imports the other), ``analysis``, then ``experiments``, ``envs`` and
 ``nodes`` (side by side), and ``cli`` on top. A node module imports no other node module (only the shared
 ``conversions``). navstrat_sim never imports navigation_strategies; only the nodes import its ROS modules.
+Above everything, the ``navstrat`` facade (``import navstrat``) re-exports the ROS-free layers: nothing imports it,
+and it imports no node and no ROS module.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ BELOW = {
     'cli': {'core', 'io', 'engine', 'analysis', 'experiments'},
 }
 #: navstrat_sim's modules that need no ROS: what any layer may use of the simulator package.
-SIM_PURE = {'navstrat_sim', 'navstrat_sim.contract', 'navstrat_sim.world', 'navstrat_sim.simulator'}
+SIM_PURE = {'navstrat_sim', 'navstrat_sim.contract', 'navstrat_sim.world', 'navstrat_sim.simulator', 'navstrat_sim.export_world'}
 #: navstrat_sim: each module (or subpackage) and what of its own package it may import.
 SIM_BELOW = {
     'navstrat_sim': {'navstrat_sim.contract'},
@@ -46,6 +48,10 @@ SIM_BELOW = {
 #: The world package's own order (no module imports one on its right): model <- pbm <- the formats <- loader.
 WORLD_ORDER = ('model', 'pbm', 'yaml_format', 'fastsim_xml', 'loader', '__init__')
 SHARED_NODE_MODULES = {'navigation_strategies.nodes.conversions'}
+#: The facade (catkin_ws/src/navigation_strategies/src/navstrat): the top of the layers.
+FACADE = 'navstrat'
+#: What the facade may not import: the ROS graph.
+FACADE_NEVER = {'nodes'}
 
 
 class Import(NamedTuple):
@@ -79,7 +85,7 @@ def imports(roots=ROOTS) -> Iterator[Import]:
                 else:
                     continue
                 for name in names:
-                    if name.split('.')[0] in ('navigation_strategies', 'navstrat_sim'):
+                    if name.split('.')[0] in ('navigation_strategies', 'navstrat_sim', FACADE):
                         yield Import(module, name, f'{path}:{node.lineno}')
 
 
@@ -115,6 +121,17 @@ def violations(roots=ROOTS) -> list[str]:
         seen.add((imp.module, target, imp.where))
         graph.setdefault(imp.module, set()).add(target)
         source_top, target_top = imp.module.split('.')[0], target.split('.')[0]
+        if target_top == FACADE and source_top != FACADE:
+            out.append(f'{imp.where}: {imp.module} imports {target} (nothing imports the {FACADE} facade: it sits '
+                       'above cli/)')
+            continue
+        if source_top == FACADE:
+            if target_top == FACADE:
+                continue
+            if _layer(target) in FACADE_NEVER or (target_top == 'navstrat_sim' and _sim_unit(target) not in SIM_PURE):
+                out.append(f'{imp.where}: {imp.module} imports {target} (the {FACADE} facade imports no node and no '
+                           'ROS module)')
+            continue
         if source_top == 'navstrat_sim':
             if target_top != 'navstrat_sim':
                 out.append(f'{imp.where}: {imp.module} imports {target} (navstrat_sim never imports navigation_strategies)')
@@ -199,6 +216,7 @@ def test_the_scan_sees_the_imports_it_checks():
     assert ('navigation_strategies.engine.run', 'navigation_strategies.engine.timing') in found
     assert ('navigation_strategies.engine.run', 'navstrat_sim.world') in found  # inside a function
     assert ('navigation_strategies.nodes.gating_node', 'navigation_strategies.nodes.conversions') in found
+    assert ('navstrat', 'navigation_strategies.experiments.specs') in found
 
 
 @pytest.fixture
@@ -221,9 +239,13 @@ def tree(tmp_path):
     ('navigation_strategies/analysis/planted.py', 'from navstrat_sim import rosutil', "only the nodes use navstrat_sim's ROS"),
     ('navstrat_sim/world/pbm.py', 'from navstrat_sim.world.loader import load_world', 'the world package runs'),
     ('navstrat_sim/simulator.py', 'from navigation_strategies.core import contract', 'never imports navigation_strategies'),
+    ('navigation_strategies/cli/planted.py', 'import navstrat', 'nothing imports the navstrat facade'),
+    ('navigation_strategies/core/planted.py', 'from navstrat import run_experiment', 'nothing imports the navstrat facade'),
+    ('navstrat/planted.py', 'from navigation_strategies.nodes import gating_node', 'the navstrat facade imports no node'),
+    ('navstrat/planted.py', 'from navstrat_sim.rosutil import param', 'the navstrat facade imports no node'),
 ])
 def test_a_planted_wrong_way_import_is_found(tree, module, line, expected):
-    root = tree[0] if module.startswith('navigation_strategies') else tree[1]
+    root = tree[1] if module.startswith('navstrat_sim/') else tree[0]
     path = root / module
     path.write_text((path.read_text() if path.exists() else '') + f'\n\ndef planted():\n    {line}\n')
     found = violations(tree)

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.cli import analyze_bag as analyze_cli
+from navigation_strategies.cli import compare_runs as compare_cli
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.io.bag_writer import RunBagWriter
@@ -31,7 +32,9 @@ def run_bag(tmp_path):
 
 
 def run_cli(capsys, *argv):
-    status = analyze_cli.main([str(a) for a in argv])
+    """``analyze_bag ARGV``; ``compare_runs ARGV`` when the first argument is ``compare``."""
+    cli, argv = (compare_cli, argv[1:]) if argv and argv[0] == 'compare' else (analyze_cli, argv)
+    status = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     assert 'Traceback' not in out + err
     return status, out, err
@@ -120,7 +123,7 @@ def test_shim_scripts():
         '#!/usr/bin/env python3\nfrom navigation_strategies.cli.analyze_bag import main; main()\n'
     )
     assert (SCRIPTS / 'compare_runs').read_text() == (
-        '#!/usr/bin/env python3\nfrom navigation_strategies.cli.analyze_bag import main_compare; main_compare()\n'
+        '#!/usr/bin/env python3\nfrom navigation_strategies.cli.compare_runs import main; main()\n'
     )
 
 
@@ -274,9 +277,9 @@ def test_compare_with_labels_option_and_bad_inputs(tmp_path, capsys):
 def test_compare_runs_entry_point(tmp_path, capsys):
     path = tmp_path / 'r.bag'
     write_run_bag(path, RunInfo('r', 'guidance', nb_trials=1), trial_records([3.5], [2]))
-    assert analyze_cli.main_compare([str(path), '--out', str(tmp_path / 'c'), '--no-plots']) == 0
+    assert compare_cli.main([str(path), '--out', str(tmp_path / 'c'), '--no-plots']) == 0
     assert '\nr         1               3.5' in capsys.readouterr().out  # one run: labelled by its id
-    assert analyze_cli.main_compare([str(tmp_path / 'nothing.bag'), '--out', str(tmp_path / 'c')]) == 1
+    assert compare_cli.main([str(tmp_path / 'nothing.bag'), '--out', str(tmp_path / 'c')]) == 1
     assert 'nothing to compare' in capsys.readouterr().err
 
 
@@ -309,7 +312,7 @@ def test_compare_warns_when_labels_do_not_match_the_runs(tmp_path, capsys):
     status, out, err = run_cli(capsys, 'compare', *paths, '--labels', 'slow', '--out', tmp_path / 'c', '--no-plots')
     assert status == 0
     (warning,) = err.splitlines()
-    assert warning == 'analyze_bag compare: warning: --labels gives 1 label(s) for 2 run(s): ' \
+    assert warning == 'compare_runs: warning: --labels gives 1 label(s) for 2 run(s): ' \
                       'the last run(s) get default labels'
     rows = (tmp_path / 'c' / 'comparison_Compare.csv').read_text().splitlines()[1:]
     assert [r.split(',')[0] for r in rows] == ['slow', 'alpha=0.8']

@@ -32,7 +32,7 @@ def environment() -> dict:
 
 
 def sweep(*args, cwd, timeout=300):
-    return subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', *args], cwd=cwd,
+    return subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.sweep', *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout, env=environment())
 
 
@@ -126,7 +126,7 @@ def test_a_dask_sweep_writes_the_local_pools_tables(cluster, local_tables, tmp_p
 
 def test_the_environment_variable_names_the_scheduler(cluster, local_tables, tmp_path):
     env = {**environment(), SCHEDULER_ENV: cluster.address}
-    done = subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', *PLAN, '--out', 'env'],
+    done = subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.sweep', *PLAN, '--out', 'env'],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
     assert done.returncode == 0, done.stderr
     assert f'on the Dask scheduler {cluster.address}' in done.stdout
@@ -162,8 +162,8 @@ def test_experiment_runs_on_dask_and_this_process_writes_the_csvs(cluster, tmp_p
 
 @pytest.mark.parametrize('args', [['--jobs', '2'], ['--bag']])
 def test_scheduler_with_jobs_or_bag_is_one_line_and_exit_2(tmp_path, args):
-    command = ['sweep', *PLAN] if '--jobs' in args else ['--trials', '1']
-    done = subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', *command, *args,
+    module, command = ('sweep', PLAN) if '--jobs' in args else ('experiment', ['--trials', '1'])
+    done = subprocess.run([PYTHON, '-m', f'navigation_strategies.cli.{module}', *command, *args,
                            '--scheduler', 'tcp://127.0.0.1:1', '--out', 'out'], cwd=tmp_path,
                           capture_output=True, text=True, timeout=60, env=environment())
     assert done.returncode == 2
@@ -245,7 +245,7 @@ def test_a_worker_on_other_code_is_refused(tmp_path):
 
 def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluster, tmp_path):
     # 8 runs of 12 trials of up to 60 s on 2 workers: seconds of work are left when the first record appears.
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--seeds', '8', '--trials', '12',
+    args = [PYTHON, '-m', 'navigation_strategies.cli.sweep', '--seeds', '8', '--trials', '12',
             '--max-trial-duration', '60', '--no-plots', '--scheduler', cluster.address, '--out', 'sw']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=environment(), preexec_fn=default_sigint)
@@ -271,7 +271,7 @@ def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluste
 def test_a_worker_killed_mid_run_changes_nothing(cluster, local_tables, tmp_path):
     """Last in this file: it ends one of the module's two workers."""
     client = cluster.connect(2)
-    proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', *PLAN,
+    proc = subprocess.Popen([PYTHON, '-m', 'navigation_strategies.cli.sweep', *PLAN,
                              '--scheduler', cluster.address, '--out', 'dask'], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment())
     try:

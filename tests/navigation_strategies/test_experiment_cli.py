@@ -25,7 +25,10 @@ ENV = {k: v for k, v in os.environ.items() if k != 'DASK_SCHEDULER_ADDRESS'}
 
 
 def cli(*args, cwd, timeout=120):
-    return subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', *args], cwd=cwd,
+    """``experiment ARGS``; ``sweep ARGS`` when the first argument is ``sweep``."""
+    module = 'sweep' if args and args[0] == 'sweep' else 'experiment'
+    args = args[1:] if module == 'sweep' else args
+    return subprocess.run([PYTHON, '-m', f'navigation_strategies.cli.{module}', *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout, env=ENV)
 
 
@@ -141,7 +144,7 @@ def test_empty_grid_is_refused():
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     # 8 runs of 12 trials of up to 60 s on 2 processes: when the first record appears, at least 3 runs' worth of
     # work (seconds of wall time) is left, so the interrupt always lands mid-sweep.
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '12',
+    args = [PYTHON, '-m', 'navigation_strategies.cli.sweep', '--trials', '12',
             '--max-trial-duration', '60', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
                             preexec_fn=default_sigint)

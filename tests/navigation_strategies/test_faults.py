@@ -108,15 +108,15 @@ def test_unwritable_output_dir_stops_the_gating_node_before_the_run(roscore, tmp
         assert time.monotonic() - started < 25  # refused at start, not after waiting for a simulator
 
 
-def run_experiment(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, '-m', 'navigation_strategies.cli.experiment', *args], cwd=cwd,
+def run_cli(module: str, *args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', f'navigation_strategies.cli.{module}', *args], cwd=cwd,
                           capture_output=True, text=True, timeout=120)
 
 
 def test_unwritable_output_dir_stops_the_clis_before_the_run(tmp_path):
     directory = read_only_dir(tmp_path)
-    for args in (['--trials', '1'], ['sweep', '--trials', '1', '--seeds', '1']):
-        done = run_experiment(*args, '--out', str(directory), cwd=tmp_path)
+    for module, args in (('experiment', ['--trials', '1']), ('sweep', ['--trials', '1', '--seeds', '1'])):
+        done = run_cli(module, *args, '--out', str(directory), cwd=tmp_path)
         assert done.returncode == 1
         assert f'cannot write in the output directory {directory}' in done.stderr
         assert 'Traceback' not in done.stderr and 'trials' not in done.stdout
@@ -128,7 +128,7 @@ def test_a_nearly_full_disk_is_refused_with_a_clear_message(tmp_path, monkeypatc
     monkeypatch.setattr(output_dir, 'free_bytes', lambda path: 5 * 2**20)
     with pytest.raises(OutputDirError, match=r'is \(nearly\) full: 5 MB free, a run needs at least 100 MB'):
         prepare_output_dir(tmp_path / 'out')
-    assert experiment.experiment_main(['--trials', '1', '--out', str(tmp_path / 'cli')]) == 1
+    assert experiment.main(['--trials', '1', '--out', str(tmp_path / 'cli')]) == 1
     assert 'experiment: the disk of the output directory' in capsys.readouterr().err
     assert not (tmp_path / 'cli').exists()  # nothing written, not even the directory or the probe
 

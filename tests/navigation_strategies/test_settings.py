@@ -8,6 +8,8 @@ import dataclasses
 import pytest
 
 from navigation_strategies.cli import experiment as experiment_cli
+from navigation_strategies.cli import run_options
+from navigation_strategies.cli.program import build_parser
 from navigation_strategies.core.contract import RUN_DEFAULTS, VARIANTS, WORLD_GOAL_RADIUS
 from navigation_strategies.core.gating import GatingConfig, GatingError
 from navigation_strategies.core.records import RunInfo
@@ -44,7 +46,7 @@ def test_the_gating_node_reads_every_run_setting_with_the_defaults_type():
 
 
 def test_the_cli_help_states_the_run_defaults():
-    text = experiment_cli._parser('experiment', sweep=False).format_help()
+    text = build_parser(experiment_cli.COMMAND, 'experiment').format_help()
     normalised = ' '.join(text.split())
     for phrase in (f'(default {RUN_DEFAULTS.gating_type})', f'(default {RUN_DEFAULTS.alpha:g})',
                    f'(default {RUN_DEFAULTS.beta:g})', f'(default {RUN_DEFAULTS.gamma:g})',
@@ -89,11 +91,11 @@ def test_a_bad_setting_gives_the_same_message_from_the_node_the_runner_and_the_c
             GatingConfig(**{'gating_type': 'qlearning', name: value})
         assert str(err.value) == message
     # the CLI: argparse names the flag, then the same sentence
-    option = next((o for o in experiment_cli.RUN_OPTIONS if o.setting == name), None)
+    option = next((o for o in run_options.RUN_OPTIONS if o.setting == name), None)
     if option is not None:
         for sweep in (False, True):
             with pytest.raises(argparse.ArgumentTypeError) as err:
-                experiment_cli._setting_type(option, sweep)(str(value))
+                run_options.setting_type(option, sweep)(str(value))
             assert str(err.value) == message
 
 

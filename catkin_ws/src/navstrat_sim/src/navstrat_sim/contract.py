@@ -76,25 +76,37 @@ class Pose(NamedTuple):
 PACKAGE = 'navstrat_sim'
 
 
+#: Where a pip-installed package keeps the data files of its catkin package (``<package>/share/worlds``,
+#: ``<package>/share/msg``: pyproject.toml puts them there).
+INSTALLED_SHARE = 'share'
+
+
 def package_share(package: str, module_file: str) -> Path:
     """The folder of a catkin package's ``package.xml`` (where ``worlds/``, ``msg/`` and ``launch/`` live).
 
-    In a devel space or a source checkout the module lies under the package's ``src/``, so the package is the
-    nearest parent holding ``package.xml``; an installed module (``catkin_make install``) has none above it and
-    finds its package through ``ROS_PACKAGE_PATH`` (``share/<package>``), as ``rospack`` does.
+    Installed with pip (the ``navstrat`` distribution) the data files lie in the Python package's
+    :data:`INSTALLED_SHARE` folder, found first. In a devel space or a source checkout the module lies under the
+    package's ``src/``, so the package is the nearest parent holding ``package.xml``; a module installed by
+    ``catkin_make install`` has none above it and finds its package through ``ROS_PACKAGE_PATH``
+    (``share/<package>``), as ``rospack`` does.
     """
     def is_package(folder: Path) -> bool:
         manifest = folder / 'package.xml'
         return manifest.is_file() and f'<name>{package}</name>' in manifest.read_text(errors='replace')
 
-    for folder in Path(module_file).resolve().parents:
+    parents = Path(module_file).resolve().parents
+    for folder in parents:
+        if folder.name == package and (folder / INSTALLED_SHARE).is_dir():
+            return folder / INSTALLED_SHARE
+    for folder in parents:
         if is_package(folder):
             return folder
     for root in os.environ.get('ROS_PACKAGE_PATH', '').split(os.pathsep):
         for candidate in (Path(root) / package, Path(root)):
             if root and is_package(candidate):
                 return candidate
-    msg = f'cannot find the {package} package (no package.xml above {module_file}, none on ROS_PACKAGE_PATH)'
+    msg = (f'cannot find the data files of {package} (no {INSTALLED_SHARE}/ folder in its Python package, no package.xml '
+           f'above {module_file}, none on ROS_PACKAGE_PATH)')
     raise FileNotFoundError(msg)
 
 

@@ -15,22 +15,33 @@ from navstrat_sim.world.fastsim_xml import export_fastsim
 from navstrat_sim.world import WorldError, load_world
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog='export_world', description=__doc__.split('\n\n')[0])
+DESCRIPTION = __doc__.split('\n\n')[0]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('world', help='the world to export: .yaml, .xml or .pbm, or a built-in name (entonnoir)')
     parser.add_argument('output', help='the fastsim settings file to write (.xml); the .pbm goes beside it')
     parser.add_argument('--pixels', type=int, default=None,
                         help='map width in pixels, a multiple of 8 (default: the field width rounded up to one, '
                              '1 unit per pixel for a 600 field)')
-    args = parser.parse_args(argv)
+
+
+def run(args, prog: str = 'export_world') -> int:
+    """Exports ``args.world``; 0, or 1 after one line naming the problem (``navstrat export-world`` runs this too)."""
     try:
         world = load_world(args.world)
         xml_path, pbm_path = export_fastsim(world, args.output, args.pixels)
     except WorldError as err:
-        print(f'export_world: {err}', file=sys.stderr)
+        print(f'{prog}: {err}', file=sys.stderr)
         return 1
-    print(f'export_world: wrote {xml_path} and {pbm_path}')
+    print(f'{prog}: wrote {xml_path} and {pbm_path}')
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='export_world', description=DESCRIPTION)
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
 
 
 if __name__ == '__main__':

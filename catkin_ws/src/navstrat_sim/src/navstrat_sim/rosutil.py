@@ -14,11 +14,26 @@ def exit_with(message: str, code: int = 1) -> None:
     raise SystemExit(code)
 
 
+#: What of ROS 1 a node needs to start (Debian's python3-rospy, python3-rosgraph).
+ROS_MODULES = ('rospy', 'rosgraph')
+
+
+def require_ros(name: str) -> None:
+    """Ends the program with one line and status 2 where ROS 1 is not importable (e.g. the pip install, no ROS)."""
+    import importlib.util  # noqa: PLC0415
+
+    missing = [module for module in ROS_MODULES if importlib.util.find_spec(module) is None]
+    if missing:
+        exit_with(f'{name}: needs ROS 1 ({" and ".join(missing)} cannot be imported here): run it where ROS is, '
+                  'after `source catkin_ws/devel/setup.bash`; without ROS, `navstrat --help` lists what runs', 2)
+
+
 def init_node_or_exit(name: str, master_timeout: float = 10.0, **kwargs) -> None:
-    """rospy.init_node, but a missing roscore gives one clear line and exit 1.
+    """rospy.init_node, but no ROS gives one line and exit 2, a missing roscore one clear line and exit 1.
 
     rospy itself would wait forever for a master that never comes.
     """
+    require_ros(name)
     import rosgraph  # noqa: PLC0415
     import rospy  # noqa: PLC0415
 

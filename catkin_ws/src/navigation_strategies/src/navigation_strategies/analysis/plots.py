@@ -2,7 +2,9 @@
 
 Every ``plot_*`` function returns a ``matplotlib.figure.Figure`` drawn on an
 Agg canvas (no pyplot, no global state, no display needed), for the caller
-to inspect or to :func:`save_figure`. matplotlib is imported inside the
+to inspect or to :func:`save_figure`; each ``draw_*`` function draws onto an
+Axes the caller gives (a notebook's, a figure of several panels), and the
+``plot_*`` figures are made of them. matplotlib is imported inside the
 functions only, so importing this module costs nothing.
 
 Statistics shown are those of the CSVs (docs/outputs.md) (see :mod:`results`): durations are
@@ -101,6 +103,49 @@ def save_figure(figure, path: str | Path, dpi: int = 100) -> Path:
     return path
 
 
+#: What a learning curve or a box shows: the trials' durations (truncated as the CSVs) or their bump counts.
+QUANTITIES = ('duration', 'bumps')
+_AXIS_LABELS = {'duration': 'trial duration (s)', 'bumps': 'bumps into walls'}
+
+
+def _quantity(quantity: str) -> str:
+    if quantity not in QUANTITIES:
+        msg = f'unknown quantity {quantity!r} (one of {", ".join(QUANTITIES)})'
+        raise PlotError(msg)
+    return quantity
+
+
+def _values(trials: Sequence[TrialRecord], quantity: str) -> list[float]:
+    if _quantity(quantity) == 'duration':
+        return results.truncated_durations(t.duration for t in trials)
+    return [t.bumps for t in trials]
+
+
+def draw_learning_curve(ax, trials: Sequence[TrialRecord], quantity: str = 'duration', *, label: str | None = None,
+                        **style) -> None:
+    """One marker per trial on ``ax``: its duration (timed-out trials crossed in red) or its bump count.
+
+    ``label`` and ``style`` (matplotlib line properties) let several runs share one axes.
+    """
+    if not trials:
+        msg = 'no trial to plot'
+        raise PlotError(msg)
+    numbers = [t.trial for t in trials]
+    values = _values(trials, quantity)
+    duration = quantity == 'duration'
+    style = {'color': 'tab:blue' if duration else 'tab:orange', 'markersize': 4, **style}
+    ax.plot(numbers, values, 'o-' if duration else 's-', label=label or quantity, **style)
+    timed_out = [(t.trial, d) for t, d in zip(trials, values) if t.timed_out] if duration else []
+    if timed_out:
+        ax.plot(*zip(*timed_out), 'x', color='tab:red', markersize=9, label='timed out')
+    if timed_out or label:
+        ax.legend(loc='upper right')
+    ax.set_ylabel(_AXIS_LABELS[quantity])
+    ax.set_xlabel('trial')
+    ax.set_ylim(bottom=0)
+    ax.grid(True, alpha=0.3)
+
+
 def plot_learning_curve(trials: Sequence[TrialRecord], title: str = ''):
     """Duration and bump count per trial (one marker per trial); timed-out trials crossed in red."""
     if not trials:
@@ -108,21 +153,9 @@ def plot_learning_curve(trials: Sequence[TrialRecord], title: str = ''):
         raise PlotError(msg)
     figure, axes = _figure(8, 5.5, 2, 1, sharex=True)
     duration_axes, bump_axes = axes[:, 0]
-    numbers = [t.trial for t in trials]
-    durations = results.truncated_durations(t.duration for t in trials)
-    duration_axes.plot(numbers, durations, 'o-', color='tab:blue', markersize=4, label='duration')
-    timed_out = [(t.trial, d) for t, d in zip(trials, durations) if t.timed_out]
-    if timed_out:
-        duration_axes.plot(*zip(*timed_out), 'x', color='tab:red', markersize=9, label='timed out')
-        duration_axes.legend(loc='upper right')
-    duration_axes.set_ylabel('trial duration (s)')
-    duration_axes.set_ylim(bottom=0)
-    bump_axes.plot(numbers, [t.bumps for t in trials], 's-', color='tab:orange', markersize=4)
-    bump_axes.set_ylabel('bumps into walls')
-    bump_axes.set_xlabel('trial')
-    bump_axes.set_ylim(bottom=0)
-    for ax in (duration_axes, bump_axes):
-        ax.grid(True, alpha=0.3)
+    draw_learning_curve(duration_axes, trials, 'duration')
+    draw_learning_curve(bump_axes, trials, 'bumps')
+    duration_axes.set_xlabel('')
     if title:
         figure.suptitle(title)
     return figure
@@ -146,24 +179,12 @@ def _duration_and_bump_boxes(groups: Sequence[tuple[str, Sequence[TrialRecord]]]
     Long labels are wrapped and, with many boxes, turned; the figure widens with the boxes and their labels
     (never narrower than a readable two-panel figure, even for one box).
     """
-    labels = [wrapped_label(label) for label, _ in groups]
-    longest = max(len(line) for label in labels for line in label.splitlines())
+    longest = max(len(line) for label, _ in groups for line in wrapped_label(label).splitlines())
     turned = len(groups) > 4 or (len(groups) > 2 and longest > 10)
     per_box = 0.6 + (0.05 if turned else 0.085) * max(longest, 8)
     figure, axes = _figure(max(7.0, 2.0 + 2 * per_box * len(groups)), 4.5 + (0.04 * longest if turned else 0), 1, 2)
-    durations = [results.truncated_durations(t.duration for t in trials) for _, trials in groups]
-    bumps = [[t.bumps for t in trials] for _, trials in groups]
-    for ax, data, ylabel in ((axes[0, 0], durations, 'trial duration (s)'), (axes[0, 1], bumps, 'bumps into walls')):
-        ax.boxplot(data, tick_labels=labels)
-        ax.set_ylabel(ylabel)
-        if xlabel:
-            ax.set_xlabel(xlabel)
-        ax.grid(True, axis='y', alpha=0.3)
-        if turned:
-            ax.tick_params(axis='x', labelrotation=30)
-            for tick in ax.get_xticklabels():
-                tick.set_horizontalalignment('right')
-                tick.set_rotation_mode('anchor')
+    for ax, quantity in zip(axes[0], QUANTITIES):
+        draw_boxes(ax, groups, quantity, xlabel=xlabel, turned=turned)
     if title:
         figure.suptitle(title)
     return figure
@@ -184,6 +205,23 @@ def plot_comparison(runs: Sequence[tuple[str, Sequence[TrialRecord]]], title: st
         msg = 'no run with trials to compare'
         raise PlotError(msg)
     return _duration_and_bump_boxes(runs, title, '')
+
+
+def draw_boxes(ax, groups: Sequence[tuple[str, Sequence[TrialRecord]]], quantity: str = 'duration', *,
+               xlabel: str = '', turned: bool = False) -> None:
+    """One box per labelled group of trials on ``ax`` (durations truncated as the CSVs, or bumps); ``turned``
+    slants the labels (many or long ones)."""
+    ax.boxplot([_values(trials, quantity) for _, trials in groups],
+               tick_labels=[wrapped_label(label) for label, _ in groups])
+    ax.set_ylabel(_AXIS_LABELS[quantity])
+    if xlabel:
+        ax.set_xlabel(xlabel)
+    ax.grid(True, axis='y', alpha=0.3)
+    if turned:
+        ax.tick_params(axis='x', labelrotation=30)
+        for tick in ax.get_xticklabels():
+            tick.set_horizontalalignment('right')
+            tick.set_rotation_mode('anchor')
 
 
 def draw_field(ax, field: FieldPicture) -> None:
@@ -236,10 +274,15 @@ def trajectory_title(run_id: str, record: TrialRecord | None, trajectory) -> str
 
 def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
     """The path of one trial on the field, coloured by the active strategy (wall follower vs guidance)."""
+    figure, axes = _figure(8.5, 6.5)
+    draw_trajectory(axes[0, 0], field, trajectory, title)
+    return figure
+
+
+def draw_trajectory(ax, field: FieldPicture, trajectory, title: str = '') -> None:
+    """The field and one trial's path on ``ax``, coloured by the active strategy, the legend beside the field."""
     from matplotlib.collections import LineCollection  # noqa: PLC0415
 
-    figure, axes = _figure(8.5, 6.5)
-    ax = axes[0, 0]
     draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
     colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
@@ -248,7 +291,6 @@ def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
         ax.plot(trajectory.x[-1], trajectory.y[-1], 'o', color='black', markersize=5, label='end')
     _strategy_legend(ax, strategies)
     ax.set_title(title or f'trial {trajectory.trial}')
-    return figure
 
 
 def animate_trajectory(
@@ -332,6 +374,10 @@ __all__ = [
     'PlotError',
     'animate_trajectory',
     'box_groups',
+    'draw_boxes',
+    'draw_field',
+    'draw_learning_curve',
+    'draw_trajectory',
     'field_from_world',
     'load_field',
     'path_segments',

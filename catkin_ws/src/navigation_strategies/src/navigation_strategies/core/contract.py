@@ -137,3 +137,18 @@ class RunDefaults:
 
 
 RUN_DEFAULTS = RunDefaults()
+
+# --- without ROS: the pip distribution and the Gymnasium ids ---------------------
+
+#: The pip distribution (pyproject.toml) and its extras, each with the module it brings: what a missing import asks
+#: the user to install (tests/test_packaging.py checks them against pyproject.toml).
+DISTRIBUTION = 'navstrat'
+EXTRAS = {'gym': 'gymnasium', 'dask': 'distributed', 'notebook': 'nbclient'}
+#: The Gymnasium environments (``import navstrat`` or ``import navigation_strategies.envs`` registers them).
+GATING_ENV_ID = 'navstrat/Gating-v0'
+WHEELS_ENV_ID = 'navstrat/Wheels-v0'
+
+
+def install_hint(extra: str) -> str:
+    """``pip install 'navstrat[<extra>]'``: what brings the extra's module (:data:`EXTRAS`)."""
+    return f"pip install '{DISTRIBUTION}[{extra}]'"

@@ -22,7 +22,7 @@ headless runner convert messages to `Perception` and back.
 
 from __future__ import annotations
 
-from enum import StrEnum
+from enum import Enum
 from typing import NamedTuple
 
 import numpy as np
@@ -126,11 +126,14 @@ class StrategyError(ValueError):
     """A perception or a strategy setting the strategies cannot work with."""
 
 
-class Side(StrEnum):
+class Side(str, Enum):  # (enum.StrEnum is Python 3.11's; the pip install runs on 3.10 too)
     """A side of the robot, physical (REP-103), as followed by the wall follower."""
 
     LEFT = "left"
     RIGHT = "right"
+
+    def __str__(self) -> str:
+        return self.value
 
 
 class WheelSpeeds(NamedTuple):

@@ -16,10 +16,13 @@ drawing libraries only when a frame is asked for.
 
 from __future__ import annotations
 
-import gymnasium
+from navigation_strategies.core.contract import GATING_ENV_ID, WHEELS_ENV_ID, install_hint
 
-GATING_ENV_ID = 'navstrat/Gating-v0'
-WHEELS_ENV_ID = 'navstrat/Wheels-v0'
+try:
+    import gymnasium
+except ImportError as err:  # the pip install without the extra
+    msg = f'{GATING_ENV_ID} and {WHEELS_ENV_ID} need gymnasium: {install_hint("gym")}'
+    raise ImportError(msg) from err
 _ENTRY_POINTS = {
     GATING_ENV_ID: 'navigation_strategies.envs.gating:GatingEnv',
     WHEELS_ENV_ID: 'navigation_strategies.envs.wheels:WheelsEnv',

@@ -24,6 +24,7 @@ import socket
 import uuid
 from collections.abc import Callable, Sequence
 
+from navigation_strategies.core.contract import install_hint
 from navigation_strategies.engine.run import RunResult
 from navigation_strategies.experiments.pool import Job, Progress, Task, TaskError, run_job
 from navigation_strategies.experiments.specs import sources_digest
@@ -210,8 +211,12 @@ def connect(address: str) -> Cluster:
 
     ClusterError within about :data:`CONNECT_TIMEOUT` s if nothing answers there.
     """
+    import importlib.util  # noqa: PLC0415
     import logging  # noqa: PLC0415
 
+    if importlib.util.find_spec('distributed') is None:  # the pip install without the extra
+        msg = f'a Dask scheduler ({address}) needs Dask: {install_hint("dask")}'
+        raise ClusterError(msg)
     host, port = _host_port(address)
     try:  # a quick, precise answer for the common mistakes (nothing listens, unknown host)
         socket.create_connection((host, port), timeout=CONNECT_TIMEOUT).close()

@@ -187,3 +187,33 @@ def write_outputs(out_dir, result: RunResult) -> list:
     """The tutorial's CSVs of the run, plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial)."""
     paths = results.write_run_outputs(out_dir, result.info, result.trials, result.q_values)
     return [*paths, results.write_trial_details(out_dir, result.info, result.trials)]
+
+
+def summary_line(result: RunResult) -> str:
+    """One line on a finished run: trials, median duration (first and last blocks), bumps, timeouts, stalls, speed."""
+    trials = result.trials
+    durations = [t.duration for t in trials]
+    parts = [f'{result.info.run_id} ({result.info.gating_type}, {result.info.params_tag}, {result.timing} timing): '
+             f'{len(trials)}/{result.info.nb_trials} trials']
+    if trials:
+        rows = {r.trials: r for r in results.duration_stats_rows(durations)}
+        bumps = {r.trials: r for r in results.bump_stats_rows([t.bumps for t in trials])}
+        text = f'median {rows["All"].median} s'
+        blocks = [block.label for block in results.trial_blocks(len(trials))[1:]]  # first and last TRIAL_BLOCK
+        if blocks:
+            text += ' (' + ', '.join(f'{label}: {rows[label].median}' for label in blocks) + ')'
+        parts.append(text)
+        parts.append(f'bumps avg {bumps["All"].average}')
+        timeouts = [t.trial for t in trials if t.timed_out]
+        parts.append(f'{len(timeouts)} timed out' + (f' ({_short_list(timeouts)})' if timeouts else ''))
+        stalled = [f'{t.trial}' + (f'x{t.stalls}' if t.stalls > 1 else '') for t in trials if t.stalls]
+        parts.append(f'stalls in {len(stalled)} trials' + (f' ({_short_list(stalled)})' if stalled else ''))
+    parts.append(f'{result.sim_time:.0f} s simulated in {result.wall_time:.1f} s ({result.speed:.0f}x)')
+    if result.interrupted:
+        parts.append('INTERRUPTED')
+    return ', '.join(parts)
+
+
+def _short_list(items, limit: int = 12) -> str:
+    items = [str(i) for i in items]
+    return ' '.join(items[:limit]) + (' ...' if len(items) > limit else '')

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -193,6 +194,23 @@ def output_name(info: RunInfo, kind: str, suffix: str = '.csv') -> str:
     return f'{info.run_id}_{kind}_{info.gating_type}_{info.params_tag}{suffix}'
 
 
+#: :func:`output_name` of a Trials CSV, read backwards.
+_TRIALS_NAME = re.compile(r'^(?P<id>.*)_Trials_(?P<gating>.+)_a_(?P<a>[^_]+)_b_(?P<b>[^_]+)_g_(?P<g>[^_]+)\.csv$')
+
+
+def run_info_from_name(path: str | Path) -> RunInfo | None:
+    """What a Trials CSV's name says of its run (id, gating type, alpha, beta, gamma; the rest defaults); None if
+    the name is not one :func:`output_name` writes."""
+    match = _TRIALS_NAME.match(Path(path).name)
+    if not match:
+        return None
+    try:
+        return RunInfo(match['id'], match['gating'], alpha=float(match['a']), beta=float(match['b']),
+                       gamma=float(match['g']))
+    except ValueError:
+        return None
+
+
 def bag_path(out_dir: str | Path, run_id: str, gating_type: str) -> Path:
     """``<out_dir>/<id>_<gating>.bag``: where a run's bag is recorded (the recorder node, ``experiment --bag``)."""
     return Path(out_dir) / f'{run_id}_{gating_type}.bag'
@@ -267,11 +285,8 @@ def write_trial_details(out_dir: str | Path, info: RunInfo, trials: Sequence[Tri
     return _write_csv(trial_details_path(out_dir, info), [TRIAL_DETAILS_HEADER, *trial_details_rows(list(trials))])
 
 
-def read_trials_csv(path: str | Path) -> list[TrialRecord]:
-    """Reads a Trials CSV back (durations as written, i.e. truncated; timeouts unknown, so False).
-
-    Raises :class:`ResultsError` naming the file (and line) when it is not a readable Trials CSV.
-    """
+def _read_table(path: str | Path, header: Sequence[str], what: str) -> list[tuple[int, list[str]]]:
+    """The rows after ``header`` with their line numbers; ResultsError naming the file if it is not that table."""
     path = Path(path)
     try:
         with path.open(newline='') as f:
@@ -279,18 +294,91 @@ def read_trials_csv(path: str | Path) -> list[TrialRecord]:
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         msg = f'cannot read {path}: {getattr(err, "strerror", None) or err}'
         raise ResultsError(msg) from err
-    if not rows or tuple(rows[0]) != TRIALS_HEADER:
-        msg = f'{path} is not a Trials CSV (expected the header {",".join(TRIALS_HEADER)})'
+    if not rows or tuple(rows[0]) != tuple(header):
+        msg = f'{path} is not a {what} CSV (expected the header {",".join(header)})'
         raise ResultsError(msg)
-    trials = []
-    for line, row in enumerate(rows[1:], start=2):
-        try:
+    return list(enumerate(rows[1:], start=2))
+
+
+def _trial(path: Path, line: int, row: Sequence[str], details: bool) -> TrialRecord:
+    try:
+        if details:
+            number, duration, bumps, timed_out, stalls, channel_gap = row
+            record = TrialRecord(int(number), float(duration), int(bumps), timed_out == '1', int(stalls),
+                                 channel_gap == '1')
+        else:
             number, duration, bumps = row
-            trials.append(TrialRecord(int(number), float(duration), int(bumps)))
+            record = TrialRecord(int(number), float(duration), int(bumps))
+    except ValueError as err:
+        msg = f'{path}, line {line}: not a trial row ({",".join(row)})'
+        raise ResultsError(msg) from err
+    if not math.isfinite(record.duration):
+        msg = f'{path}, line {line}: duration is not a finite number'
+        raise ResultsError(msg)
+    return record
+
+
+def read_trials_csv(path: str | Path) -> list[TrialRecord]:
+    """Reads a Trials CSV back (durations as written, i.e. truncated; timeouts unknown, so False).
+
+    Raises :class:`ResultsError` naming the file (and line) when it is not a readable Trials CSV.
+    """
+    return [_trial(Path(path), line, row, False) for line, row in _read_table(path, TRIALS_HEADER, 'Trials')]
+
+
+def read_trial_details_csv(path: str | Path) -> list[TrialRecord]:
+    """Reads a TrialDetails CSV back: the trials with their timeouts, stalls and channel gaps."""
+    return [_trial(Path(path), line, row, True)
+            for line, row in _read_table(path, TRIAL_DETAILS_HEADER, 'TrialDetails')]
+
+
+def read_q_values_csv(path: str | Path) -> dict[str, tuple[float, float]]:
+    """Reads a Q-values CSV back: state -> (Q wall follower, Q guidance), in the file's order (the tutorial's four
+    states first, listed even when never visited)."""
+    values = {}
+    for line, row in _read_table(path, Q_VALUES_HEADER, 'Q-values'):
+        try:
+            state, wall, guidance = row
+            values[state] = (float(wall), float(guidance))
         except ValueError as err:
-            msg = f'{path}, line {line}: not a trial row ({",".join(row)})'
+            msg = f'{path}, line {line}: not a Q-values row ({",".join(row)})'
             raise ResultsError(msg) from err
-        if not math.isfinite(trials[-1].duration):
-            msg = f'{path}, line {line}: duration is not a finite number'
-            raise ResultsError(msg)
-    return trials
+    return values
+
+
+class ResultsRun(NamedTuple):
+    """A run read back from its CSVs: what their names say of it, its trials, its Q-values (qlearning), the files."""
+
+    info: RunInfo  # run id, gating type, alpha, beta, gamma (the other settings are not in the names)
+    trials: list[TrialRecord]
+    q_values: dict[str, tuple[float, float]] | None
+    files: list[Path]
+
+
+def read_results_dir(directory: str | Path) -> list[ResultsRun]:
+    """Every run whose Trials CSV lies in ``directory``, in name order, read back with its TrialDetails (timeouts,
+    stalls) and Q-values CSVs when they are there. ResultsError for a directory or file that cannot be read."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        msg = f'{directory} is not a directory of results'
+        raise ResultsError(msg)
+    runs = []
+    for trials_path in sorted(directory.glob('*_Trials_*.csv')):
+        info = run_info_from_name(trials_path)
+        if info is None:
+            continue
+        files = [trials_path]
+        details = trial_details_path(directory, info)
+        if details.exists():
+            trials = read_trial_details_csv(details)
+            files.append(details)
+        else:
+            trials = read_trials_csv(trials_path)
+        q_values = None
+        if info.gating_type == 'qlearning':
+            q_path = output_paths(directory, info, len(trials)).q_values
+            if q_path.exists():
+                q_values = read_q_values_csv(q_path)
+                files.append(q_path)
+        runs.append(ResultsRun(info, trials, q_values, files))
+    return runs

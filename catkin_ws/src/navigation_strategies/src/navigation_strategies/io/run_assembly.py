@@ -34,6 +34,7 @@ import numpy as np
 from navstrat_sim.contract import Pose
 from navigation_strategies.core.contract import (
     CHOICE_TOPIC,
+    PINNED_STATES,
     NO_STRATEGY,
     Q_UPDATE_TOPIC,
     RUN_INFO_TOPIC,
@@ -380,3 +381,30 @@ def analyse_bags(paths: Sequence[str | Path]) -> BagAnalysis:
             )
         )
     return BagAnalysis(runs, problems)
+
+
+def summary_lines(run: RunRecording) -> list[str]:
+    """The summary of a run: trials, duration and bump statistics per block, the tutorial's Q-values."""
+    info, trials = run.info, run.trials
+    timed_out = sum(t.timed_out for t in trials)
+    stalls = sum(t.stalls for t in trials)
+    bags = ', '.join(str(b) for b in run.bags)
+    lines = [
+        f'run {info.run_id}: {info.gating_type} {info.params_tag} seed {info.seed}, '
+        f'{len(trials)} trial(s) of {info.nb_trials} planned ({timed_out} timed out, {stalls} stall(s)) - {bags}'
+    ]
+    if trials:
+        durations = {r.trials: r for r in results.duration_stats_rows([t.duration for t in trials])}
+        bumps = {r.trials: r for r in results.bump_stats_rows([t.bumps for t in trials])}
+        lines.append(f'    {"trials":<12} {"duration median [Q1, Q3] (s)":<28} bumps average  median [Q1, Q3]')
+        for label in [label for label in durations if label != 'All'] + ['All']:
+            d, b = durations[label], bumps[label]
+            duration = f'{d.median} [{d.first_quartile}, {d.third_quartile}]'
+            lines.append(f'    {label:<12} {duration:<28} {b.average:<14} {b.median} [{b.first_quartile}, '
+                         f'{b.third_quartile}]')
+    if info.gating_type == 'qlearning':
+        lines.append(f'    Q-values (wall follower, guidance) after {run.q_update_count} update(s):')
+        for state, wall, guidance in results.q_value_rows(run.q_values)[: len(PINNED_STATES)]:
+            seen = '' if state in run.q_values else '  (never visited)'
+            lines.append(f'      {state}: {float(wall):9.4f} {float(guidance):9.4f}{seen}')
+    return lines

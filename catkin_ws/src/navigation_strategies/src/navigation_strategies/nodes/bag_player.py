@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from navstrat_sim.rosutil import require_ros
+
 NODE_NAME = 'play_bag'
 BAG_MAGIC = b'#ROSBAG V2.0\n'
 # On an error, the launch ends with this node (it is required): it waits so that the view's nodes, started
@@ -63,6 +65,7 @@ def wait_for_the_view(timeout: float = VIEW_WAIT) -> bool:
 
 
 def main() -> None:
+    require_ros(NODE_NAME)
     args = [a for a in sys.argv[1:] if ':=' not in a]  # roslaunch's __name:= / __log:= are for the node
     if len(args) != 2:
         print(f'{NODE_NAME}: usage: play_bag BAG RATE', file=sys.stderr)

@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 from navstrat_sim.contract import package_share
+from navstrat_sim.rosutil import require_ros
 from navigation_strategies.core.contract import PACKAGE
 
 NODE_NAME = 'rviz'
@@ -50,6 +51,7 @@ def display_problem(display: str | None) -> str | None:
 
 
 def main() -> None:
+    require_ros(NODE_NAME)
     args = sys.argv[1:]
     config = next((a.split(':=', 1)[1] for a in args if a.startswith('_config:=')), str(default_config()))
     ros_args = [a for a in args if not a.startswith('_config:=')]

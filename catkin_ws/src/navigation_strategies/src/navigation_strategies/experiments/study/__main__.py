@@ -13,10 +13,6 @@ from pathlib import Path
 
 from navigation_strategies.experiments.cluster import ClusterError, connect, scheduler_address
 from navigation_strategies.experiments.study import __doc__ as STUDY_DOC
-from navigation_strategies.experiments.study.plan import GRID_TRIALS, LONG_TRIALS, MAIN_TRIALS, Plan, run_groups, \
-    search_combination
-from navigation_strategies.experiments.study.report import Meta, write_report
-from navigation_strategies.experiments.sweep import Interrupted, RunFailed
 
 INTERRUPTED = 'study: interrupted; finished runs are kept in the cache, run again to resume'
 
@@ -43,9 +39,11 @@ def positive_float(text: str) -> float:
     return value
 
 
-def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog='study', description=STUDY_DOC.splitlines()[0],
-                                epilog='Output files: docs/outputs.md; the runs and the report: the package docstring.')
+DESCRIPTION = STUDY_DOC.splitlines()[0]
+EPILOG = 'Output files: docs/outputs.md; the runs and the report: the package docstring.'
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--out', default='study', help='where REPORT.md and its PNGs go (default: study)')
     p.add_argument('--cache', default='results/study-cache',
                    help='sweep records of the runs, reused and resumed (default: results/study-cache)')
@@ -58,27 +56,37 @@ def parser() -> argparse.ArgumentParser:
                    help='seeds of the parameter and variant grids and of the lockstep runs (default: 6)')
     p.add_argument('--max-trial-duration', type=positive_float, default=300.0,
                    help='s; a trial ends (timed out) there (default: 300)')
-    p.add_argument('--main-trials', type=positive_int, default=MAIN_TRIALS, help=argparse.SUPPRESS)  # quick checks only
-    p.add_argument('--long-trials', type=positive_int, default=LONG_TRIALS, help=argparse.SUPPRESS)
-    p.add_argument('--grid-trials', type=positive_int, default=GRID_TRIALS, help=argparse.SUPPRESS)
+    # quick checks only (default: the plan's, MAIN_TRIALS ...)
+    p.add_argument('--main-trials', type=positive_int, default=None, help=argparse.SUPPRESS)
+    p.add_argument('--long-trials', type=positive_int, default=None, help=argparse.SUPPRESS)
+    p.add_argument('--grid-trials', type=positive_int, default=None, help=argparse.SUPPRESS)
     p.add_argument('--from-cache', action='store_true',
                    help='run nothing: write the report from the runs already in the cache (the sections whose runs '
                         'are missing say so)')
     p.add_argument('--graph', default=None,
                    help='a Markdown fragment to include (default: <out>/graph_vs_headless.md if it exists, as '
                         'bench/bench_graph_vs_headless.py --record --markdown writes it)')
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='study', description=DESCRIPTION, epilog=EPILOG)
+    add_arguments(p)
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    return run(parser().parse_args(argv))
+
+
+def run(args, prog: str = 'study') -> int:
+    """The study of the parsed ``args`` (``navstrat study`` parses them too); the exit status."""
     try:
         scheduler = scheduler_address(args.scheduler)
         if scheduler is not None and args.jobs is not None:
             raise ClusterError('--jobs and a Dask scheduler exclude each other')
         cluster = connect(scheduler) if scheduler is not None and not args.from_cache else None
     except ClusterError as err:
-        print(f'study: error: {err}', file=sys.stderr)
+        print(f'{prog}: error: {err}', file=sys.stderr)
         return 2
     args.jobs = args.jobs or os.cpu_count() or 1
     with cluster or contextlib.nullcontext():
@@ -86,9 +94,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _study(args, cluster) -> int:
+    # the study's modules (scipy.stats among them) load only when a study runs, not for `navstrat --help`
+    from navigation_strategies.experiments.study.plan import (  # noqa: PLC0415
+        GRID_TRIALS, LONG_TRIALS, MAIN_TRIALS, Plan, run_groups, search_combination)
+    from navigation_strategies.experiments.study.report import Meta, write_report  # noqa: PLC0415
+    from navigation_strategies.experiments.sweep import Interrupted, RunFailed  # noqa: PLC0415
+
     out, cache = Path(args.out), Path(args.cache)
-    plan = Plan(args.seeds, args.grid_seeds, args.max_trial_duration, args.main_trials, args.grid_trials,
-                args.long_trials)
+    plan = Plan(args.seeds, args.grid_seeds, args.max_trial_duration, args.main_trials or MAIN_TRIALS,
+                args.grid_trials or GRID_TRIALS, args.long_trials or LONG_TRIALS)
     start = time.monotonic()
     runs_dir = cache / 'runs'
     before = len(list(runs_dir.glob('*.json'))) if runs_dir.exists() else 0
