@@ -295,7 +295,7 @@ def test_nothing_is_imported_for_rendering_until_a_frame_is_asked_for():
     )
     lines = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, check=True).stdout.split('\n')
     assert lines[0] == '[]'
-    assert lines[1] == "['PIL', 'matplotlib', 'navigation_strategies.envs.render']"
+    assert lines[1] == "['PIL', 'navigation_strategies.envs.render']"  # Pillow draws the frames, not matplotlib
 
 
 def test_wheels_observations_hold_real_scans_far_from_the_walls():

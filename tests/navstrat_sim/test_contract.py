@@ -1,7 +1,8 @@
-"""The simulator's contract module: package folders found in a source / devel tree and in an install space."""
+"""The simulator's contract module: package folders found in a source / devel tree and in an install space; frames and colours."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -46,3 +47,16 @@ def test_a_package_found_nowhere_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv('ROS_PACKAGE_PATH', str(tmp_path))
     with pytest.raises(FileNotFoundError, match='cannot find the pkg_b package'):
         contract.package_share('pkg_b', str(tmp_path / 'lib' / 'pkg_b' / 'mod.py'))
+
+
+@pytest.mark.parametrize('theta', [0.0, 0.3, -1.2, math.pi / 2, 3.0, -3.0])
+def test_yaw_quaternion_is_a_unit_rotation_about_z_and_quaternion_yaw_inverts_it(theta):
+    x, y, z, w = contract.yaw_quaternion(theta)
+    assert (x, y) == (0.0, 0.0)
+    assert math.hypot(z, w) == pytest.approx(1.0)
+    assert contract.quaternion_yaw(x, y, z, w) == pytest.approx(theta)
+
+
+def test_rgba_reads_hex_colours():
+    assert contract.rgba('#ff8000', 0.5) == pytest.approx((1.0, 128 / 255, 0.0, 0.5))
+    assert contract.rgba(contract.WALL_COLOUR) == pytest.approx((89 / 255,) * 3 + (1.0,))

@@ -1,9 +1,12 @@
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from navstrat_sim.simulator import (
+    pybullet,
     LASER_MAX_RANGE,
     ROBOT_RADIUS,
     WHEEL_BASE,
@@ -243,10 +246,23 @@ def test_non_finite_speeds_are_refused(room):
         room.step(float('nan'), 1.0)
 
 
-def test_start_pose_in_a_wall_is_an_error():
+def connected_clients() -> set[int]:
+    return {cid for cid in range(64) if pybullet.getConnectionInfo(physicsClientId=cid)['isConnected']}
+
+
+def test_start_pose_in_a_wall_is_an_error_and_leaves_no_pybullet_client():
     data = dict(BOX_WORLD, start={'x': 130, 'y': 50})
+    before = connected_clients()
     with pytest.raises(SimulatorError, match='start pose'):
         Simulator(parse_world(data, 'room'))
+    assert connected_clients() == before
+
+
+def test_importing_the_simulator_prints_nothing():
+    """pybullet's build banner (C code, on stderr) is silenced: a CLI's output is its own."""
+    done = subprocess.run([sys.executable, '-c', 'import navstrat_sim.simulator'], capture_output=True, text=True,
+                          timeout=60, check=True)
+    assert (done.stdout, done.stderr) == ('', '')
 
 
 def random_rollout(sim, rng, steps):

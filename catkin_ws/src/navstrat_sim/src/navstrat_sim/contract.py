@@ -20,6 +20,7 @@ radar                   ``RADAR_SLICES`` (8) slices of 45 deg, slice 0 front-lef
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import NamedTuple
@@ -71,6 +72,30 @@ class Pose(NamedTuple):
     x: float
     y: float
     theta: float
+
+
+def yaw_quaternion(theta: float) -> tuple[float, float, float, float]:
+    """The quaternion (x, y, z, w) of a heading theta (rad) about the z axis: the odometry's and tf's orientation."""
+    return 0.0, 0.0, math.sin(theta / 2), math.cos(theta / 2)
+
+
+def quaternion_yaw(x: float, y: float, z: float, w: float) -> float:
+    """The heading (rad, about z, in [-pi, pi]) of an orientation quaternion: the inverse of :func:`yaw_quaternion`."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+#: The field's colours in every view (the pybullet window, RViz, the pictures), as ``#rrggbb``.
+WALL_COLOUR = '#595959'
+FLOOR_COLOUR = '#f2f2f2'
+GOAL_COLOUR = '#ffd700'  # gold: the reward radius
+START_COLOUR = '#2ca02c'  # matplotlib's tab:green
+
+
+def rgba(colour: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
+    """A ``#rrggbb`` colour as red, green, blue and ``alpha``, each in [0, 1]."""
+    text = colour.lstrip('#')
+    red, green, blue = (int(text[i:i + 2], 16) / 255.0 for i in (0, 2, 4))
+    return red, green, blue, alpha
 
 
 PACKAGE = 'navstrat_sim'

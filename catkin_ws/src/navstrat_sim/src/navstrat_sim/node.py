@@ -54,6 +54,8 @@ from navstrat_sim.contract import (
     STEPS_PER_TICK,
     TIMINGS,
     TRAIL_COLOUR_TOPIC,
+    WHEEL_BASE,
+    yaw_quaternion,
 )
 from navstrat_sim.simulator import Simulator, SimulatorError, StepResult
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
@@ -269,7 +271,7 @@ class SimNode:
         self.pub_left_bumper.publish(m['Bool'](data=self.last_step.left_bumper))
         self.pub_right_bumper.publish(m['Bool'](data=self.last_step.right_bumper))
 
-        qz, qw = math.sin(theta / 2), math.cos(theta / 2)
+        _, _, qz, qw = yaw_quaternion(theta)
         odom = m['Odometry']()
         odom.header.stamp = stamp
         odom.header.frame_id = ODOM_FRAME
@@ -281,7 +283,7 @@ class SimNode:
         if self.last_step.moved:
             d_left, d_right = self.last_speeds
             odom.twist.twist.linear.x = (d_left + d_right) / 2 / STEP_DT
-            odom.twist.twist.angular.z = (d_right - d_left) / 20.0 / STEP_DT
+            odom.twist.twist.angular.z = (d_right - d_left) / WHEEL_BASE / STEP_DT
         self.pub_odom.publish(odom)
 
         tf = m['TransformStamped']()

@@ -57,15 +57,20 @@ from typing import NamedTuple
 import numpy as np
 
 from navstrat_sim.contract import (
+    FLOOR_COLOUR,
+    GOAL_COLOUR,
     LASER_BEAMS,
     LASER_FIRST_BEAM_DEG,
     LASER_INCREMENT_DEG,
     LASER_MAX_RANGE,
     RADAR_SLICES,
     ROBOT_RADIUS,
+    START_COLOUR,
     STEP_DT,
+    WALL_COLOUR,
     WHEEL_BASE,
     Pose,
+    rgba,
 )
 from navstrat_sim.world.model import Outline, Polygon, World
 
@@ -82,7 +87,6 @@ BUMPER_HALF_SPAN = math.pi / 2
 # the outline itself (corners rounded with this radius).
 HULL_MARGIN = 0.001
 _LINKS_PER_BODY = 127  # pybullet's limit of links in one multibody (its MAX_DEGREE_OF_FREEDOM)
-WALL_COLOUR = (0.35, 0.35, 0.35, 1.0)  # the pybullet window's walls, as the pictures draw them
 
 # Collision filter groups: boxes meet only the robot, the mesh only rays.
 _WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP = 8, 2, 4
@@ -102,10 +106,10 @@ CULL_REUSE = 15.0  # world units the robot may move before the beam cull asks py
 
 # The pybullet window (gui=True): colours, redraw rate, and the trail drawn behind the robot.
 GUI_FIELD_OF_VIEW_DEG = 88.0  # vertical, of the debug camera (measured on a 1024x768 window)
-GUI_WALL_RGBA = [0.35, 0.35, 0.35, 1.0]
-GUI_FLOOR_RGBA = [0.95, 0.95, 0.95, 1.0]
-GUI_GOAL_RGBA = [1.0, 0.84, 0.0, 0.5]
-GUI_START_RGBA = [0.17, 0.63, 0.17, 0.8]
+GUI_WALL_RGBA = rgba(WALL_COLOUR)  # the field's colours as every view draws them
+GUI_FLOOR_RGBA = rgba(FLOOR_COLOUR)
+GUI_GOAL_RGBA = rgba(GOAL_COLOUR, 0.5)
+GUI_START_RGBA = rgba(START_COLOUR, 0.8)
 GUI_ROBOT_RGBA = [0.1, 0.1, 0.1, 1.0]
 GUI_ROBOT_HEIGHT = 6.0
 GUI_TRAIL_RGB = (0.5, 0.5, 0.5)  # until someone sets the colour (the viz node: the active strategy's)
@@ -126,7 +130,7 @@ class GuiView:
     """
 
     def __init__(self, world: World):
-        with _quiet_stdout():
+        with _silenced(STDOUT):  # pybullet prints its OpenGL details
             self.client = pybullet.connect(pybullet.GUI)
         if self.client < 0:
             msg = 'cannot open the pybullet window'
@@ -174,13 +178,7 @@ class GuiView:
             self._body(pybullet.GEOM_BOX, GUI_WALL_RGBA, [r.cx, r.cy, 0.0], r.yaw,
                        halfExtents=[r.half_length, r.half_width, WALL_HALF_HEIGHT])
             return
-        outline = list(wall.outline())  # any other convex wall: a prism on its outline
-        n = len(outline)
-        vertices = [[x, y, z] for z in (-WALL_HALF_HEIGHT, WALL_HALF_HEIGHT) for x, y in outline]
-        indices = [i for k in range(1, n - 1) for i in (n, n + k, n + k + 1)]  # the top, fanned
-        for i in range(n):
-            j = (i + 1) % n
-            indices += [i, j, n + j, i, n + j, n + i]
+        vertices, indices = _prisms([wall.outline()], caps=True)  # any other convex wall: a prism on its outline
         self._body(pybullet.GEOM_MESH, GUI_WALL_RGBA, [0, 0, 0], vertices=vertices, indices=indices)
 
     def show(self, pose: Pose, teleported: bool = False) -> None:
@@ -233,22 +231,28 @@ class _HalfPlanes(NamedTuple):
     offsets: np.ndarray  # k
 
 
+STDOUT, STDERR = 1, 2  # file descriptors
+
+
 @contextmanager
-def _quiet_stdout():
-    """Silences C-level stdout (pybullet prints its build time on import/connect)."""
+def _silenced(*descriptors: int):
+    """Sends what C code writes to these file descriptors to /dev/null (pybullet's banners bypass sys.stdout)."""
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = [os.dup(fd) for fd in descriptors]
     try:
         with open(os.devnull, 'wb') as null:
-            os.dup2(null.fileno(), 1)
+            for fd in descriptors:
+                os.dup2(null.fileno(), fd)
             yield
     finally:
         ctypes.CDLL(None).fflush(None)  # what C printf buffered goes to /dev/null
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip(descriptors, saved):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
-with _quiet_stdout():
+with _silenced(STDOUT, STDERR):  # pybullet prints its build time on stderr
     import pybullet
 
 
@@ -341,6 +345,15 @@ class Simulator:
         self.world = world
         self.laser_threads = laser_threads
         self._client = self._connect(gui)
+        self._view: GuiView | None = None
+        try:
+            self._set_up(pose)
+        except BaseException:
+            self.close()  # a simulator that could not start leaves no pybullet client behind
+            raise
+
+    def _set_up(self, pose: Pose | None) -> None:
+        world = self.world
         self._build_walls()
         self._view = GuiView(world) if self.gui else None
         shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=ROBOT_RADIUS, physicsClientId=self._client)
@@ -365,7 +378,7 @@ class Simulator:
         self.gui = gui and bool(os.environ.get('DISPLAY'))
         if gui and not self.gui:
             print('navstrat_sim: no display, running without the pybullet GUI', file=sys.stderr)
-        with _quiet_stdout():
+        with _silenced(STDOUT):
             client = pybullet.connect(pybullet.DIRECT)  # the window, if any, is a client of its own (GuiView)
         if client < 0:
             msg = 'cannot start a pybullet client'
@@ -431,19 +444,6 @@ class Simulator:
         mesh_body = pybullet.createMultiBody(0, mesh, physicsClientId=cid)
         # Bullet's ray callbacks carry group 1: the mesh's mask must let them in.
         pybullet.setCollisionFilterGroupMask(mesh_body, -1, _RAYS_GROUP, _RAY_CALLBACK_GROUP, physicsClientId=cid)
-        if self.gui:
-            self._show_walls([*self._wall_bodies, mesh_body])
-
-    def _show_walls(self, bodies: list[int]) -> None:
-        """The window draws the walls' outlines, solid, instead of each collision shape on its own."""
-        cid = self._client
-        for body in bodies:
-            for link in range(-1, pybullet.getNumJoints(body, physicsClientId=cid)):
-                pybullet.changeVisualShape(body, link, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
-        vertices, indices = _prisms(self.world.outlines(), caps=True)
-        visual = pybullet.createVisualShape(pybullet.GEOM_MESH, vertices=vertices, indices=indices,
-                                            rgbaColor=list(WALL_COLOUR), physicsClientId=cid)
-        pybullet.createMultiBody(0, -1, visual, physicsClientId=cid)
 
     def close(self) -> None:
         if self._client is not None:

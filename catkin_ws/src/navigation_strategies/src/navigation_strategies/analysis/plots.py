@@ -21,19 +21,17 @@ import numpy as np
 from navstrat_sim.contract import ROBOT_RADIUS
 from navigation_strategies.analysis.scene import (
     GOAL_COLOUR,
+    GOAL_EDGE_COLOUR,
     START_COLOUR,
-    STRATEGY_RGBA,
     WALL_COLOUR,
     FieldScene,
     field_scene,
     strategy_name,
 )
-from navigation_strategies.core.contract import GUIDANCE, NO_STRATEGY, TELEPORT_JUMP, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, NO_STRATEGY, STRATEGY_COLOURS, TELEPORT_JUMP, WALL_FOLLOWER
 from navigation_strategies.core.records import TrialRecord
 from navigation_strategies.io import results_csv as results
 
-#: Colours of the path by active strategy (and before any choice): the colours of every view.
-STRATEGY_COLOURS = {strategy: colour.hex() for strategy, colour in STRATEGY_RGBA.items()}
 STRATEGY_LABELS = {strategy: strategy_name(strategy) for strategy in (WALL_FOLLOWER, GUIDANCE, NO_STRATEGY)}
 
 #: The field a picture shows: the world's walls (their outlines), goal with its radius, start.
@@ -192,8 +190,8 @@ def draw_field(ax, field: FieldPicture) -> None:
     for wall in field.walls:
         ax.add_patch(Polygon(wall.outline, closed=True, facecolor=WALL_COLOUR.hex(), edgecolor='0.2', linewidth=0.5))
     ax.add_patch(Circle(field.goal, field.goal_radius, facecolor=GOAL_COLOUR.hex(), alpha=GOAL_COLOUR.a,
-                        edgecolor='goldenrod'))
-    ax.plot(*field.goal, '*', color='goldenrod', markersize=12, label='goal')
+                        edgecolor=GOAL_EDGE_COLOUR.hex()))
+    ax.plot(*field.goal, '*', color=GOAL_EDGE_COLOUR.hex(), markersize=12, label='goal')
     ax.plot(*field.start, '^', color=START_COLOUR.hex(), markersize=9, label='start')
     ax.set_xlim(0, field.width)
     ax.set_ylim(0, field.height)
@@ -242,7 +240,7 @@ def plot_trajectory(field: FieldPicture, trajectory, title: str = ''):
     ax = axes[0, 0]
     draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
-    colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
+    colours = [STRATEGY_COLOURS.get(int(s), STRATEGY_COLOURS[NO_STRATEGY]) for s in strategies]
     ax.add_collection(LineCollection(segments, colors=colours, linewidths=2.0, label='_path'))
     if len(trajectory):
         ax.plot(trajectory.x[-1], trajectory.y[-1], 'o', color='black', markersize=5, label='end')
@@ -271,7 +269,7 @@ def animate_trajectory(
     ax = axes[0, 0]
     draw_field(ax, field)
     segments, strategies = path_segments(trajectory)
-    colours = [STRATEGY_COLOURS.get(int(s), 'tab:gray') for s in strategies]
+    colours = [STRATEGY_COLOURS.get(int(s), STRATEGY_COLOURS[NO_STRATEGY]) for s in strategies]
     _strategy_legend(ax, strategies)
     base_title = title or f'trial {trajectory.trial}'
     ax.set_title(f'{base_title}  t = {trajectory.t[-1]:.1f} s')

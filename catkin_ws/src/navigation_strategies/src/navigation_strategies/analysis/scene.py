@@ -28,7 +28,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
-from navstrat_sim.contract import ODOM_FRAME, ROBOT_RADIUS
+from navstrat_sim import contract as sim
+from navstrat_sim.contract import ODOM_FRAME, ROBOT_RADIUS, rgba
 from navigation_strategies.core.contract import (
     N_STRATEGIES,
     NO_STRATEGY,
@@ -51,8 +52,7 @@ class Colour(NamedTuple):
 
     @classmethod
     def from_hex(cls, text: str, alpha: float = 1.0) -> Colour:
-        text = text.lstrip('#')
-        return cls(*(int(text[i:i + 2], 16) / 255.0 for i in (0, 2, 4)), alpha)
+        return cls(*rgba(text, alpha))
 
     def hex(self) -> str:
         return '#' + ''.join(f'{round(c * 255):02x}' for c in self[:3])
@@ -60,10 +60,12 @@ class Colour(NamedTuple):
 
 #: The strategies' colours (and grey before any choice), as RGBA.
 STRATEGY_RGBA = {strategy: Colour.from_hex(text) for strategy, text in STRATEGY_COLOURS.items()}
-WALL_COLOUR = Colour.from_hex('#595959')
-FLOOR_COLOUR = Colour.from_hex('#f2f2f2')
-GOAL_COLOUR = Colour.from_hex('#ffd700', 0.4)  # gold, translucent: the reward radius
-START_COLOUR = Colour.from_hex('#2ca02c', 0.8)  # matplotlib's tab:green
+#: The field's colours (the simulator's, so the pybullet window draws the same).
+WALL_COLOUR = Colour.from_hex(sim.WALL_COLOUR)
+FLOOR_COLOUR = Colour.from_hex(sim.FLOOR_COLOUR)
+GOAL_COLOUR = Colour.from_hex(sim.GOAL_COLOUR, 0.4)  # translucent: the reward radius
+START_COLOUR = Colour.from_hex(sim.START_COLOUR, 0.8)
+GOAL_EDGE_COLOUR = Colour.from_hex('#daa520')  # goldenrod: the pictures' goal mark and its radius's edge
 TEXT_COLOUR = Colour.from_hex('#ffffff')  # above the field, on RViz's dark background
 HEADING_COLOUR = Colour.from_hex('#000000')
 

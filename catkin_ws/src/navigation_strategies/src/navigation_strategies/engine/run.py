@@ -115,26 +115,10 @@ CONTACT_EPISODE_TICKS = 5
 
 
 def import_simulator():
-    """Imports :mod:`navstrat_sim.simulator` with C-level stderr silenced (pybullet prints its build time there)."""
-    import os  # noqa: PLC0415
-    import sys  # noqa: PLC0415
+    """:mod:`navstrat_sim.simulator`, imported at first use (it loads pybullet, silencing its build banner)."""
+    import navstrat_sim.simulator as simulator  # noqa: PLC0415
 
-    module = sys.modules.get('navstrat_sim.simulator')
-    if module is not None:
-        return module
-    sys.stderr.flush()
-    saved = os.dup(2)
-    try:
-        null = os.open(os.devnull, os.O_WRONLY)
-        try:
-            os.dup2(null, 2)
-            import navstrat_sim.simulator as module  # noqa: PLC0415
-        finally:
-            os.dup2(saved, 2)
-            os.close(null)
-    finally:
-        os.close(saved)
-    return module
+    return simulator
 
 
 _FLOAT32 = struct.Struct('f')

@@ -10,18 +10,29 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.colors import to_rgb
 from PIL import Image, ImageDraw
 
 from navstrat_sim.contract import ROBOT_RADIUS
-from navigation_strategies.analysis.plots import STRATEGY_COLOURS
+from navigation_strategies.analysis.scene import (
+    GOAL_COLOUR,
+    GOAL_EDGE_COLOUR,
+    START_COLOUR,
+    STRATEGY_RGBA,
+    WALL_COLOUR,
+    Colour,
+)
+
+
+def _rgb(colour: Colour) -> tuple[int, int, int]:
+    return tuple(round(255 * c) for c in colour[:3])
+
 
 FRAME_SIZE = 600  # pixels along the field's longer side
 _BACKGROUND = (255, 255, 255)
-_WALL = (89, 89, 89)
-_GOAL = (255, 215, 0)
-_GOAL_EDGE = (218, 165, 32)
-_START = (44, 160, 44)
+_WALL = _rgb(WALL_COLOUR)
+_GOAL = _rgb(GOAL_COLOUR)
+_GOAL_EDGE = _rgb(GOAL_EDGE_COLOUR)
+_START = _rgb(START_COLOUR)
 _ROBOT = (40, 40, 40)
 
 
@@ -35,17 +46,13 @@ def frame_shape(world) -> tuple[int, int, int]:
     return round(world.height * scale), round(world.width * scale), 3
 
 
-def _rgb(colour) -> tuple[int, int, int]:
-    return tuple(round(255 * c) for c in to_rgb(colour))
-
-
 class FieldRenderer:
     """Draws frames of one world (the background once, the moving parts per frame)."""
 
     def __init__(self, world, goal_radius: float) -> None:
         self.scale = _scale(world)
         self.height, self.width, _ = frame_shape(world)
-        self.colours = {strategy: _rgb(colour) for strategy, colour in STRATEGY_COLOURS.items()}
+        self.colours = {strategy: _rgb(colour) for strategy, colour in STRATEGY_RGBA.items()}
         image = Image.new('RGB', (self.width, self.height), _BACKGROUND)
         draw = ImageDraw.Draw(image)
         for outline in world.outlines():

@@ -39,7 +39,7 @@ from typing import NamedTuple
 
 
 from navstrat_sim import contract as sim_contract
-from navstrat_sim.contract import Pose
+from navstrat_sim.contract import Pose, quaternion_yaw
 from navigation_strategies.core.contract import (
     CHANNEL_TOPICS,
     CHOICE_TOPIC,
@@ -114,7 +114,7 @@ def decode_odometry_pose(data: bytes | memoryview) -> Pose:
     offset = 16 + frame_len
     (child_len,) = _odom_strlen(data, offset)
     x, y, _z, qx, qy, qz, qw = _odom_pose(data, offset + 4 + child_len)
-    theta = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    theta = quaternion_yaw(qx, qy, qz, qw)
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
@@ -124,7 +124,7 @@ def decode_odometry_pose(data: bytes | memoryview) -> Pose:
 def _pose_from_odometry(message) -> Pose:
     pose = message.pose.pose
     q = pose.orientation
-    theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    theta = quaternion_yaw(q.x, q.y, q.z, q.w)
     if not (math.isfinite(pose.position.x) and math.isfinite(pose.position.y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)

@@ -18,7 +18,6 @@ default the default world), ``~rate`` (10 Hz of wall time).
 
 from __future__ import annotations
 
-import math
 import threading
 from pathlib import Path
 
@@ -55,8 +54,7 @@ def marker_message(spec: scene.MarkerSpec, stamp):
     marker.type = getattr(Marker, spec.kind)
     marker.action = Marker.ADD
     marker.pose.position.x, marker.pose.position.y, marker.pose.position.z = spec.position
-    marker.pose.orientation.z = math.sin(spec.yaw / 2)
-    marker.pose.orientation.w = math.cos(spec.yaw / 2)
+    _, _, marker.pose.orientation.z, marker.pose.orientation.w = sim.yaw_quaternion(spec.yaw)
     marker.scale.x, marker.scale.y, marker.scale.z = spec.scale
     marker.color = ColorRGBA(*spec.colour)
     marker.points = [Point(*p) for p in spec.points]
@@ -66,9 +64,8 @@ def marker_message(spec: scene.MarkerSpec, stamp):
     return marker
 
 
-def _yaw(orientation) -> float:
-    q = orientation
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+def _yaw(q) -> float:
+    return sim.quaternion_yaw(q.x, q.y, q.z, q.w)
 
 
 class VizNode:

@@ -8,12 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from navigation_strategies.analysis.statistics import mean_ci
-from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, STRATEGY_NAMES, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, STRATEGY_COLOURS, STRATEGY_NAMES, WALL_FOLLOWER
 from navigation_strategies.experiments.study.plan import BLOCK, Group, block_means, bumps, change, durations
 from navigation_strategies.experiments.study.reference import TUTORIAL
 
 DPI = 80
-STRATEGY_COLOURS = {WALL_FOLLOWER: 'tab:orange', GUIDANCE: 'tab:blue'}
 BUMP_TICKS = (0, 0.5, 1, 2, 5, 10, 20, 50, 100)
 
 
@@ -79,7 +78,8 @@ def plot_q_values(group: Group, path: Path) -> str:
     figure, axes = _figure(6, 3.5)
     ax = axes[0, 0]
     width = 0.38
-    for action, (name, colour) in enumerate((('wall follower', 'tab:orange'), ('guidance', 'tab:blue'))):
+    for action, name in enumerate(STRATEGY_NAMES):
+        colour = STRATEGY_COLOURS[action]
         values = np.array([[(r.q_values or {}).get(s, (0.0, 0.0))[action] for s in PINNED_STATES] for r in group.runs])
         x = np.arange(len(PINNED_STATES)) + (action - 0.5) * width
         ax.bar(x, values.mean(axis=0), width, yerr=values.std(axis=0, ddof=1), capsize=4, color=colour, label=name)
