@@ -2,8 +2,9 @@
 
 roslaunch refuses command-line arguments that the top-level file does not declare, so each gating launch file
 must declare every argument; they are generated instead of written by hand. The shared
-``navstrat.launch.xml`` takes them all, without defaults. ``tests/navigation_strategies/test_launch_files.py``
-checks that the committed files are what this writes.
+``navstrat.launch.xml`` takes them all, without defaults. The hand-written launch files that take a ``world``
+(``sim.launch``, ``sim_and_strategies.launch``, ``view.launch``, ``rviz.launch.xml``) get its default from here
+too. ``tests/navigation_strategies/test_launch_files.py`` checks that the committed files are what this writes.
 
 Usage: ``.venv/bin/python tools/generate_launch_files.py [--check]``
 """
@@ -11,14 +12,32 @@ Usage: ``.venv/bin/python tools/generate_launch_files.py [--check]``
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS, WORLD_GOAL_RADIUS
+from navstrat_sim import contract as sim
+from navstrat_sim.world import DEFAULT_WORLD
+from navigation_strategies.core.contract import (
+    GATING_TYPES,
+    OUTPUT_DIR,
+    PACKAGE,
+    RUN_DEFAULTS,
+    TIMING_MODELS,
+    VARIANTS,
+    WORLD_GOAL_RADIUS,
+)
 
-LAUNCH_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navigation_strategies' / 'launch'
+SRC = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src'
+LAUNCH_DIR = SRC / PACKAGE / 'launch'
 SHARED = 'navstrat.launch.xml'
+#: The default world as roslaunch finds it (``$(find navstrat_sim)/worlds/entonnoir.yaml``).
+WORLD_DEFAULT = f'$(find {sim.PACKAGE})/{DEFAULT_WORLD.relative_to(sim.share_dir()).as_posix()}'
+#: Hand-written launch files whose ``world`` argument defaults to the default world.
+WORLD_ARG_FILES = (SRC / sim.PACKAGE / 'launch' / 'sim.launch', LAUNCH_DIR / 'sim_and_strategies.launch',
+                   LAUNCH_DIR / 'view.launch', LAUNCH_DIR / 'rviz.launch.xml')
+_WORLD_ARG = re.compile(r'(<arg name="world" default=")[^"]*(")')
 
 
 class LaunchArg(NamedTuple):
@@ -38,10 +57,10 @@ LAUNCH_ARGS = (
     LaunchArg('beta', _number(RUN_DEFAULTS.beta), 'softmax inverse temperature, >= 0'),
     LaunchArg('gamma', _number(RUN_DEFAULTS.gamma), 'discount factor, in [0, 1)'),
     LaunchArg('seed', str(RUN_DEFAULTS.seed), "the gating's random generator"),
-    LaunchArg('output_dir', '$(optenv PWD .)/results', 'CSVs and bag; results/ under the current directory'),
+    LaunchArg('output_dir', f'$(optenv PWD .)/{OUTPUT_DIR}', f'CSVs and bag; {OUTPUT_DIR}/ under the current directory'),
     LaunchArg('real_time_factor', _number(RUN_DEFAULTS.real_time_factor), 'simulated s per wall s'),
     LaunchArg('record', 'true', 'record a bag of the run'),
-    LaunchArg('world', '$(find navstrat_sim)/worlds/entonnoir.yaml', 'world file'),
+    LaunchArg('world', WORLD_DEFAULT, 'world file'),
     LaunchArg('max_trial_duration', _number(RUN_DEFAULTS.max_trial_duration), 's of sim time before a timeout'),
     LaunchArg('gui', 'false', "pybullet's window"),
     LaunchArg('rviz', 'false', 'RViz view: field, robot, laser, trail, status'),
@@ -82,8 +101,16 @@ def gating_launch_file(gating_type: str) -> str:
     return '\n'.join(lines)
 
 
+def with_world_default(text: str) -> str:
+    """A hand-written launch file's text with its ``world`` argument defaulting to :data:`WORLD_DEFAULT`."""
+    return _WORLD_ARG.sub(lambda match: f'{match[1]}{WORLD_DEFAULT}{match[2]}', text)
+
+
 def expected_files() -> dict[Path, str]:
-    return {LAUNCH_DIR / f'{gating}.launch': gating_launch_file(gating) for gating in GATING_TYPES}
+    files = {LAUNCH_DIR / f'{gating}.launch': gating_launch_file(gating) for gating in GATING_TYPES}
+    for path in WORLD_ARG_FILES:
+        files[path] = with_world_default(path.read_text())
+    return files
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
         return 1 if stale else 0
     for path, text in expected_files().items():
         path.write_text(text)
-    print(f'wrote {len(GATING_TYPES)} launch files in {LAUNCH_DIR}')
+    print(f'wrote {len(GATING_TYPES)} gating launch files in {LAUNCH_DIR}; the world default of '
+          f'{", ".join(path.name for path in WORLD_ARG_FILES)}')
     return 0
 
 

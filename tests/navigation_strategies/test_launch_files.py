@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS
+from navigation_strategies.core.contract import GATING_TYPES, OUTPUT_DIR, RUN_DEFAULTS
 from navigation_strategies.nodes.conversions import RUN_PARAMS
 
 REPO = Path(__file__).resolve().parents[2]
@@ -22,7 +22,7 @@ def _generator():
     return module
 
 
-def test_the_committed_gating_launch_files_are_the_generated_ones():
+def test_the_committed_launch_files_are_the_generated_ones():
     assert _generator().main(['--check']) == 0
 
 
@@ -51,3 +51,27 @@ def test_the_shared_file_takes_every_argument_and_passes_each_run_setting_to_the
     params = {p.get('name'): p.get('value') for p in gating.findall('param')}
     for name in RUN_PARAMS:
         assert params.get(name) == f'$(arg {name})', name
+
+
+@pytest.mark.parametrize('name', ['world', 'output_dir'])
+def test_every_launch_file_that_defaults_a_world_or_output_dir_takes_it_from_the_generator(name):
+    """One default world and one output directory: a launch file that types another one (or that the generator does
+    not keep in step) fails here."""
+    generator = _generator()
+    expected = {'world': generator.WORLD_DEFAULT, 'output_dir': f'$(optenv PWD .)/{OUTPUT_DIR}'}[name]
+    kept = set(generator.expected_files())
+    found = []
+    for path in sorted((REPO / 'catkin_ws/src').glob('*/launch/*.launch*')):
+        for arg in ET.parse(path).getroot().iter('arg'):
+            if arg.get('name') == name and arg.get('default') is not None:
+                found.append(path.name)
+                assert arg.get('default') == expected, path
+                assert path in kept, f'{path} is not written by tools/generate_launch_files.py'
+    assert len(found) >= len(GATING_TYPES), found
+
+
+def test_the_generator_rewrites_a_hand_written_world_default():
+    generator = _generator()
+    planted = '<launch>\n  <arg name="world" default="$(find navstrat_sim)/worlds/other.yaml"/>  <!-- x -->\n</launch>\n'
+    assert generator.with_world_default(planted) == planted.replace('$(find navstrat_sim)/worlds/other.yaml',
+                                                                    generator.WORLD_DEFAULT)

@@ -31,6 +31,7 @@ WHEEL_BASE = 20.0
 LASER_BEAMS = 200
 LASER_FIRST_BEAM_DEG = -100  # beam i points at heading + (i - 100) deg
 LASER_INCREMENT_DEG = 1
+LASER_LAST_BEAM_DEG = LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * (LASER_BEAMS - 1)  # +99
 LASER_MAX_RANGE = 3000.0
 RADAR_SLICES = 8
 STEPS_PER_TICK = 3  # simulation steps per tick of the 10 Hz nodes (30 Hz / 10 Hz)

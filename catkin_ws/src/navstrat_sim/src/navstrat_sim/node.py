@@ -43,10 +43,10 @@ from navstrat_sim.contract import (
     BASE_FRAME,
     LOCKSTEP_SPEEDS_TOPIC,
     LOCKSTEP_TICK_TOPIC,
-    LASER_BEAMS,
     LASER_FIRST_BEAM_DEG,
     LASER_FRAME,
     LASER_INCREMENT_DEG,
+    LASER_LAST_BEAM_DEG,
     LASER_MAX_RANGE,
     NODE_NAME,
     ODOM_FRAME,
@@ -261,7 +261,7 @@ class SimNode:
         scan.header.frame_id = LASER_FRAME
         scan.angle_min = math.radians(LASER_FIRST_BEAM_DEG)
         scan.angle_increment = math.radians(LASER_INCREMENT_DEG)
-        scan.angle_max = math.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * (LASER_BEAMS - 1))
+        scan.angle_max = math.radians(LASER_LAST_BEAM_DEG)
         scan.scan_time = STEP_DT
         scan.range_min = 0.0
         scan.range_max = LASER_MAX_RANGE

@@ -14,8 +14,8 @@ values) has NaN bounds, never an exception.
   run are not independent; seeded, so a report is reproducible;
 * :func:`proportion_ci`: a count out of n with its exact (Clopper-Pearson)
   interval;
-* :func:`quartiles`, :func:`central_range`, :func:`within`: descriptive
-  helpers for the tutorial's tables.
+* :func:`central_range`, :func:`within`: descriptive helpers for the
+  tutorial's tables (whose :func:`quartiles` are the results CSVs').
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 from scipy import stats
+
+from navigation_strategies.io.results_csv import quartiles  # the tutorial's definition, as the Stats files use it
 
 LEVEL = 0.95
 #: Bootstrap resamples (the study's intervals move by less than their last printed digit beyond this).
@@ -103,12 +105,6 @@ def proportion_ci(count: int, n: int) -> Interval:
         return (math.nan, *_NAN_INTERVAL)
     interval = stats.binomtest(int(count), int(n)).proportion_ci(LEVEL, method='exact')
     return count / n, float(interval.low), float(interval.high)
-
-
-def quartiles(values: Sequence[float]) -> tuple[float, float, float]:
-    """(median, 1st quartile, 3rd quartile), numpy's linear interpolation (as the tutorial's spreadsheet)."""
-    median, q1, q3 = np.percentile(np.asarray(values, dtype=float), [50, 25, 75])
-    return float(median), float(q1), float(q3)
 
 
 def central_range(values: Sequence[float]) -> tuple[float, float]:

@@ -61,17 +61,18 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
+from navigation_strategies.core.contract import GATING_TYPES, OUTPUT_DIR, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
 from navigation_strategies.io.output_dir import prepare_output_dir
 from navigation_strategies.engine.run import HeadlessError, RunResult
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.io import results_csv as results
-from navstrat_sim.world import WorldError
+from navstrat_sim.world import DEFAULT_WORLD, WorldError
 
 PROG = 'experiment'
 SWEEP_PROG = 'sweep'
+SWEEP_OUTPUT_DIR = 'sweep'  # the sweep's default output directory
 
 
 class UsageError(Exception):
@@ -178,8 +179,8 @@ def _parser(prog: str, sweep: bool) -> _Parser:
                         help=f'first seed (default {RUN_DEFAULTS.seed})')
     parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
                         help='number of seeds: S .. S+K-1 (default 1)')
-    parser.add_argument('--world', default='', help='world file or name (default entonnoir)')
-    parser.add_argument('--out', default=None, help=f'output directory (default {"sweep" if sweep else "results"})')
+    parser.add_argument('--world', default='', help=f'world file or name (default {DEFAULT_WORLD.stem})')
+    parser.add_argument('--out', default=None, help=f'output directory (default {SWEEP_OUTPUT_DIR if sweep else OUTPUT_DIR})')
     parser.add_argument('--jobs', default=None, type=_count_type('--jobs', 1),
                         help=f'parallel processes (default {"the number of cores" if sweep else 1})')
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
@@ -311,7 +312,7 @@ def experiment_main(argv: Sequence[str]) -> int:
     address = _scheduler(args)
     jobs = _jobs(args, 1)
     with _connect(address) as cluster:
-        out = _output_dir(PROG, args.out or 'results')
+        out = _output_dir(PROG, args.out or OUTPUT_DIR)
         if out is None:
             return 1
         if cluster is not None and not args.quiet:
@@ -359,7 +360,7 @@ def sweep_main(argv: Sequence[str], prog: str = f'{PROG} sweep') -> int:
     address = _scheduler(args)
     jobs = _jobs(args, os.cpu_count() or 1)
     with _connect(address) as cluster:
-        out = _output_dir(prog, args.out or 'sweep')
+        out = _output_dir(prog, args.out or SWEEP_OUTPUT_DIR)
         if out is None:
             return 1
         if not args.quiet:

@@ -137,3 +137,6 @@ class RunDefaults:
 
 
 RUN_DEFAULTS = RunDefaults()
+#: Where a run writes its files unless told otherwise, relative to the current directory (the gating and recorder
+#: nodes' ``~output_dir``, the launch files' ``output_dir``, ``experiment --out``).
+OUTPUT_DIR = 'results'

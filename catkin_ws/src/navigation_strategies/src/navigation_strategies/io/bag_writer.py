@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navstrat_sim import contract as sim
 from navigation_strategies.core.contract import (
     CHANNEL_TOPICS,
     CHOICE_TOPIC,
@@ -180,12 +181,12 @@ class RunBagWriter:
         t = self.store.types
         pose = t['geometry_msgs/msg/Pose'](
             position=t['geometry_msgs/msg/Point'](x=float(x), y=float(y), z=0.0),
-            orientation=t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=math.sin(theta / 2), w=math.cos(theta / 2)),
+            orientation=t['geometry_msgs/msg/Quaternion'](*sim.yaw_quaternion(theta)),
         )
         zero = t['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
         message = t['nav_msgs/msg/Odometry'](
-            header=self._header(time_s, 'odom'),
-            child_frame_id='base_link',
+            header=self._header(time_s, sim.ODOM_FRAME),
+            child_frame_id=sim.BASE_FRAME,
             pose=t['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
             twist=t['geometry_msgs/msg/TwistWithCovariance'](
                 twist=t['geometry_msgs/msg/Twist'](linear=zero, angular=zero), covariance=np.zeros(36)
@@ -195,23 +196,23 @@ class RunBagWriter:
 
     def bumpers(self, time_s: float, left: bool, right: bool) -> None:
         bool_type = self.store.types['std_msgs/msg/Bool']
-        self.write('/simu_fastsim/left_bumper', 'std_msgs/msg/Bool', time_s, bool_type(data=bool(left)))
-        self.write('/simu_fastsim/right_bumper', 'std_msgs/msg/Bool', time_s, bool_type(data=bool(right)))
+        self.write(sim.LEFT_BUMPER_TOPIC, 'std_msgs/msg/Bool', time_s, bool_type(data=bool(left)))
+        self.write(sim.RIGHT_BUMPER_TOPIC, 'std_msgs/msg/Bool', time_s, bool_type(data=bool(right)))
 
     def laser(self, time_s: float, ranges: np.ndarray) -> None:
         message = self.store.types['sensor_msgs/msg/LaserScan'](
-            header=self._header(time_s, 'base_laser_link'),
-            angle_min=math.radians(-100),
-            angle_max=math.radians(99),
-            angle_increment=math.radians(1),
+            header=self._header(time_s, sim.LASER_FRAME),
+            angle_min=math.radians(sim.LASER_FIRST_BEAM_DEG),
+            angle_max=math.radians(sim.LASER_LAST_BEAM_DEG),
+            angle_increment=math.radians(sim.LASER_INCREMENT_DEG),
             time_increment=0.0,
-            scan_time=1 / 30,
+            scan_time=sim.STEP_DT,
             range_min=0.0,
-            range_max=3000.0,
+            range_max=sim.LASER_MAX_RANGE,
             ranges=np.asarray(ranges, dtype=np.float32),
             intensities=np.zeros(0, dtype=np.float32),
         )
-        self.write('/simu_fastsim/laser_scan', 'sensor_msgs/msg/LaserScan', time_s, message)
+        self.write(sim.LASER_TOPIC, 'sensor_msgs/msg/LaserScan', time_s, message)
 
     def radars(self, time_s: float, slices: list[int]) -> None:
         t = self.store.types

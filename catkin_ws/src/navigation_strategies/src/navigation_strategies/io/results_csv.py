@@ -69,7 +69,7 @@ TRIALS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls')
 STATS_HEADER = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
 BUMPS_HEADER = ('Trials', 'Average', 'Median', '1st Quartile', '3rd Quartile')
 Q_VALUES_HEADER = ('State', *(name.capitalize() for name in STRATEGY_NAMES))  # State,Wall follower,Guidance
-TRIAL_DETAILS_HEADER = ('Trial', 'Duration', 'Number of bumps into walls', 'Timed out', 'Stalls', 'Channel gap')
+TRIAL_DETAILS_HEADER = (*TRIALS_HEADER, 'Timed out', 'Stalls', 'Channel gap')
 
 
 class ResultsError(ValueError):
@@ -117,14 +117,19 @@ class TrialBlock(NamedTuple):
     trials: slice
 
 
+def block_label(first: int, last: int) -> str:
+    """Trials ``first``..``last`` (1-based, inclusive), as the tables name them: '41 to 50'."""
+    return f'{first} to {last}'
+
+
 def trial_blocks(nb_trials: int) -> list[TrialBlock]:
     """``All``; plus ``1 to 10`` and ``<N-9> to <N>`` when there are more than 10 trials; nothing for 0."""
     if nb_trials <= 0:
         return []
     blocks = [TrialBlock('All', slice(None))]
     if nb_trials > TRIAL_BLOCK:
-        blocks.append(TrialBlock(f'1 to {TRIAL_BLOCK}', slice(None, TRIAL_BLOCK)))
-        blocks.append(TrialBlock(f'{nb_trials - TRIAL_BLOCK + 1} to {nb_trials}', slice(-TRIAL_BLOCK, None)))
+        blocks.append(TrialBlock(block_label(1, TRIAL_BLOCK), slice(None, TRIAL_BLOCK)))
+        blocks.append(TrialBlock(block_label(nb_trials - TRIAL_BLOCK + 1, nb_trials), slice(-TRIAL_BLOCK, None)))
     return blocks
 
 
@@ -133,9 +138,15 @@ def truncated_durations(durations: Iterable[float]) -> list[float]:
     return [float(truncate(d)) for d in durations]
 
 
-def median_quartiles(values: Sequence[float]) -> tuple[str, str, str]:
-    """Median, 1st and 3rd quartile (numpy's default linear percentiles), truncated."""
+def quartiles(values: Sequence[float]) -> tuple[float, float, float]:
+    """(median, 1st quartile, 3rd quartile): numpy's default (linear) percentiles, as the tutorial's tables."""
     median, first, third = np.percentile(np.asarray(values, dtype=float), [50, 25, 75])
+    return float(median), float(first), float(third)
+
+
+def median_quartiles(values: Sequence[float]) -> tuple[str, str, str]:
+    """Median, 1st and 3rd quartile, truncated."""
+    median, first, third = quartiles(values)
     return truncate(median), truncate(first), truncate(third)
 
 

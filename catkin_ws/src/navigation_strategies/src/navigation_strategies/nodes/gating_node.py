@@ -46,6 +46,7 @@ from navigation_strategies.core.contract import (
     GATING_NODE,
     LOCKSTEP_CHANNEL_TOPICS,
     N_STRATEGIES,
+    OUTPUT_DIR,
     STRATEGY_NAMES,
     TICK_HZ,
 )
@@ -250,7 +251,7 @@ class _RosGating:
 
         self.rospy = rospy
         info = run_info_from_params(str(DEFAULT_WORLD))
-        self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
+        self.output_dir = Path(param('~output_dir', OUTPUT_DIR, str)).expanduser()
         try:
             prepare_output_dir(self.output_dir)
         except OutputDirError as err:

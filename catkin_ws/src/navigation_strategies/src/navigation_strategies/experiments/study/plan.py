@@ -29,6 +29,7 @@ from navigation_strategies.engine.run import RunResult
 from navigation_strategies.experiments.specs import RunSpec
 from navigation_strategies.experiments.sweep import SweepPlan, load_record, result_spec, run_key, run_sweep
 from navigation_strategies.io import results_csv as results
+from navigation_strategies.io.results_csv import block_label
 
 MAIN_TRIALS = 50
 LONG_TRIALS = 100
@@ -77,11 +78,6 @@ ALL = slice(None)
 def block_means(run: RunResult, values: Callable[[RunResult], np.ndarray]) -> list[float]:
     v = values(run)
     return [float(v[i:i + BLOCK].mean()) for i in range(0, len(v), BLOCK)]
-
-
-def block_label(first: int, last: int) -> str:
-    """Trials ``first``..``last`` (1-based, inclusive), as the tables name them: '41 to 50'."""
-    return f'{first} to {last}'
 
 
 def last_block_label(trials: int) -> str:

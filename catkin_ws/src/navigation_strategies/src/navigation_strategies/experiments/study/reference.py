@@ -7,8 +7,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: What the tutorial reports (its text's tables: one run per setting).
+#: What the tutorial reports (its text's tables: one run per setting, of ``trials`` trials).
 TUTORIAL = {
+    'trials': 50,
     'randomPersist_10': {'median': 56.28, 'q1': 36.76},
     'qlearning_runs': [
         {'first': (69.54, 54.63, 101.78), 'last': (42.22, 35.38, 54.46), 'all': (47.26, 34.44, 67.99)},
@@ -24,9 +25,11 @@ TUTORIAL = {
 
 @dataclass(frozen=True)
 class OriginalQLearning:
-    """The original system's qlearning runs (alpha 0.4, beta 8, gamma 0.9)."""
+    """The original system's qlearning runs, with the tutorial's alpha, beta and gamma (our defaults)."""
 
-    runs: int = 6  # two of 50 trials, four of 100-110
+    runs: int = 6
+    run_lengths: str = 'two of 50 trials, four of 100-110'
+    trials_range: tuple[int, int] = (50, 110)  # trials per run
     trials: int = 493  # after dropping 37 artefacts shorter than 1 s (a goal counted twice)
     median: tuple[float, float, float] = (52.7, 49.4, 55.2)  # pooled duration (s), 95 % bootstrap interval
     q1: float = 37.8

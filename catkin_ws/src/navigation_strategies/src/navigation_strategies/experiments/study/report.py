@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from navstrat_sim.world import DEFAULT_GOAL_RADIUS, DEFAULT_WORLD, resolve_world_path
 from navigation_strategies.analysis.statistics import bootstrap_over_runs, mean_ci, quartiles, within
-from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, STRATEGY_NAMES, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, PINNED_STATES, RUN_DEFAULTS, STRATEGY_NAMES, WALL_FOLLOWER
 from navigation_strategies.engine.run import CONTACT_EPISODE_TICKS
 from navigation_strategies.engine.timing import P_LATE, P_OLD
 from navigation_strategies.experiments.specs import world_digest
@@ -50,6 +51,7 @@ from navigation_strategies.experiments.study.plan import (
     block_label,
     block_means,
     bumps,
+    change,
     changes_of,
     durations,
     label_of,
@@ -62,6 +64,25 @@ from navigation_strategies.experiments.study.reference import (
     ORIGINAL_SOURCE,
     TUTORIAL,
 )
+
+#: The tutorial's settings alpha, beta, gamma: our defaults, and those of the original system's qlearning runs.
+DEFAULT_PARAMETERS = (RUN_DEFAULTS.alpha, RUN_DEFAULTS.beta, RUN_DEFAULTS.gamma)
+DEFAULT_PARAMETERS_TEXT = 'alpha {:g}, beta {:g}, gamma {:g}'.format(*DEFAULT_PARAMETERS)
+#: The change of the median from the first to the last block of each of the tutorial's runs, in whole percent.
+TUTORIAL_CHANGES = tuple(round(change(run['first'][0], run['last'][0]), 2) for run in TUTORIAL['qlearning_runs'])
+#: The tutorial's average bumps in its first and its last block: (first, last) of run 1, of run 2.
+TUTORIAL_BUMP_BLOCKS = ((TUTORIAL['bumps']['first'][0], TUTORIAL['bumps']['last'][0]),
+                        (TUTORIAL['bumps']['first_2'], TUTORIAL['bumps']['last_2']))
+
+
+def percent(fraction: float) -> str:
+    return f'{100 * fraction:.0f} %'
+
+
+def bump_blocks_text(blocks=TUTORIAL_BUMP_BLOCKS) -> str:
+    """'4.2 -> 0.4 and 5.4 -> 0.5'."""
+    return ' and '.join(f'{first:g} -> {last:g}' for first, last in blocks)
+
 
 #: The report's sections, in order (headings without their numbers); the smoke test checks them.
 SECTIONS = (
@@ -308,11 +329,12 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
     rep.para(
         'Set-up. Every run is the headless runner (`rosrun navigation_strategies experiment`): the same simulator, '
         'strategies and gating code as the ROS nodes, with the `ros` timing model (docs/timing.md) unless a table '
-        'says `lockstep`. The world is the default one, `entonnoir.yaml` (the U\'s arms and bar as the original '
-        'bitmap\'s outlines), except in the sections that compare it with `entonnoir_flat.yaml` (the earlier '
-        'geometry, arms ending in flat faces). Defaults as the tutorial: alpha 0.4, beta 8, gamma 0.9, goal radius '
-        '30, start heading uniform in [0, 2 pi). **`max_trial_duration` is lowered to '
-        f'{plan.max_duration:g} s for the whole study** (the default is 600 s) to bound the simulated time; a trial '
+        f'says `lockstep`. The world is the default one, `{DEFAULT_WORLD.name}` (the U\'s arms and bar as the '
+        f'original bitmap\'s outlines), except in the sections that compare it with '
+        f'`{resolve_world_path(WORLDS[1][1]).name}` (the earlier geometry, arms ending in flat faces). Defaults as the '
+        f'tutorial: {DEFAULT_PARAMETERS_TEXT}, goal radius {DEFAULT_GOAL_RADIUS:g}, start heading '
+        f'{RUN_DEFAULTS.start_heading} in [0, 2 pi). **`max_trial_duration` is lowered to {plan.max_duration:g} s for '
+        f'the whole study** (the default is {RUN_DEFAULTS.max_trial_duration:g} s) to bound the simulated time; a trial '
         'that reaches it counts with that duration, and the timeouts are reported. '
         f'Main comparison: {seeds} seeds x {plan.main_trials} trials per gating, and {seeds} seeds x {plan.long_trials} '
         f'trials on each world (a run\'s first {plan.main_trials} trials are the same whatever follows, so the '
@@ -328,6 +350,7 @@ def headline(rep: Report, f: Findings, g: dict[str, Group], plan: Plan, timing_t
     m = f.main
     rep.section('Headline findings')
     n = len(m.q_change) if m is not None else 0
+    threshold = TUTORIAL_CHANGES[0]  # the first run's drop
     items = [] if m is None else [
         f'**Q-learning vs randomPersist.** Mean trial duration over {plan.main_trials} trials: qlearning '
         f'{fmt_ci(m.q_duration)} s, randomPersist {fmt_ci(m.rp_duration)} s (t CI over {n} seeds); paired by '
@@ -337,11 +360,12 @@ def headline(rep: Report, f: Findings, g: dict[str, Group], plan: Plan, timing_t
         + f' Bumps per trial: qlearning {fmt_ci(m.q_bumps, 2)}, randomPersist {fmt_ci(m.rp_bumps, 2)}.',
         '**Improvement over trials.** ' + learning_sentence(f, plan),
         f'**The tutorial\'s single-run comparison is mostly noise.** The tutorial found the median of the last '
-        f'{BLOCK} trials 39 % (run 1) and 9 % (run 2) below the first {BLOCK}. Per seed we get a median change of '
-        f'{pct(np.median(m.q_change))} for qlearning (seeds with a decrease: {int((m.q_change < 0).sum())}/{n}; '
-        f'with a decrease of 39 % or more: {int((m.q_change <= -0.39).sum())}/{n}) and {pct(np.median(m.r_change))} '
-        f'for randomPersist ({int((m.r_change < 0).sum())}/{n} decrease, {int((m.r_change <= -0.39).sum())}/{n} '
-        f'by 39 % or more) - a {BLOCK}-trial median moves that much between blocks by chance alone.',
+        f'{BLOCK} trials {percent(-TUTORIAL_CHANGES[0])} (run 1) and {percent(-TUTORIAL_CHANGES[1])} (run 2) below the '
+        f'first {BLOCK}. Per seed we get a median change of {pct(np.median(m.q_change))} for qlearning (seeds with a '
+        f'decrease: {int((m.q_change < 0).sum())}/{n}; with a decrease of {percent(-threshold)} or more: '
+        f'{int((m.q_change <= threshold).sum())}/{n}) and {pct(np.median(m.r_change))} for randomPersist '
+        f'({int((m.r_change < 0).sum())}/{n} decrease, {int((m.r_change <= threshold).sum())}/{n} by '
+        f'{percent(-threshold)} or more) - a {BLOCK}-trial median moves that much between blocks by chance alone.',
     ]
     if timing_text:
         items.append('**Timing model.** ' + timing_text)
@@ -395,10 +419,10 @@ def section_first_last(rep: Report, f: Findings, g: dict[str, Group], plan: Plan
     q, rp = g['qlearning'], g['randomPersist']
     head = ('Trials', 'Median', '1st Quartile', '3rd Quartile')
     first_label, last_label = block_label(1, BLOCK), last_block_label(plan.main_trials)
-    tutorial_last = last_block_label(50)  # the tutorial's runs have 50 trials
+    tutorial_last = last_block_label(TUTORIAL['trials'])
     for i, run in enumerate(TUTORIAL['qlearning_runs'], start=1):
         rep.table(head, [(block_label(1, BLOCK), *map(str, run['first'])), (tutorial_last, *map(str, run['last'])),
-                         ('All', *map(str, run['all']))], f'Tutorial, run {i} (50 trials)')
+                         ('All', *map(str, run['all']))], f'Tutorial, run {i} ({TUTORIAL["trials"]} trials)')
     parts = ((first_label, FIRST), (last_label, LAST), ('All', ALL))
     rep.table(head, [(name, *(fmt(v, 2) for v in quartiles(q.pooled(part)))) for name, part in parts],
               f'Ours, qlearning, {q.n} seeds pooled (computed as the tutorial computes them, on {q.n * BLOCK} trials '
@@ -463,7 +487,8 @@ def section_bumps(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> 
     m = f.main
     tb = TUTORIAL['bumps']
     first_label, last_label = block_label(1, BLOCK), last_block_label(plan.main_trials)
-    tutorial = '' if last_label == last_block_label(50) else f' (trials {last_block_label(50)})'
+    tutorial_last = last_block_label(TUTORIAL['trials'])
+    tutorial = '' if last_label == tutorial_last else f' (trials {tutorial_last})'
     rows = [(f'tutorial run 1{tutorial}', *(str(v) for v in (tb['first'][0], tb['last'][0], tb['all'][0],
                                                               tb['first'][1], tb['last'][1]))),
             (f'tutorial run 2{tutorial}', str(tb['first_2']), str(tb['last_2']), '-', '-', '-')]
@@ -479,12 +504,12 @@ def section_bumps(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) -> 
              f'the {top} trials with the most bumps (5 %) hold {100 * all_q[:top].sum() / max(1, all_q.sum()):.0f} % '
              'of all its bumps (trials where the robot keeps pushing into a wall); averages follow those few trials, '
              'medians do not.')
-    tutorial_inside = all(within(v, s) for v, s in ((4.2, m.q_bump_first), (5.4, m.q_bump_first),
-                                                    (0.4, m.q_bump_last), (0.5, m.q_bump_last)))
+    tutorial_inside = all(within(first, m.q_bump_first) and within(last, m.q_bump_last)
+                          for first, last in TUTORIAL_BUMP_BLOCKS)
     rep.para(f'Per seed, qlearning\'s average bumps go from {fmt_ci(mean_ci(m.q_bump_first), 2)} (trials '
              f'{first_label}) to {fmt_ci(mean_ci(m.q_bump_last), 2)} ({last_label}): change '
              f'{fmt_ci(m.bump_change, 2)}; randomPersist\'s change {fmt_ci(m.r_bump_change, 2)}. The tutorial saw '
-             f'4.2 -> 0.4 and 5.4 -> 0.5; the single-run range of our qlearning first-{BLOCK} averages is '
+             f'{bump_blocks_text()}; the single-run range of our qlearning first-{BLOCK} averages is '
              f'{percentile_range(m.q_bump_first)} and of the last-{BLOCK} averages {percentile_range(m.q_bump_last)} '
              f'({"both tutorial runs inside" if tutorial_inside else "not all tutorial values inside"}).')
 
@@ -529,7 +554,7 @@ def section_parameters(rep: Report, g: dict[str, Group], plan: Plan) -> None:
                    'ours: ave. bumps, t CI', 'ours: single-run range of ave. duration', 'tutorial inside?', 'timeouts'),
                   rows)
         rep.para(param_sentence(name, groups))
-        title = f'{name} (others at 0.4 / 8 / 0.9): pooled trials'
+        title = f'{name} (others at {" / ".join(f"{v:g}" for v in DEFAULT_PARAMETERS)}): pooled trials'
         rep.para(f'![{name}]({figures.plot_boxes(groups, rep.out / f"{name}.png", title)})')
 
 
@@ -635,7 +660,7 @@ def section_graph(rep: Report, meta: Meta) -> None:
              'newer; and every node publishes without Nagle\'s algorithm, which had held messages back ~40 ms of wall '
              'time (24 steps at factor 20; before these changes the graph\'s trials at factor 20 were about twice '
              'as long as at real time). What the `ros` model simplifies, as the timing lines show: it draws one data '
-             'age for all three nodes (the previous step with p 0.4), where the graph\'s gating mostly reads the scan '
+             f'age for all three nodes (the previous step with p {P_OLD:g}), where the graph\'s gating mostly reads the scan '
              'of its own /clock and the strategies the previous one; and it always applies the strategies\' previous '
              'tick, where in the graph it depends on the nodes\' start-up phases and on which node the scheduler runs '
              'first at a shared /clock.')
@@ -648,8 +673,8 @@ def section_original(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) 
     if missing_worlds:
         rep.para(f'Not in this report: the main runs on {", ".join(missing_worlds)} are not all in the cache yet '
                  '(`make study` computes them).')
-    rep.para(f'The reference: {ORIGINAL_SOURCE}. qlearning (alpha 0.4, beta 8, gamma 0.9): {o.runs} runs (two of 50 '
-             f'trials, four of 100-110), {o.trials} trials; randomPersist: {orp.runs} runs of {orp.trials_per_run} '
+    rep.para(f'The reference: {ORIGINAL_SOURCE}. qlearning ({DEFAULT_PARAMETERS_TEXT}): {o.runs} runs '
+             f'({o.run_lengths}), {o.trials} trials; randomPersist: {orp.runs} runs of {orp.trials_per_run} '
              'trials. Ours: every trial of the seeds\' runs pooled (durations as the tutorial\'s tables truncate '
              'them), intervals resampling seeds; an original figure without an interval is compared with our '
              'interval.')
@@ -695,7 +720,7 @@ def section_dynamics(rep: Report, f: Findings, plan: Plan) -> None:
              'headless runner with the robot\'s position and the strategy whose command was rejected. The original '
              'system\'s runs record no such episodes.')
     low, high = o.last10_low
-    rows = [('original system', 'qlearning', f'{o.runs} (50-110)', f'{o.runs_bumps_falling}/{o.runs}',
+    rows = [('original system', 'qlearning', f'{o.runs} ({o.trials_range[0]}-{o.trials_range[1]})', f'{o.runs_bumps_falling}/{o.runs}',
              f'{o.last10_low_runs} runs {low:g}-{high:g}, one {o.last10_high:g}', fmt(o.bumps_mean, 2), '-', '-')]
     for w in f.worlds:
         for gating in MAIN_GATINGS:
@@ -744,19 +769,22 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
     m = f.main
     rep.section(SECTIONS[12])
     tut = TUTORIAL['randomPersist_10']['median']
+    run_1, run_2 = TUTORIAL['qlearning_runs']
     lines = [] if m is None else [
         f'randomPersist {BLOCK}-trial median (tutorial {tut} s): '
         f'{"agrees" if m.rp_median_agrees else "disagrees"} - our single runs range '
         f'{percentile_range(m.rp_first_medians)} s.',
-        'qlearning shorter than randomPersist overall (tutorial: yes, 47.26 / 44.91 vs 56.28 medians): '
+        f'qlearning shorter than randomPersist overall (tutorial: yes, {run_1["all"][0]} / {run_2["all"][0]} vs {tut} '
+        'medians): '
         + ('agrees' if m.faster else 'does not agree') + f' (mean durations {fmt(m.q_duration[0])} vs '
         f'{fmt(m.rp_duration[0])} s, paired difference {fmt_ci(m.difference)} s).',
-        'improvement from the first to the last 10 trials (tutorial: -39 % and -9 % in the median): '
+        f'improvement from the first to the last {BLOCK} trials (tutorial: '
+        f'{" and ".join(percent(c) for c in TUTORIAL_CHANGES)} in the median): '
         + ('we see a learning effect beyond chance' if m.learns_beyond_chance else
            'we do not see an improvement beyond chance')
         + f' (blocks {last_block_label(plan.main_trials)} minus {block_label(1, BLOCK)}: qlearning '
         f'{fmt_ci(m.q_learn)} s, randomPersist {fmt_ci(m.r_learn)} s).',
-        'bumps fall over the trials (tutorial: 4.2 -> 0.4): '
+        f'bumps fall over the trials (tutorial: {bump_blocks_text(TUTORIAL_BUMP_BLOCKS[:1])}): '
         + ('agrees in direction' if m.bumps_fall else 'does not agree') + f' (ours {fmt(m.q_bump_first.mean(), 2)} -> '
         f'{fmt(m.q_bump_last.mean(), 2)}, change {fmt_ci(m.bump_change, 2)}).',
     ]
@@ -778,7 +806,8 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
     rep.add('')
     rep.para('Reproduce: `make study` (the cache makes a second run instant; delete the cache to recompute). '
              'Single runs: `rosrun navigation_strategies experiment --gating qlearning --trials 50 --seed 0`; '
-             'grids: `rosrun navigation_strategies sweep --alpha 0.4,0.6,0.8 --trials 30 --seeds 8`.')
+             f'grids: `rosrun navigation_strategies sweep --alpha {",".join(f"{v:g}" for v in dict(PARAMETER_GRID)["alpha"])} '
+             '--trials 30 --seeds 8`.')
 
 
 def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | None, meta: Meta,
