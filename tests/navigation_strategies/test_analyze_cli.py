@@ -222,6 +222,33 @@ def test_bad_world_file(run_bag, tmp_path, capsys):
     assert len(list((tmp_path / 'out').glob('*.csv'))) == 4
 
 
+def test_a_recorded_world_that_cannot_be_read_here_draws_the_default_field_with_a_warning(tmp_path, capsys):
+    path = tmp_path / 'moved.bag'
+    write_run_bag(path, qlearning_info(world=str(tmp_path / 'gone.yaml')), trial_records(DURATIONS, BUMPS))
+    status, _, err = run_cli(capsys, path, '--out', tmp_path / 'out', '--trajectories', '1')
+    assert status == 0
+    (warning,) = err.splitlines()
+    assert warning.startswith('analyze_bag: warning: ') and 'gone.yaml' in warning, err
+    assert warning.endswith('drawing the default field'), err
+    assert list((tmp_path / 'out').glob('*_Trajectory_1_*.png'))
+
+
+def test_a_bug_while_reading_the_recorded_world_is_an_internal_error_not_the_default_field(tmp_path, capsys,
+                                                                                         monkeypatch):
+    import navstrat_sim.world
+
+    def broken(world=None):
+        raise TypeError('a bug')
+
+    monkeypatch.setattr(navstrat_sim.world, 'load_world', broken)
+    path = tmp_path / 'run.bag'
+    write_run_bag(path, qlearning_info(world='entonnoir'), trial_records(DURATIONS, BUMPS))
+    status, _, err = run_cli(capsys, path, '--out', tmp_path / 'out', '--trajectories', '1')
+    assert status == 1
+    one_error_line(err, 'TypeError: a bug', 'internal error')
+    assert 'default field' not in err
+
+
 def test_parse_trial_list():
     assert analyze_cli.parse_trial_list('1,96,101') == [1, 96, 101]
     assert analyze_cli.parse_trial_list('3-5,1,3') == [3, 4, 5, 1]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import struct
 
 import numpy as np
 import pytest
@@ -400,6 +401,34 @@ def test_message_that_does_not_decode_is_skipped_and_reported(tmp_path):
     (error,) = errors(analysis)
     assert '1 message(s) on /navigation_strategies/trial could not be decoded' in error
     assert analysis.runs[0].trials == expected.trials
+
+
+def test_odometry_of_another_definition_is_reported_as_undecodable(tmp_path):
+    """A bag may embed its own definition of nav_msgs/Odometry: one without a pose is the input's problem."""
+    path = tmp_path / 'other_odometry.bag'
+    with RunBagWriter(path) as bag:
+        expected = write_run(bag, RunInfo('oo', 'random', nb_trials=1), trial_records([2.5], [1]))
+        other = bag.writer.add_connection(bag_analysis.sim_contract.ODOM_TOPIC, bag_analysis.ODOMETRY_TYPE,
+                                          msgdef='float64 x\n', md5sum='0' * 32, callerid='/other')
+        bag.write_raw(other, expected.end_time, struct.pack('<d', 1.0))
+    analysis = analyse_bags([path])
+    (error,) = errors(analysis)
+    assert f'1 message(s) on {bag_analysis.sim_contract.ODOM_TOPIC} could not be decoded' in error
+    assert 'without a numeric pose.pose' in error
+    assert analysis.runs[0].trials == expected.trials
+
+
+def test_a_bug_while_decoding_is_not_counted_as_an_undecodable_message(tmp_path, monkeypatch):
+    path = tmp_path / 'run.bag'
+    with RunBagWriter(path) as bag:
+        write_run(bag, RunInfo('b', 'random', nb_trials=1), trial_records([2.5], [1]))
+
+    def broken(self, data):
+        raise TypeError('a bug')
+
+    monkeypatch.setattr(bag_analysis._Decoder, '__call__', broken)
+    with pytest.raises(TypeError, match='a bug'):
+        analyse_bags([path])
 
 
 def test_a_copy_of_an_unindexed_bag_is_left_untouched(tmp_path):

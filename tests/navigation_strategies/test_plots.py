@@ -191,6 +191,17 @@ def test_unreadable_world_is_a_plot_error(tmp_path):
     assert plots.load_field().with_goal_radius(50).goal_radius == 50.0
 
 
+def test_a_bug_in_the_world_loader_is_not_a_plot_error(monkeypatch):
+    import navstrat_sim.world
+
+    def broken(world=None):
+        raise TypeError('a bug')
+
+    monkeypatch.setattr(navstrat_sim.world, 'load_world', broken)
+    with pytest.raises(TypeError, match='a bug'):
+        plots.load_field('entonnoir')
+
+
 def test_figures_are_saved_and_animated_gif_has_frames(tmp_path):
     from PIL import Image
 

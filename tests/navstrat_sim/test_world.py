@@ -1,8 +1,11 @@
+import copy
 import math
 
 import pytest
+import yaml
 
-from navstrat_sim.world import DEFAULT_WORLD, Box, Polygon, Segment, WorldError, load_world
+from navstrat_sim.world import DEFAULT_WORLD, Box, Polygon, Segment, WorldError, load_world, parse_world, yaml_format
+from navstrat_sim.world.yaml_format import load_pbm_world
 
 
 BORDERS = [Box(0, 0, 3, 600), Box(594, 0, 600, 600), Box(0, 0, 600, 4), Box(0, 595, 600, 600)]
@@ -91,3 +94,78 @@ def test_malformed_world_names_the_problem(tmp_path, name):
 def test_missing_world_file(tmp_path):
     with pytest.raises(WorldError, match='cannot read world file .*nope.yaml'):
         load_world(tmp_path / 'nope.yaml')
+
+
+# Values a hand-written world file can hold where a number, a list or a mapping belongs.
+WRONG_VALUES = (None, 'x', [], {}, [1], {'a': 1}, True, float('nan'), -1, 0, [[1, 2]], [None] * 4)
+_DELETE = object()
+
+
+def _entries(node, path=()):
+    """Every entry of a parsed YAML document, as key paths (the document itself first)."""
+    yield path
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in items:
+        yield from _entries(value, (*path, key))
+
+
+def _with(data, path, value):
+    if not path:
+        return value
+    data = copy.deepcopy(data)
+    parent = data
+    for key in path[:-1]:
+        parent = parent[key]
+    if value is _DELETE:
+        del parent[path[-1]]
+    else:
+        parent[path[-1]] = value
+    return data
+
+
+def _mutations(data):
+    for path in _entries(data):
+        for value in (*WRONG_VALUES, _DELETE) if path else WRONG_VALUES:
+            yield path, _with(data, path, value)
+
+
+def _is_world_or_world_error(load) -> bool:
+    try:
+        load()
+    except WorldError:
+        pass
+    return True
+
+
+def test_every_wrong_entry_of_a_yaml_world_is_a_world_error():
+    """Each entry of a world (every wall kind) replaced by a value of the wrong kind, or removed: a World or one
+    WorldError, never another exception."""
+    data = {'name': 'w', 'field': {'width': 100, 'height': 100}, 'goal': {'x': 80, 'y': 80, 'radius': 5},
+            'start': {'x': 10, 'y': 90, 'theta': 0.5},
+            'walls': [{'box': [30, 30, 40, 40]}, {'segment': [10, 10, 20, 20], 'thickness': 3},
+                      {'polygon': [[50, 10], [60, 10], [55, 20]]}]}
+    assert len(parse_world(data, 'w.yaml').walls) == 3
+    for path, mutated in _mutations(data):
+        assert _is_world_or_world_error(lambda: parse_world(mutated, 'mutated.yaml')), path
+
+
+def test_every_wrong_entry_of_a_bitmap_worlds_yaml_is_a_world_error(tmp_path, monkeypatch):
+    (tmp_path / 'm.pbm').write_bytes(b'P4\n16 16\n' + b'\xff\xff' + b'\x00\x00' * 15)  # a wall along row 0
+    (tmp_path / 'm.yaml').touch()  # the bare bitmap's YAML beside it: read as `mutated` below
+    data = {'name': 'm', 'map': {'name': 'm.pbm', 'size': 160}, 'goal': {'x': 80, 'y': 80},
+            'start': {'x': 40, 'y': 100}, 'walls': [{'box': [100, 100, 110, 110]}]}
+    assert parse_world(data, str(tmp_path / 'w.yaml')).name == 'm'
+    for path, mutated in _mutations(data):
+        monkeypatch.setattr(yaml_format, 'read_yaml', lambda _path, parsed=mutated: copy.deepcopy(parsed))
+        for load in (lambda: parse_world(mutated, str(tmp_path / 'w.yaml')), lambda: load_world(tmp_path / 'm.pbm'),
+                     lambda: load_pbm_world(tmp_path / 'm.pbm', size=160)):
+            assert _is_world_or_world_error(load), path
+
+
+def test_a_bug_in_the_reader_is_not_reported_as_a_malformed_world(monkeypatch):
+    def broken(*args, **kwargs):
+        raise TypeError('a bug')
+
+    monkeypatch.setattr(yaml_format, 'make_world', broken)
+    with pytest.raises(TypeError, match='a bug'):
+        load_world()

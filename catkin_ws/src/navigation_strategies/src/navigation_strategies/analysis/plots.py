@@ -52,11 +52,7 @@ class PlotError(Exception):
 
 def field_from_world(world) -> FieldPicture:
     """The field picture of a ``navstrat_sim.world.World`` (every kind of wall, by its outline)."""
-    try:
-        return field_scene(world)
-    except ValueError as err:
-        msg = f'world {getattr(world, "name", "")!r}: {err}'
-        raise PlotError(msg) from err
+    return field_scene(world)
 
 
 def load_field(world: str | Path | None = None) -> FieldPicture:

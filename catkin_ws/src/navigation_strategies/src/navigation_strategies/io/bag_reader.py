@@ -122,13 +122,18 @@ def decode_odometry_pose(data: bytes | memoryview) -> Pose:
 
 
 def _pose_from_odometry(message) -> Pose:
-    pose = message.pose.pose
-    q = pose.orientation
-    theta = quaternion_yaw(q.x, q.y, q.z, q.w)
-    if not (math.isfinite(pose.position.x) and math.isfinite(pose.position.y) and math.isfinite(theta)):
+    """The pose of a decoded Odometry; ValueError when its definition (one the bag embeds) has none."""
+    try:
+        pose = message.pose.pose
+        x, y, q = float(pose.position.x), float(pose.position.y), pose.orientation
+        theta = quaternion_yaw(float(q.x), float(q.y), float(q.z), float(q.w))
+    except (AttributeError, TypeError) as err:  # of the message's own fields, which a bag's definition sets
+        msg = f'an Odometry message without a numeric pose.pose ({err})'
+        raise ValueError(msg) from err
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
-    return Pose(pose.position.x, pose.position.y, theta)
+    return Pose(x, y, theta)
 
 
 _typestores: dict[tuple[str, str], object] = {}
@@ -187,7 +192,7 @@ def _decode_errors() -> tuple[type[BaseException], ...]:
     from rosbags.serde import SerdeError  # noqa: PLC0415
     from rosbags.typesys import TypesysError  # noqa: PLC0415
 
-    return (SerdeError, TypesysError, struct.error, ValueError, UnicodeDecodeError, IndexError, TypeError, AttributeError)
+    return (SerdeError, TypesysError, struct.error, ValueError, UnicodeDecodeError, IndexError)
 
 
 class _Scanned(NamedTuple):

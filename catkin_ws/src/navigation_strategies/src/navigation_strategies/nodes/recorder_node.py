@@ -23,11 +23,13 @@ import subprocess
 import time
 from pathlib import Path
 
+from navstrat_sim import contract as sim
 from navstrat_sim.rosutil import init_node_or_exit, param
+from navigation_strategies.core.contract import NAMESPACE, OUTPUT_DIR
 from navigation_strategies.io import results_csv as results
 
 NODE_NAME = 'bag_recorder'
-DEFAULT_TOPICS = '/navigation_strategies/.*|/simu_fastsim/.*|/tf'
+DEFAULT_TOPICS = f'{NAMESPACE}/.*|{sim.NAMESPACE}/.*|/tf'
 DEFAULT_EXCLUDE = '.*/lockstep/.*'
 CLOSE_TIMEOUT = 30.0  # s to let rosbag close a large bag
 
@@ -50,13 +52,25 @@ def _interrupt_when_orphaned() -> None:
     ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGINT)
 
 
+def stop_recording(rosbag: subprocess.Popen, timeout: float = CLOSE_TIMEOUT) -> None:
+    """SIGINT (rosbag then closes the bag), SIGKILL after ``timeout`` s; returns once the process has ended, so
+    nothing writes the bag any more when its state is reported."""
+    if rosbag.poll() is None:
+        rosbag.send_signal(signal.SIGINT)
+        try:
+            rosbag.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            rosbag.kill()
+            rosbag.wait()
+
+
 def main() -> None:
     init_node_or_exit(NODE_NAME)
     import rospy  # noqa: PLC0415
 
     from navigation_strategies.msg import RunInfo  # noqa: PLC0415
 
-    output_dir = Path(param('~output_dir', 'results', str)).expanduser()
+    output_dir = Path(param('~output_dir', OUTPUT_DIR, str)).expanduser()
     topics = param('~topics', DEFAULT_TOPICS, str)
     exclude = param('~exclude', DEFAULT_EXCLUDE, str)
     got: list = []
@@ -81,12 +95,7 @@ def main() -> None:
     except KeyboardInterrupt:
         pass
     finally:
-        if rosbag.poll() is None:
-            rosbag.send_signal(signal.SIGINT)
-            try:
-                rosbag.wait(timeout=CLOSE_TIMEOUT)
-            except subprocess.TimeoutExpired:
-                rosbag.kill()
+        stop_recording(rosbag)
         active = path.with_name(path.name + '.active')
         status = 'closed' if path.exists() and not active.exists() else 'NOT closed properly'
         print(f'{NODE_NAME}: bag {path} {status}', flush=True)

@@ -70,24 +70,18 @@ def parse_world(data, source: str = '<world>', *, bitmap: str | Path | None = No
     ``bitmap``: the fastsim bitmap this mapping describes (a bare ``.pbm``
     being loaded with its YAML beside it); otherwise a ``map`` entry names one.
     """
-    try:
-        map_entry = data.get('map') if isinstance(data, dict) else None
-        if bitmap is not None or map_entry is not None:
-            return _parse_bitmap_world(data, source, bitmap)
-        data = check_mapping(data, ('field', 'walls', 'goal', 'start'), source)
-        field_ = check_mapping(data['field'], ('width', 'height'), f'{source}: field')
-        width = check_number(field_['width'], f'{source}: field.width')
-        height = check_number(field_['height'], f'{source}: field.height')
-        if not isinstance(data['walls'], list):
-            msg = f'{source}: walls must be a list'
-            raise WorldError(msg)
-        walls = tuple(_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(data['walls']))
-        return _finish(data, source, width, height, walls)
-    except WorldError:
-        raise
-    except (TypeError, AttributeError) as err:
-        msg = f'{source}: malformed world ({err})'
-        raise WorldError(msg) from err
+    map_entry = data.get('map') if isinstance(data, dict) else None
+    if bitmap is not None or map_entry is not None:
+        return _parse_bitmap_world(data, source, bitmap)
+    data = check_mapping(data, ('field', 'walls', 'goal', 'start'), source)
+    field_ = check_mapping(data['field'], ('width', 'height'), f'{source}: field')
+    width = check_number(field_['width'], f'{source}: field.width')
+    height = check_number(field_['height'], f'{source}: field.height')
+    if not isinstance(data['walls'], list):
+        msg = f'{source}: walls must be a list'
+        raise WorldError(msg)
+    walls = tuple(_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(data['walls']))
+    return _finish(data, source, width, height, walls)
 
 
 def _finish(data: dict, source: str, width: float, height: float, walls, warnings=()) -> World:
@@ -151,8 +145,9 @@ def load_pbm_world(path: str | Path, *, goal: tuple[float, float] | None = None,
             data['goal'] = {'x': goal[0], 'y': goal[1]}
         if start is not None:
             data['start'] = {'x': start[0], 'y': start[1]}
-        if size is not None:
-            data['map'] = dict(data.get('map') or {}, size=size)
+        entry = data.get('map') or {}
+        if size is not None and isinstance(entry, dict):  # (a malformed map entry is the parser's to name)
+            data['map'] = dict(entry, size=size)
     return parse_world(data, str(beside), bitmap=path)
 
 
