@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: the tests' process helpers
-from tests.conftest import end_process, free_port  # noqa: E402
+from tests.helpers import end_process, free_port  # noqa: E402
 
 from navigation_strategies.experiments.cluster import connect
 from navigation_strategies.experiments.pool import Task, run_many

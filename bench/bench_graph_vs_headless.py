@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: the tests' process helpers
-from tests.conftest import free_port  # noqa: E402
+from tests.helpers import free_port  # noqa: E402
 
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.experiments.specs import RunSpec, run_spec, world_digest

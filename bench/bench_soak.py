@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: the tests' process helpers
-from tests.conftest import children_map, free_port  # noqa: E402
+from tests.helpers import children_map, free_port  # noqa: E402
 
 MEMORY_BOUND = 0.10  # growth of RSS from the 10 % to the 100 % point
 POLL = 1.0  # s of wall time between two looks at the graph

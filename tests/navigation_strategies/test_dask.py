@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
-from tests.conftest import default_sigint, end_process, free_port
+from tests.helpers import default_sigint, end_process, free_port
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = REPO / '.venv' / 'bin'

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.io import results_csv as results
-from tests.conftest import default_sigint
+from tests.helpers import default_sigint
 
 from navigation_strategies.experiments.sweep import SweepError, SweepPlan, load_record, run_key, run_sweep, write_sweep_outputs
 

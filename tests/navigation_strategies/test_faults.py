@@ -17,13 +17,12 @@ import pytest
 from navigation_strategies.io import output_dir
 from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 
-from ..conftest import _descendants
-from .test_launch import outputs, wait_for
+from tests.helpers import descendants, outputs
 
 
 def node_pid(launch, name: str) -> int | None:
     """The PID of the node started as ``__name:=<name>`` under this roslaunch (None if there is none)."""
-    for pid in _descendants(launch.proc.pid):
+    for pid in descendants(launch.proc.pid):
         try:
             args = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
         except OSError:
@@ -54,7 +53,7 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=10', 'real_time_factor:=20',
                        'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2')
-    assert wait_for(launch, r'trial 2/10', 240), launch.log()
+    assert launch.wait_for(r'trial 2/10', 240), launch.log()
     first = node_pid(launch, 'wall_follower')
     done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     os.kill(first, signal.SIGKILL)
@@ -81,7 +80,7 @@ def test_simulator_death_ends_the_run_with_the_completed_trials_and_a_closed_bag
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=50', 'real_time_factor:=20',
                        'max_trial_duration:=20', f'output_dir:={results}')
-    assert wait_for(launch, r'trial 2/50', 240), launch.log()
+    assert launch.wait_for(r'trial 2/50', 240), launch.log()
     os.kill(node_pid(launch, 'simu_fastsim'), signal.SIGKILL)
     killed = time.monotonic()
     assert launch.wait(30) is not None, 'roslaunch went on without the simulator'
@@ -194,7 +193,7 @@ def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslau
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=6', 'real_time_factor:=20',
                        'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1')
-    assert wait_for(launch, r'trial 2/6', 240), launch.log()
+    assert launch.wait_for(r'trial 2/6', 240), launch.log()
     os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)
     assert launch.wait(300) == 0, launch.log()
     (first,) = results.glob('*_qlearning.bag')

@@ -2,32 +2,12 @@
 
 import re
 import time
-from pathlib import Path
 
 import pytest
 
+from tests.helpers import outputs
+
 pytestmark = pytest.mark.ros
-
-def outputs(results: Path) -> dict[str, Path]:
-    found = {}
-    for path in results.iterdir():
-        for kind in ('Trials', 'Stats', 'Bumps', 'Q-values'):
-            if f'_{kind}_' in path.name:
-                found[kind] = path
-        if path.name.endswith('.bag') or path.name.endswith('.bag.active'):
-            found['bag'] = path
-    return found
-
-
-def wait_for(launch, pattern: str, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if re.search(pattern, launch.log()):
-            return True
-        if launch.proc.poll() is not None:
-            return False
-        time.sleep(0.2)
-    return False
 
 
 def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(roslaunch, tmp_path, python):
@@ -67,7 +47,7 @@ def test_ctrl_c_keeps_the_finished_trials_and_closes_the_bag(roslaunch, tmp_path
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'nb_trials:=50', 'real_time_factor:=20',
                        f'output_dir:={results}', 'max_trial_duration:=60')
-    assert wait_for(launch, FINISHED_TRIAL.pattern, 240), launch.log()  # a trial has finished: Ctrl-C now
+    assert launch.wait_for(FINISHED_TRIAL.pattern, 240), launch.log()  # a trial has finished: Ctrl-C now
     launch.interrupt()
     assert launch.wait(60) is not None, 'roslaunch did not end on Ctrl-C'
     log = launch.log()

@@ -10,7 +10,7 @@ import pytest
 
 from navigation_strategies.io.run_assembly import analyse_bags
 
-from .test_launch import outputs, wait_for
+from tests.helpers import outputs
 
 pytestmark = pytest.mark.ros
 
@@ -54,7 +54,7 @@ def test_ctrl_c_ends_a_lockstep_run_with_its_finished_trials_and_a_closed_bag(ro
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'timing:=lockstep', 'nb_trials:=50',
                        'max_trial_duration:=20', 'real_time_factor:=50', f'output_dir:={results}')
-    assert wait_for(launch, r'trial 1/50', 240), launch.log()
+    assert launch.wait_for(r'trial 1/50', 240), launch.log()
     launch.interrupt()  # while every node waits on another: the waits end at shutdown
     assert launch.wait(60) is not None, 'roslaunch did not end on Ctrl-C'
     found = outputs(results)

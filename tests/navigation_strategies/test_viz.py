@@ -37,17 +37,6 @@ def probe(launch, python, seconds: float, until: str | None = None) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def wait_for(launch, pattern: str, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if re.search(pattern, launch.log()):
-            return True
-        if launch.proc.poll() is not None:
-            return bool(re.search(pattern, launch.log()))
-        time.sleep(0.2)
-    return False
-
-
 def trail_was_cleared(lengths: list[int]) -> bool:
     """A long trail, then a deletion or a much shorter trail: cleared at a teleport."""
     longest = 0
@@ -94,7 +83,7 @@ def test_a_replayed_bag_drives_the_view_and_a_missing_world_falls_back_with_a_wa
     seen = probe(launch, python, 60, until='run finished')
     log = launch.log()
     assert 'play_bag: replaying' in log and 'Traceback' not in log
-    assert wait_for(launch, r"viz: the run's world cannot be read \(.*gone\.yaml.*\); drawing the default world "
+    assert launch.wait_for(r"viz: the run's world cannot be read \(.*gone\.yaml.*\); drawing the default world "
                             r'entonnoir\.yaml', 5), log
     assert len(seen['field']['walls']) == len(load_world().walls)
     assert trail_was_cleared(seen['trail']), seen['trail']
@@ -195,7 +184,7 @@ def test_rviz_shows_the_field_during_a_run_and_the_gating_logs_its_progress(rosl
     assert 0.6 * field < floor < 1.1 * field, (floor, field)
     assert HEADLESS_LINE not in launch.log()
     # inside a 45 s trial: a progress line at 30 s of sim time
-    assert wait_for(launch, r'strategy_gating: trial 1/1: 30 s, \d+ bumps, (wall follower|guidance)', 60), launch.log()
+    assert launch.wait_for(r'strategy_gating: trial 1/1: 30 s, \d+ bumps, (wall follower|guidance)', 60), launch.log()
 
 
 def test_the_pybullet_window_shows_the_field_goal_and_a_coloured_trail(roslaunch, tmp_path, xvfb):

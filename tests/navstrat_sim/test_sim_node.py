@@ -49,7 +49,7 @@ def test_sim_node_without_master_exits_with_one_clear_line(python, tmp_path):
     import os
     import subprocess
 
-    from ..conftest import free_port
+    from tests.helpers import free_port
 
     env = dict(os.environ, ROS_MASTER_URI=f'http://127.0.0.1:{free_port()}', ROS_HOME=str(tmp_path))
     result = subprocess.run(['rosrun', 'navstrat_sim', 'simu_fastsim'], env=env, capture_output=True, text=True,
