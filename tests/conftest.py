@@ -25,16 +25,29 @@ def roslaunch(tmp_path):
         launch.stop()
 
 
+@pytest.fixture(scope='session')
+def shared_master(tmp_path_factory):
+    """One roscore for the tests that only run nodes against a master and need none of their own (no launch file,
+    no killed node); see ``roscore``."""
+    core = RosLaunch(tmp_path_factory.mktemp('shared_master'), command=('roscore',))
+    try:
+        deadline = time.monotonic() + 60
+        while not core.master_is_up():
+            if time.monotonic() > deadline or core.proc.poll() is not None:
+                pytest.fail('roscore did not start: ' + core.log())
+            time.sleep(0.1)
+        yield core
+    finally:
+        core.stop()
+
+
 @pytest.fixture
-def roscore(roslaunch):
-    """A bare roscore on a free port (a RosLaunch: .env, .run(), .log())."""
-    core = roslaunch(command=('roscore',))
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        if core.run('rosnode', 'list', timeout=10).returncode == 0:
-            return core
-        time.sleep(0.3)
-    pytest.fail('roscore did not start: ' + core.log())
+def roscore(shared_master):
+    """The shared roscore (a RosLaunch: .env, .run(), .log()); the parameters the test set are deleted after it, so
+    the next test finds the master as this one did."""
+    before = shared_master.param_names()
+    yield shared_master
+    shared_master.delete_params(shared_master.param_names() - before)
 
 
 @pytest.fixture

@@ -9,8 +9,10 @@ import signal
 import socket
 import subprocess
 import time
+import xmlrpc.client
 from pathlib import Path
 
+CALLER_ID = '/tests'  # how the tests name themselves to a ROS master
 REPO = Path(__file__).resolve().parents[1]
 VENV_PYTHON = REPO / '.venv' / 'bin' / 'python'
 
@@ -65,6 +67,27 @@ class RosLaunch:
                 return bool(re.search(pattern, self.log()))
             time.sleep(0.2)
         return False
+
+    def master(self) -> xmlrpc.client.ServerProxy:
+        """The ROS master's XML-RPC API (ROS_MASTER_URI of this launch)."""
+        return xmlrpc.client.ServerProxy(self.env['ROS_MASTER_URI'])
+
+    def master_is_up(self) -> bool:
+        """True once the master answers and its /rosout node has registered (what a roscore is)."""
+        try:
+            code, _, (publishers, _, _) = self.master().getSystemState(CALLER_ID)
+        except OSError:
+            return False
+        return code == 1 and any('/rosout' in nodes for topic, nodes in publishers if topic == '/rosout_agg')
+
+    def param_names(self) -> set[str]:
+        code, message, names = self.master().getParamNames(CALLER_ID)
+        assert code == 1, message
+        return set(names)
+
+    def delete_params(self, names) -> None:
+        for name in names:
+            self.master().deleteParam(CALLER_ID, name)
 
     def run(self, *cmd: str, timeout: float = 30, **kwargs) -> subprocess.CompletedProcess:
         """Runs a command (rostopic, rosservice, a probe) against this master."""

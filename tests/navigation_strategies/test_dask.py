@@ -172,28 +172,38 @@ def test_scheduler_with_jobs_or_bag_is_one_line_and_exit_2(tmp_path, args):
     assert not (tmp_path / 'out').exists()
 
 
-def test_an_unreachable_or_malformed_address_is_one_line_within_seconds(tmp_path):
+def test_an_unreachable_or_malformed_address_is_one_line_within_seconds(tmp_path, capsys, monkeypatch):
+    from navigation_strategies.cli import experiment  # noqa: PLC0415 - in this process: no interpreter start per case
+    from navigation_strategies.experiments.cluster import CONNECT_TIMEOUT  # noqa: PLC0415
+
+    monkeypatch.delenv(SCHEDULER_ENV, raising=False)
     silent = socket.socket()  # accepts connections and never answers
     silent.bind(('127.0.0.1', 0))
     silent.listen()
     accepted = []
     threading.Thread(target=lambda: accepted.append(silent.accept()), daemon=True).start()
-    (tmp_path / 'sw' / 'runs').mkdir(parents=True)
-    kept = tmp_path / 'sw' / 'runs' / 'kept.json'
+    out = tmp_path / 'sw'
+    (out / 'runs').mkdir(parents=True)
+    kept = out / 'runs' / 'kept.json'
     kept.write_text('{}')
     try:
         for address, words in ((f'tcp://127.0.0.1:{free_port()}', 'cannot reach the Dask scheduler'),
-                               (f'tcp://127.0.0.1:{silent.getsockname()[1]}', 'no Dask scheduler answers'),
+                               (f'tcp://127.0.0.1:{silent.getsockname()[1]}',
+                                f'no Dask scheduler answers at tcp://127.0.0.1:{silent.getsockname()[1]} within '
+                                f'{CONNECT_TIMEOUT:g} s'),
                                ('tcp://127.0.0.1', 'not a scheduler address'),
                                ('udp://127.0.0.1:8786', 'unknown scheme'),
                                ('127.0.0.1:99999', 'bad port')):
             start = time.monotonic()
-            done = sweep(*PLAN, '--scheduler', address, '--out', 'sw', cwd=tmp_path, timeout=60)
+            with pytest.raises(SystemExit) as exited:
+                experiment.main(['sweep', *PLAN, '--scheduler', address, '--out', str(out)])
             elapsed = time.monotonic() - start
-            lines = done.stderr.strip().splitlines()
-            assert done.returncode == 2 and len(lines) == 1 and words in lines[0], (address, done.stderr)
-            assert elapsed < 30, (address, elapsed)  # the Client's own default would retry for much longer
-            assert [p.name for p in (tmp_path / 'sw').iterdir()] == ['runs'] and kept.read_text() == '{}'
+            lines = capsys.readouterr().err.strip().splitlines()
+            assert exited.value.code == 2 and len(lines) == 1 and words in lines[0], (address, lines)
+            # Wall clock, with a margin for a busy machine: we give up after CONNECT_TIMEOUT, where Dask's Client
+            # would go on retrying for minutes.
+            assert elapsed < CONNECT_TIMEOUT + 20, (address, elapsed)
+            assert [p.name for p in out.iterdir()] == ['runs'] and kept.read_text() == '{}'
     finally:
         silent.close()
 

@@ -83,16 +83,21 @@ def test_ctrl_c_writes_the_completed_trials(tmp_path):
                             preexec_fn=default_sigint)
     trials = tmp_path / 'out'
     deadline = time.monotonic() + 60
-    time.sleep(2.5)
     while time.monotonic() < deadline and not trials.exists():
         time.sleep(0.1)
+    time.sleep(1.0)  # some trials, or on a busy machine none: what follows holds for any number
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert 'interrupted' in err and 'Traceback' not in err
-    written = list(trials.glob('qlearning-s0_Trials_*.csv'))
-    assert len(written) == 1
-    assert 0 <= len(results.read_trials_csv(written[0])) < 5000
+    (written,) = trials.glob('qlearning-s0_Trials_*.csv')
+    finished = written.read_text().splitlines()
+    assert finished[0] == ','.join(results.TRIALS_HEADER) and len(finished) - 1 < 5000
+    if len(finished) > 1:  # exactly the first trials of the run, as an uninterrupted run of that many writes them
+        done = cli('--trials', str(len(finished) - 1), '--max-trial-duration', '5', '--out', 'whole', cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        (whole,) = (tmp_path / 'whole').glob('qlearning-s0_Trials_*.csv')
+        assert whole.read_text().splitlines() == finished
 
 
 # --------------------------------------------------------------------------- sweeps

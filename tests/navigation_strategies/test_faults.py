@@ -57,18 +57,18 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     first = node_pid(launch, 'wall_follower')
     done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     os.kill(first, signal.SIGKILL)
-    done_after = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     deadline = time.monotonic() + 60
     while (again := node_pid(launch, 'wall_follower')) in (None, first) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert again not in (None, first), 'wall_follower was not respawned'
     assert launch.wait(300) == 0, launch.log()
     log = launch.log()
-    assert 'the wall follower (channel0) has been silent for more than 0.5 s of sim time' in log
+    silence = re.search(r'the wall follower \(channel0\) has been silent for more than 0\.5 s of sim time at '
+                        r'[\d.]+ s: trial (\d+) is marked', log)
+    assert silence, log
     marked = [int(row['Trial']) for row in trial_details(results) if row['Channel gap'] == '1']
-    killed_during = done_before + 1 if done_after == done_before else None  # the trial in progress at the kill
-    assert killed_during is None or killed_during in marked  # the trial it happened in
-    killed_during = killed_during or done_after
+    killed_during = int(silence[1])  # the trial in progress when the silence was noticed: after the kill
+    assert killed_during > done_before and killed_during in marked, (done_before, killed_during, marked)
     # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
     # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
     assert any(n not in marked for n in range(killed_during + 1, 11)), marked
@@ -82,29 +82,26 @@ def test_simulator_death_ends_the_run_with_the_completed_trials_and_a_closed_bag
                        'max_trial_duration:=20', f'output_dir:={results}')
     assert launch.wait_for(r'trial 2/50', 240), launch.log()
     os.kill(node_pid(launch, 'simu_fastsim'), signal.SIGKILL)
-    killed = time.monotonic()
-    assert launch.wait(30) is not None, 'roslaunch went on without the simulator'
-    ended_after = time.monotonic() - killed
-    print(f'the run ended {ended_after:.1f} s of wall time after the simulator was killed')
+    # The simulator is a required node: roslaunch ends the run (the recorder closing the bag within its own limit).
+    assert launch.wait(60) is not None, 'roslaunch went on without the simulator'
+    assert re.search(r'REQUIRED process \[simu_fastsim[^\]]*\] has died', launch.log()), launch.log()
     found = outputs(results)
     assert found['bag'].name.endswith('.bag'), 'bag left active'
     trials = found['Trials'].read_text().splitlines()[1:]
     assert 2 <= len(trials) < 50
     assert len(trial_details(results)) == len(trials)
-    assert ended_after < 20, f'the run took {ended_after:.1f} s to end'
 
 
 @pytest.mark.ros
 def test_unwritable_output_dir_stops_the_gating_node_before_the_run(roscore, tmp_path):
     for directory, words in ((read_only_dir(tmp_path), 'cannot write in the output directory'),
                              (read_only_dir(tmp_path) / 'results', 'cannot create the output directory')):
-        started = time.monotonic()
         result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', f'_output_dir:={directory}',
                              '_sim_timeout:=30', timeout=60)
         assert result.returncode == 1
         assert f'strategy_gating: {words} {directory}' in result.stderr
         assert 'Traceback' not in result.stderr
-        assert time.monotonic() - started < 25  # refused at start, not after waiting for a simulator
+        assert 'no simulator answered' not in result.stderr  # refused at start, before waiting for a simulator
 
 
 def run_experiment(*args: str, cwd: Path) -> subprocess.CompletedProcess:

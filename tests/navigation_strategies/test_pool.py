@@ -6,7 +6,6 @@ import json
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -31,10 +30,8 @@ def test_a_failing_run_surfaces_its_own_error_and_stops_the_other_workers(tmp_pa
              Task(2, ENDLESS.with_(seed=2), out_dir=tmp_path), Task(3, ENDLESS.with_(seed=3), out_dir=tmp_path)]
     if jobs == 1:
         tasks = [tasks[1], *tasks[2:]]
-    start = time.monotonic()
     with pytest.raises(RunFailed) as failed:
-        run_many(tasks, jobs=jobs)
-    assert time.monotonic() - start < 120  # the endless runs were stopped, not waited for
+        run_many(tasks, jobs=jobs)  # (were the endless runs waited for, the suite's timeout would end this test)
     message = str(failed.value)
     assert message.startswith(f'run {broken.run_id} failed: RunConfigError: ') and 'alpha must be in (0, 1]' in message
     assert 'Pool is still running' not in message
