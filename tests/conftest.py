@@ -11,11 +11,16 @@ from tests.helpers import VENV_PYTHON, RosLaunch
 
 
 @pytest.fixture
-def roslaunch(tmp_path):
-    """Factory: roslaunch(*args) starts one; every one started is ended at teardown."""
+def roslaunch(tmp_path, shared_master):
+    """Factory: roslaunch(*args) starts one on the shared roscore (``own_master=True``: with a roscore of its own, for a
+    test that kills nodes, whose registrations would outlive it); every one started is ended at teardown, and the
+    parameters they set are deleted from the shared master."""
     started: list[RosLaunch] = []
+    before = shared_master.param_names()
 
-    def start(*args: str, **kwargs) -> RosLaunch:
+    def start(*args: str, own_master: bool = False, **kwargs) -> RosLaunch:
+        if not own_master and kwargs.get('command', ('roslaunch',)) == ('roslaunch',):
+            kwargs.setdefault('port', shared_master.port)
         launch = RosLaunch(tmp_path, *args, **kwargs)
         started.append(launch)
         return launch
@@ -23,12 +28,13 @@ def roslaunch(tmp_path):
     yield start
     for launch in started:
         launch.stop()
+    shared_master.delete_params(shared_master.param_names() - before)
 
 
 @pytest.fixture(scope='session')
 def shared_master(tmp_path_factory):
-    """One roscore for the tests that only run nodes against a master and need none of their own (no launch file,
-    no killed node); see ``roscore``."""
+    """One roscore for every test's nodes and launch files that need none of their own (see ``roslaunch`` and
+    ``roscore``): a master starts once per session, not once per test."""
     core = RosLaunch(tmp_path_factory.mktemp('shared_master'), command=('roscore',))
     try:
         deadline = time.monotonic() + 60

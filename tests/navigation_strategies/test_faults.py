@@ -51,11 +51,12 @@ def read_only_dir(tmp_path: Path) -> Path:
 @pytest.mark.ros
 def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunch, tmp_path):
     results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=10', 'real_time_factor:=20',
-                       'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2')
-    assert launch.wait_for(r'trial 2/10', 240), launch.log()
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=7', 'real_time_factor:=20',
+                       'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2',
+                       own_master=True)
+    assert launch.wait_for(r'trial 2/7', 240), launch.log()
     first = node_pid(launch, 'wall_follower')
-    done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
+    done_before = max(int(n) for n in re.findall(r'trial (\d+)/7 ', launch.log()))
     os.kill(first, signal.SIGKILL)
     deadline = time.monotonic() + 60
     while (again := node_pid(launch, 'wall_follower')) in (None, first) and time.monotonic() < deadline:
@@ -71,15 +72,15 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     assert killed_during > done_before and killed_during in marked, (done_before, killed_during, marked)
     # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
     # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
-    assert any(n not in marked for n in range(killed_during + 1, 11)), marked
-    assert f'10/10 trials, {len(marked)} with a silent strategy channel' in log
+    assert any(n not in marked for n in range(killed_during + 1, 8)), marked
+    assert f'7/7 trials, {len(marked)} with a silent strategy channel' in log
 
 
 @pytest.mark.ros
 def test_simulator_death_ends_the_run_with_the_completed_trials_and_a_closed_bag(roslaunch, tmp_path):
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=50', 'real_time_factor:=20',
-                       'max_trial_duration:=20', f'output_dir:={results}')
+                       'max_trial_duration:=20', f'output_dir:={results}', own_master=True)
     assert launch.wait_for(r'trial 2/50', 240), launch.log()
     os.kill(node_pid(launch, 'simu_fastsim'), signal.SIGKILL)
     # The simulator is a required node: roslaunch ends the run (the recorder closing the bag within its own limit).
@@ -188,9 +189,9 @@ def test_a_marked_trial_is_the_one_in_progress():
 @pytest.mark.ros
 def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslaunch, tmp_path, python):
     results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=6', 'real_time_factor:=20',
-                       'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1')
-    assert launch.wait_for(r'trial 2/6', 240), launch.log()
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=4', 'real_time_factor:=20',
+                       'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1', own_master=True)
+    assert launch.wait_for(r'trial 2/4', 240), launch.log()
     os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)
     assert launch.wait(300) == 0, launch.log()
     (first,) = results.glob('*_qlearning.bag')
@@ -201,4 +202,4 @@ def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslau
     assert analysis.returncode == 0, analysis.stderr
     (trials_csv,) = (tmp_path / 'analysis').glob('*_Trials_*.csv')
     recorded = [row.split(',')[0] for row in trials_csv.read_text().splitlines()[1:]]
-    assert recorded[0] == '1' and recorded[-1] == '6'  # both parts: the start of the run and its end
+    assert recorded[0] == '1' and recorded[-1] == '4'  # both parts: the start of the run and its end

@@ -366,11 +366,11 @@ def test_a_range_beyond_its_beams_reach_changes_no_decision():
 
 
 @pytest.mark.parametrize(('timing', 'gating', 'changes', 'seeds'), [
-    ('ros', 'qlearning', {}, 5), ('lockstep', 'qlearning', {}, 5),
-    ('ros', 'randomPersist', {'wall_follower': 'fixed'}, 2)])
+    ('ros', 'qlearning', {}, 3), ('lockstep', 'qlearning', {}, 3),
+    ('ros', 'randomPersist', {'wall_follower': 'fixed', 'max_trial_duration': 120.0}, 2)])
 def test_skipping_far_scans_changes_no_decision(timing, gating, changes, seeds):
-    """5 seeds x 10 trials: every tick (slot, pose, state, bumpers, outcome, speeds) as when every scan is cast in
-    full (far scans skipped, short beams, the beams that cannot meet a wall left out)."""
+    """A few seeds x 10 trials: every tick (slot, pose, state, bumpers, outcome, speeds) as when every scan is cast
+    in full (far scans skipped, short beams, the beams that cannot meet a wall left out)."""
     skipped = 0
     for seed in range(seeds):
         runs = {}

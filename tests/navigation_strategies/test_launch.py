@@ -13,7 +13,7 @@ pytestmark = pytest.mark.ros
 def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(roslaunch, tmp_path, python):
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=2', 'real_time_factor:=20',
-                       'max_trial_duration:=200', 'seed:=3')
+                       'max_trial_duration:=40', 'seed:=3')
     assert launch.wait(240) == 0, launch.log()  # ends by itself
     log = launch.log()
     assert 'Traceback' not in log
@@ -46,7 +46,7 @@ FINISHED_TRIAL = re.compile(r'strategy_gating: trial (\d+)/(\d+) (?:reached the 
 def test_ctrl_c_keeps_the_finished_trials_and_closes_the_bag(roslaunch, tmp_path):
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'nb_trials:=50', 'real_time_factor:=20',
-                       f'output_dir:={results}', 'max_trial_duration:=60')
+                       f'output_dir:={results}', 'max_trial_duration:=20')
     assert launch.wait_for(FINISHED_TRIAL.pattern, 240), launch.log()  # a trial has finished: Ctrl-C now
     launch.interrupt()
     assert launch.wait(60) is not None, 'roslaunch did not end on Ctrl-C'

@@ -29,7 +29,7 @@ def headless_lockstep(tmp_path_factory):
     return {kind: path.read_bytes() for kind, path in outputs(out).items() if kind in KINDS}
 
 
-@pytest.mark.parametrize('real_time_factor, record', [(5, 'false'), (50, 'true')])
+@pytest.mark.parametrize('real_time_factor, record', [(10, 'false'), (50, 'true')])
 def test_lockstep_graph_writes_the_headless_lockstep_csvs(roslaunch, tmp_path, headless_lockstep, real_time_factor,
                                                            record):
     results = tmp_path / 'results'

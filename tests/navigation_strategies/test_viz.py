@@ -17,6 +17,8 @@ import numpy as np
 import pytest
 
 from navstrat_sim.world import load_world
+from navigation_strategies.analysis import scene
+from navigation_strategies.core.contract import GUIDANCE
 from navigation_strategies.core.records import RunInfo
 
 from .run_bags import trial_records, write_run_bag
@@ -147,6 +149,11 @@ def windows(display: str) -> str:
                           timeout=30).stdout
 
 
+def rgb(colour: scene.Colour) -> tuple[int, int, int]:
+    """A view's colour as the screenshot's 8-bit RGB."""
+    return tuple(round(255 * c) for c in colour[:3])
+
+
 def near(image: np.ndarray, rgb: tuple[int, int, int], tolerance: int = 4) -> int:
     return int((np.abs(image - np.array(rgb)).max(axis=2) <= tolerance).sum())
 
@@ -173,13 +180,13 @@ def test_rviz_shows_the_field_during_a_run_and_the_gating_logs_its_progress(rosl
                        'max_trial_duration:=45', 'real_time_factor:=4', f'output_dir:={tmp_path}/r')
     scale = float(re.search(r'\n\s+Scale: ([0-9.]+)', RVIZ_CONFIG.read_text())[1])  # pixels per world unit
     expected_walls = wall_area() * scale ** 2
-    wall_grey = (0x59, 0x59, 0x59)  # scene.WALL_COLOUR, lit from straight above
+    wall_grey = rgb(scene.WALL_COLOUR)  # lit from straight above
     image = wait_for_pixels(xvfb, tmp_path / 'rviz.png', wall_grey, int(0.6 * expected_walls), timeout=90)
     keep_screenshot(tmp_path / 'rviz.png')
     assert 'RViz' in windows(xvfb), launch.log()
     walls = near(image, wall_grey)
     assert 0.6 * expected_walls < walls < 1.4 * expected_walls, (walls, expected_walls)
-    floor = near(image, (0xf2, 0xf2, 0xf2), tolerance=1)  # (Qt's panels are 239)
+    floor = near(image, rgb(scene.FLOOR_COLOUR), tolerance=1)  # (Qt's panels are 239)
     field = (600 * scale) ** 2
     assert 0.6 * field < floor < 1.1 * field, (floor, field)
     assert HEADLESS_LINE not in launch.log()
@@ -190,7 +197,7 @@ def test_rviz_shows_the_field_during_a_run_and_the_gating_logs_its_progress(rosl
 def test_the_pybullet_window_shows_the_field_goal_and_a_coloured_trail(roslaunch, tmp_path, xvfb):
     launch = roslaunch('navigation_strategies', 'guidance.launch', 'gui:=true', 'record:=false', 'nb_trials:=1',
                        'max_trial_duration:=60', 'real_time_factor:=2', f'output_dir:={tmp_path}/r')
-    guidance_blue = (0x1f, 0x77, 0xb4)  # the trail, coloured through the viz node
+    guidance_blue = rgb(scene.strategy_colour(GUIDANCE))  # the trail, coloured through the viz node
     image = wait_for_pixels(xvfb, tmp_path / 'pybullet.png', guidance_blue, 50, timeout=90)
     keep_screenshot(tmp_path / 'pybullet.png')
     assert 'Bullet Physics' in windows(xvfb), launch.log()
