@@ -102,7 +102,8 @@ def test_the_odometry_uses_the_wheel_base_by_name():
 
 def test_the_study_report_derives_the_numbers_it_quotes():
     """The run defaults and the tutorial's figures come from the contract and the reference module."""
-    report = ' '.join(STRINGS['catkin_ws/src/navigation_strategies/src/navigation_strategies/experiments/study/report.py'])
+    report = ' '.join(STRINGS[f'{SRC.relative_to(ROOT)}/navigation_strategies/src/navigation_strategies/'
+                              'experiments/study/report.py'])
     quoted = [text for text in ('alpha 0.4', 'beta 8', 'gamma 0.9', 'goal radius 30', '600 s', '39 %', '9 %',
                                 '4.2 -> 0.4', '5.4 -> 0.5', '47.26', '56.28', '0.4 / 8 / 0.9', 'p 0.4', '50 trials')
               if text in report]

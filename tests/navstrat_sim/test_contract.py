@@ -1,4 +1,5 @@
-"""The simulator's contract module: package folders found in a source / devel tree and in an install space; frames and colours."""
+"""The simulator's contract module: package folders found in a source / devel tree and in an install space; the
+frames' quaternions and the colours."""
 
 from __future__ import annotations
 

@@ -180,7 +180,8 @@ def _parser(prog: str, sweep: bool) -> _Parser:
     parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
                         help='number of seeds: S .. S+K-1 (default 1)')
     parser.add_argument('--world', default='', help=f'world file or name (default {DEFAULT_WORLD.stem})')
-    parser.add_argument('--out', default=None, help=f'output directory (default {SWEEP_OUTPUT_DIR if sweep else OUTPUT_DIR})')
+    parser.add_argument('--out', default=None,
+                        help=f'output directory (default {SWEEP_OUTPUT_DIR if sweep else OUTPUT_DIR})')
     parser.add_argument('--jobs', default=None, type=_count_type('--jobs', 1),
                         help=f'parallel processes (default {"the number of cores" if sweep else 1})')
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',

@@ -75,6 +75,9 @@ TUTORIAL_BUMP_BLOCKS = ((TUTORIAL['bumps']['first'][0], TUTORIAL['bumps']['last'
                         (TUTORIAL['bumps']['first_2'], TUTORIAL['bumps']['last_2']))
 
 
+ALPHAS = ','.join(f'{v:g}' for v in dict(PARAMETER_GRID)['alpha'])  # the study's alpha grid, as a sweep takes it
+
+
 def percent(fraction: float) -> str:
     return f'{100 * fraction:.0f} %'
 
@@ -334,8 +337,8 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
         f'`{resolve_world_path(WORLDS[1][1]).name}` (the earlier geometry, arms ending in flat faces). Defaults as the '
         f'tutorial: {DEFAULT_PARAMETERS_TEXT}, goal radius {DEFAULT_GOAL_RADIUS:g}, start heading '
         f'{RUN_DEFAULTS.start_heading} in [0, 2 pi). **`max_trial_duration` is lowered to {plan.max_duration:g} s for '
-        f'the whole study** (the default is {RUN_DEFAULTS.max_trial_duration:g} s) to bound the simulated time; a trial '
-        'that reaches it counts with that duration, and the timeouts are reported. '
+        f'the whole study** (the default is {RUN_DEFAULTS.max_trial_duration:g} s) to bound the simulated time; a '
+        'trial that reaches it counts with that duration, and the timeouts are reported. '
         f'Main comparison: {seeds} seeds x {plan.main_trials} trials per gating, and {seeds} seeds x {plan.long_trials} '
         f'trials on each world (a run\'s first {plan.main_trials} trials are the same whatever follows, so the '
         f'{plan.main_trials}-trial runs are the first trials of the {plan.long_trials}-trial ones); parameter and '
@@ -660,9 +663,9 @@ def section_graph(rep: Report, meta: Meta) -> None:
              'newer; and every node publishes without Nagle\'s algorithm, which had held messages back ~40 ms of wall '
              'time (24 steps at factor 20; before these changes the graph\'s trials at factor 20 were about twice '
              'as long as at real time). What the `ros` model simplifies, as the timing lines show: it draws one data '
-             f'age for all three nodes (the previous step with p {P_OLD:g}), where the graph\'s gating mostly reads the scan '
-             'of its own /clock and the strategies the previous one; and it always applies the strategies\' previous '
-             'tick, where in the graph it depends on the nodes\' start-up phases and on which node the scheduler runs '
+             f'age for all three nodes (the previous step with p {P_OLD:g}), where the graph\'s gating mostly reads the '
+             'scan of its own /clock and the strategies the previous one; and it always applies the strategies\' '
+             'previous tick, where in the graph it depends on the nodes\' start-up phases and on which node the scheduler runs '
              'first at a shared /clock.')
 
 
@@ -720,7 +723,8 @@ def section_dynamics(rep: Report, f: Findings, plan: Plan) -> None:
              'headless runner with the robot\'s position and the strategy whose command was rejected. The original '
              'system\'s runs record no such episodes.')
     low, high = o.last10_low
-    rows = [('original system', 'qlearning', f'{o.runs} ({o.trials_range[0]}-{o.trials_range[1]})', f'{o.runs_bumps_falling}/{o.runs}',
+    lengths = '{}-{}'.format(*o.trials_range)
+    rows = [('original system', 'qlearning', f'{o.runs} ({lengths})', f'{o.runs_bumps_falling}/{o.runs}',
              f'{o.last10_low_runs} runs {low:g}-{high:g}, one {o.last10_high:g}', fmt(o.bumps_mean, 2), '-', '-')]
     for w in f.worlds:
         for gating in MAIN_GATINGS:
@@ -806,8 +810,7 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
     rep.add('')
     rep.para('Reproduce: `make study` (the cache makes a second run instant; delete the cache to recompute). '
              'Single runs: `rosrun navigation_strategies experiment --gating qlearning --trials 50 --seed 0`; '
-             f'grids: `rosrun navigation_strategies sweep --alpha {",".join(f"{v:g}" for v in dict(PARAMETER_GRID)["alpha"])} '
-             '--trials 30 --seeds 8`.')
+             f'grids: `rosrun navigation_strategies sweep --alpha {ALPHAS} --trials 30 --seeds 8`.')
 
 
 def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | None, meta: Meta,
