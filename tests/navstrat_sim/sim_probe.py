@@ -25,6 +25,8 @@ TOPICS = {
 }
 last = {}
 bumps = {'left': 0, 'right': 0}
+drive = []  # (sim time, x) of every odometry message while `recording`
+recording = False
 
 
 def keep(topic):
@@ -34,6 +36,8 @@ def keep(topic):
             bumps['left'] += 1
         if topic.endswith('right_bumper') and msg.data:
             bumps['right'] += 1
+        if recording and topic.endswith('odom'):
+            drive.append((msg.header.stamp.to_sec(), msg.pose.pose.position.x))
     return callback
 
 
@@ -80,11 +84,14 @@ def main():
     left = rospy.Publisher('/simu_fastsim/speed_left', Float32, queue_size=10)
     right = rospy.Publisher('/simu_fastsim/speed_right', Float32, queue_size=10)
     time.sleep(1.0)  # let the connections form
-    for _ in range(30):  # 1 unit per step, repeated well within the watchdog
+    global recording
+    recording = True
+    for _ in range(30):  # 1 unit per step, repeated well within the watchdog (unless this probe is held back)
         left.publish(Float32(1.0))
         right.publish(Float32(1.0))
         wait_sim(0.1)
-    out['pose_after_driving'] = pose()
+    recording = False
+    out['drive'] = drive
     wait_sim(1.5)  # no command for > 1 s of sim time: the watchdog stops the robot
     stopped = pose()
     wait_sim(1.0)

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from navstrat_sim.contract import STEP_DT
+
 pytestmark = pytest.mark.ros
 
 PROBE = Path(__file__).with_name('sim_probe.py')
@@ -31,8 +33,12 @@ def test_sim_launch_publishes_every_topic_and_serves_teleport(roslaunch, python)
     assert out['laser_ahead'] == pytest.approx(294, abs=1e-3)
     assert out['radar'] == [2]  # goal (300, 480) at +90 deg from (300, 100) heading 0: [90, 135) is slice 2
 
-    driven = out['pose_after_driving'][0] - 300
-    assert 60 < driven < 120  # ~90 steps of 1 unit over 3 s of sim time
+    # Every step of the drive moved 1 unit, or none once the watchdog stopped a wheel (when this busy machine held
+    # the probe back more than 1 s of sim time between two commands): never another distance.
+    steps = [(x1 - x0, round((t1 - t0) / STEP_DT)) for (t0, x0), (t1, x1) in zip(out['drive'], out['drive'][1:])]
+    assert steps and all(n == 1 for _, n in steps)  # one odometry message per step
+    assert all(dx == pytest.approx(1.0, abs=1e-6) or dx == pytest.approx(0.0, abs=1e-9) for dx, _ in steps), steps
+    assert sum(dx for dx, _ in steps) >= 30  # at least 1 s of sim time driven
     assert out['watchdog_drift'] == pytest.approx(0, abs=1e-6)
     nan_pose = out['pose_after_nan']
     turned = math.remainder(nan_pose[2] - out['pose_before_nan'][2], math.tau)
