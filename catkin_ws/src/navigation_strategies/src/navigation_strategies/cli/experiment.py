@@ -45,6 +45,7 @@ import sys
 
 from navigation_strategies.cli import run_options
 from navigation_strategies.cli.program import Command, program_main
+from navigation_strategies.core.contract import OUTPUT_DIR
 from navigation_strategies.experiments.specs import RunSpec, summary_line
 from navigation_strategies.io import results_csv as results
 
@@ -66,7 +67,7 @@ def run(args, prog: str = PROG) -> int:
     address = run_options.scheduler(args)
     jobs = 1 if args.jobs is None else args.jobs
     with run_options.connect(address) as cluster:
-        out = run_options.output_dir(prog, args.out or 'results')
+        out = run_options.output_dir(prog, args.out or OUTPUT_DIR)
         if out is None:
             return 1
         if cluster is not None and not args.quiet:

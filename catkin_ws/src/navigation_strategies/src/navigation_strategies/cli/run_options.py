@@ -17,13 +17,13 @@ from pathlib import Path
 from typing import NamedTuple
 
 from navigation_strategies.cli.program import UsageError
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
+from navigation_strategies.core.contract import GATING_TYPES, OUTPUT_DIR, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.engine.run import HeadlessError
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.io.output_dir import prepare_output_dir
-from navstrat_sim.world import WorldError
+from navstrat_sim.world import DEFAULT_WORLD, WorldError
 
 
 class RunOption(NamedTuple):
@@ -42,6 +42,7 @@ def _choices(setting: str) -> str:
 
 
 _VALID = {'gating_type': GATING_TYPES, 'timing': TIMING_MODELS, **VARIANTS}
+SWEEP_OUTPUT_DIR = 'sweep'  # the sweep's default output directory
 D = RUN_DEFAULTS
 #: Every run setting the CLIs take; defaults and allowed values from the contract.
 RUN_OPTIONS = (
@@ -119,8 +120,9 @@ def add_run_arguments(parser: argparse.ArgumentParser, sweep: bool) -> None:
                         help=f'first seed (default {RUN_DEFAULTS.seed})')
     parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
                         help='number of seeds: S .. S+K-1 (default 1)')
-    parser.add_argument('--world', default='', help='world file or name (default entonnoir)')
-    parser.add_argument('--out', default=None, help=f'output directory (default {"sweep" if sweep else "results"})')
+    parser.add_argument('--world', default='', help=f'world file or name (default {DEFAULT_WORLD.stem})')
+    parser.add_argument('--out', default=None,
+                        help=f'output directory (default {SWEEP_OUTPUT_DIR if sweep else OUTPUT_DIR})')
     parser.add_argument('--jobs', default=None, type=_count_type('--jobs', 1),
                         help=f'parallel processes (default {"the number of cores" if sweep else 1})')
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',

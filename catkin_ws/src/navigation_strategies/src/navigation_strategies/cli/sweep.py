@@ -50,7 +50,7 @@ def run(args, prog: str = PROG) -> int:
     address = run_options.scheduler(args)
     jobs = (os.cpu_count() or 1) if args.jobs is None else args.jobs
     with run_options.connect(address) as cluster:
-        out = run_options.output_dir(prog, args.out or 'sweep')
+        out = run_options.output_dir(prog, args.out or run_options.SWEEP_OUTPUT_DIR)
         if out is None:
             return 1
         if not args.quiet:

@@ -137,6 +137,9 @@ class RunDefaults:
 
 
 RUN_DEFAULTS = RunDefaults()
+#: Where a run writes its files unless told otherwise, relative to the current directory (the gating and recorder
+#: nodes' ``~output_dir``, the launch files' ``output_dir``, ``experiment --out``).
+OUTPUT_DIR = 'results'
 
 # --- without ROS: the pip distribution and the Gymnasium ids ---------------------
 
