@@ -144,10 +144,10 @@ def test_empty_grid_is_refused():
 
 
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
-    # 8 runs of 12 trials of up to 60 s on 2 processes: when the first record appears, at least 3 runs' worth of
-    # work (seconds of wall time) is left, so the interrupt always lands mid-sweep.
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '12',
-            '--max-trial-duration', '60', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
+    # 8 runs on 2 processes: when the first record appears, 5 runs have not started (the interrupt, sent within
+    # 10 ms, lands mid-sweep whatever a run costs).
+    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '6',
+            '--max-trial-duration', '30', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
                             preexec_fn=default_sigint)
     runs = tmp_path / 'sw' / 'runs'
@@ -166,7 +166,7 @@ def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     assert f'{len(finished)} of 8 runs already done' in done.stderr
     assert f'{8 - len(finished)}/{8 - len(finished)} runs done' in done.stderr  # only the missing runs ran
     assert all((runs / name).stat().st_mtime_ns == stamp for name, stamp in finished.items())
-    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 12
+    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 6
 
 
 def test_experiment_takes_the_world_files_goal_radius_unless_given_one(tmp_path):
