@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: the tests' process helpers
-from tests.conftest import RosLaunch  # noqa: E402
+from tests.helpers import RosLaunch  # noqa: E402
 
 from navigation_strategies.experiments.specs import RunSpec, run_spec  # noqa: E402
 

@@ -12,7 +12,7 @@ import pytest
 
 from navigation_strategies.io.output_dir import CLAIM_PREFIX, claim_run_id
 
-from .test_launch import outputs, wait_for
+from tests.helpers import free_port, outputs
 
 REPO = Path(__file__).resolve().parents[2]
 ENTONNOIR = REPO / 'catkin_ws/src/navstrat_sim/worlds/entonnoir.yaml'
@@ -83,7 +83,7 @@ def test_relative_paths_of_a_launch_are_the_users_directorys_and_the_logs_say_th
     assert len(rows) == 3 and not (tmp_path / 'ros_home' / 'graph').exists()
 
     view = roslaunch('navigation_strategies', 'view.launch', f'bag:=graph/{found["bag"].name}', 'rate:=20', cwd=work)
-    assert wait_for(view, r'play_bag: replaying', 120), view.log()
+    assert view.wait_for(r'play_bag: replaying', 120), view.log()
     assert f'play_bag: replaying {found["bag"]} at 20x' in view.log()
 
 
@@ -153,7 +153,7 @@ def test_a_bad_launch_argument_stops_roslaunch_before_it_starts_anything_in_one_
 def test_a_second_run_on_a_master_where_one_is_going_is_refused_and_the_first_goes_on(roslaunch, tmp_path):
     first = roslaunch('navigation_strategies', 'guidance.launch', 'nb_trials:=2', 'max_trial_duration:=60',
                       'real_time_factor:=5', 'record:=false', 'output_dir:=first')
-    assert wait_for(first, r'strategy_gating: run \S+: guidance', 240), first.log()
+    assert first.wait_for(r'strategy_gating: run \S+: guidance', 240), first.log()
     second = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=3', 'output_dir:=second',
                        port=first.port)
     assert second.wait(120) not in (None, 0), second.log()
@@ -174,8 +174,6 @@ def test_a_second_run_on_a_master_where_one_is_going_is_refused_and_the_first_go
 @pytest.mark.ros
 def test_make_run_exits_non_zero_when_the_run_is_refused_at_start(tmp_path):
     """By the launch check (roslaunch exits non-zero) and by the simulator at start (roslaunch exits 0)."""
-    from ..conftest import free_port
-
     wall = tmp_path / 'start_in_a_wall.yaml'  # loads (the launch check passes), but the simulator refuses its start
     wall.write_text(ENTONNOIR.read_text().replace('start: {x: 300, y: 40}', 'start: {x: 300, y: 296}'))
     env = {**os.environ, 'ROS_MASTER_URI': f'http://127.0.0.1:{free_port()}', 'ROS_HOME': str(tmp_path / 'ros')}

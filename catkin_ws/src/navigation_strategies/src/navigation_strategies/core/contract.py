@@ -55,9 +55,6 @@ RUN_INFO_TOPIC = f'{NAMESPACE}/run_info'
 GATING_NODE = 'strategy_gating'
 #: The ``rosbag record`` of the bag recorder node (``bag_recorder``), in the recorder's namespace.
 ROSBAG_NODE = 'rosbag_record'
-#: Where a graph run writes its CSVs and bag (``~output_dir``, ``output_dir:=``); a relative path is taken from the
-#: directory roslaunch was started from.
-DEFAULT_OUTPUT_DIR = 'results'
 #: An environment variable naming a file where the gating node writes 0 if its run began, 1 if it was refused at
 #: start (``make run`` sets it: roslaunch exits 0 whatever its nodes did).
 RUN_STATUS_ENV = 'NAVSTRAT_RUN_STATUS'
@@ -145,3 +142,22 @@ class RunDefaults:
 
 
 RUN_DEFAULTS = RunDefaults()
+#: Where a run writes its files unless told otherwise, relative to the current directory (the gating and recorder
+#: nodes' ``~output_dir``, the launch files' ``output_dir``: from the directory roslaunch was started from;
+#: ``experiment --out``).
+OUTPUT_DIR = 'results'
+
+# --- without ROS: the pip distribution and the Gymnasium ids ---------------------
+
+#: The pip distribution (pyproject.toml) and its extras, each with the module it brings: what a missing import asks
+#: the user to install (tests/test_packaging.py checks them against pyproject.toml).
+DISTRIBUTION = 'navstrat'
+EXTRAS = {'gym': 'gymnasium', 'dask': 'distributed', 'notebook': 'nbclient'}
+#: The Gymnasium environments (``import navstrat`` or ``import navigation_strategies.envs`` registers them).
+GATING_ENV_ID = 'navstrat/Gating-v0'
+WHEELS_ENV_ID = 'navstrat/Wheels-v0'
+
+
+def install_hint(extra: str) -> str:
+    """``pip install 'navstrat[<extra>]'``: what brings the extra's module (:data:`EXTRAS`)."""
+    return f"pip install '{DISTRIBUTION}[{extra}]'"

@@ -39,7 +39,7 @@ from typing import NamedTuple
 
 
 from navstrat_sim import contract as sim_contract
-from navstrat_sim.contract import Pose
+from navstrat_sim.contract import Pose, quaternion_yaw
 from navigation_strategies.core.contract import (
     CHANNEL_TOPICS,
     CHOICE_TOPIC,
@@ -124,7 +124,7 @@ _odom_pose = struct.Struct('<7d').unpack_from
 
 
 def _checked(stamp: int, x: float, y: float, qx: float, qy: float, qz: float, qw: float) -> OdomSample:
-    theta = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    theta = quaternion_yaw(qx, qy, qz, qw)
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
@@ -142,8 +142,15 @@ def decode_odometry(data: bytes | memoryview) -> OdomSample:
 
 
 def _odometry_sample(message) -> OdomSample:
-    pose, q = message.pose.pose, message.pose.pose.orientation
-    return _checked(stamp_ns(message.header.stamp), pose.position.x, pose.position.y, q.x, q.y, q.z, q.w)
+    """The stamp and pose of a decoded Odometry; ValueError when its definition (one the bag embeds) has none."""
+    try:
+        pose, q = message.pose.pose, message.pose.pose.orientation
+        values = (float(pose.position.x), float(pose.position.y), float(q.x), float(q.y), float(q.z), float(q.w))
+        stamp = stamp_ns(message.header.stamp)
+    except (AttributeError, TypeError) as err:  # of the message's own fields, which a bag's definition sets
+        msg = f'an Odometry message without a numeric pose.pose ({err})'
+        raise ValueError(msg) from err
+    return _checked(stamp, *values)
 
 
 _typestores: dict[tuple[str, str], object] = {}
@@ -202,7 +209,7 @@ def _decode_errors() -> tuple[type[BaseException], ...]:
     from rosbags.serde import SerdeError  # noqa: PLC0415
     from rosbags.typesys import TypesysError  # noqa: PLC0415
 
-    return (SerdeError, TypesysError, struct.error, ValueError, UnicodeDecodeError, IndexError, TypeError, AttributeError)
+    return (SerdeError, TypesysError, struct.error, ValueError, UnicodeDecodeError, IndexError)
 
 
 class _Scanned(NamedTuple):

@@ -55,10 +55,10 @@ from navstrat_sim.rosutil import (
 from navstrat_sim.world import DEFAULT_WORLD, World, WorldError, load_world
 from navigation_strategies.core.contract import (
     CHANNELS,
-    DEFAULT_OUTPUT_DIR,
     GATING_NODE,
     LOCKSTEP_CHANNEL_TOPICS,
     N_STRATEGIES,
+    OUTPUT_DIR,
     PACKAGE,
     ROSBAG_NODE,
     RUN_STATUS_ENV,
@@ -324,7 +324,7 @@ class _RosGating:
 
         self.rospy = rospy
         info = run_info_from_params('')  # '': the simulator's world, once it answers
-        self.output_dir = user_path(param('~output_dir', DEFAULT_OUTPUT_DIR, str))
+        self.output_dir = user_path(param('~output_dir', OUTPUT_DIR, str))
         try:
             prepare_output_dir(self.output_dir)
         except OutputDirError as err:
