@@ -358,3 +358,20 @@ def test_trajectory_pictures_say_bumps_and_timed_out(run_bag, tmp_path, capsys, 
     assert status == 0, err
     assert titles == [f'20261212-093000 trial 1: {DURATIONS[0]:.1f} s, {BUMPS[0]} bumps',
                       f'20261212-093000 trial 7: {DURATIONS[6]:.1f} s, {BUMPS[6]} bumps, timed out']
+
+
+def test_compare_keeps_an_earlier_comparison_of_the_same_name(tmp_path, capsys):
+    first, second = tmp_path / 'a.bag', tmp_path / 'b.bag'
+    write_run_bag(first, RunInfo('a', 'guidance', nb_trials=1), trial_records([3.5], [2]))
+    write_run_bag(second, RunInfo('b', 'guidance', nb_trials=1), trial_records([7.5], [0]))
+    out = tmp_path / 'cmp'
+    assert compare_cli.main([str(first), '--out', str(out), '--no-plots']) == 0
+    kept = (out / 'comparison_Compare.csv').read_text()
+    capsys.readouterr()
+    assert compare_cli.main([str(second), '--out', str(out), '--no-plots']) == 2
+    one_error_line(capsys.readouterr().err, f'{out / "comparison_Compare.csv"} holds an earlier comparison',
+                   'another --name')
+    assert (out / 'comparison_Compare.csv').read_text() == kept
+    assert compare_cli.main([str(second), '--out', str(out), '--no-plots', '--name', 'b']) == 0
+    assert compare_cli.main([str(second), '--out', str(out), '--no-plots', '--force']) == 0
+    assert (out / 'comparison_Compare.csv').read_text() != kept

@@ -119,17 +119,21 @@ def table_lines(rows: Sequence[Sequence[str]]) -> list[str]:
     return [f'{row[0]:<{width}}  {row[1]:>6}  {row[2]:>16}  {row[3]:>23}' for row in rows]
 
 
+def comparison_paths(out_dir: str | Path, name: str, *, plots: bool = True) -> list[Path]:
+    """The files a comparison called ``name`` writes: ``<name>_Compare.csv`` and (``plots``) ``<name>_Compare.png``."""
+    return [Path(out_dir) / f'{name}_Compare{suffix}' for suffix in ('.csv', '.png')[:2 if plots else 1]]
+
+
 def write_comparison(out_dir: str | Path, name: str, runs: Sequence[LabelledRun], *, plots: bool = True) -> list[Path]:
-    """``<name>_Compare.csv`` and (``plots``) ``<name>_Compare.png`` of the runs with trials, in ``out_dir``."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    table = out_dir / f'{name}_Compare.csv'
+    """The :func:`comparison_paths` of the runs with trials, in ``out_dir``."""
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    table, *picture = comparison_paths(out_dir, name, plots=plots)
     with table.open('w', newline='') as f:
         csv.writer(f).writerows(comparison_rows(runs))
     written = [table]
-    if plots:
+    if picture:
         from navigation_strategies.analysis import plots as plotting  # noqa: PLC0415
 
         figure = plotting.plot_comparison([(r.label, r.trials) for r in runs if r.trials], name)
-        written.append(plotting.save_figure(figure, out_dir / f'{name}_Compare.png'))
+        written.append(plotting.save_figure(figure, picture[0]))
     return written

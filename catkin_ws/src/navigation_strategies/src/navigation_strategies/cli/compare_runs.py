@@ -12,6 +12,8 @@ duration and bumps per run, and writes ``<NAME>_Compare.csv`` and
 ``<NAME>_Compare.png`` (boxplots side by side) into DIR
 (:mod:`navigation_strategies.analysis.comparison`).
 
+An earlier comparison of the same name in DIR is not replaced (exit status 2, nothing written) unless ``--force``.
+
 Exit status: as ``analyze_bag``'s (1: some input was bad, the others are still compared).
 """
 
@@ -19,7 +21,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from navigation_strategies.analysis.comparison import comparison_rows, load_runs, table_lines, write_comparison
+from navigation_strategies.analysis.comparison import (
+    comparison_paths,
+    comparison_rows,
+    load_runs,
+    table_lines,
+    write_comparison,
+)
 from navigation_strategies.cli.analyze_bag import DEFAULT_OUT, Reporter, reporting_errors
 from navigation_strategies.cli.program import Command, program_main
 
@@ -32,6 +40,9 @@ def add_arguments(parser) -> None:
     parser.add_argument('--out', type=Path, default=DEFAULT_OUT, help='output directory (default: ./analysis)')
     parser.add_argument('--name', default='comparison', help='output file prefix (default: comparison)')
     parser.add_argument('--no-plots', action='store_true', help='table and CSV only')
+    parser.add_argument('--force', action='store_true',
+                        help='replace an earlier comparison of the same --name (by default it is kept and this one '
+                             'refused)')
 
 
 def run(args, prog: str = PROG) -> int:
@@ -49,6 +60,11 @@ def run(args, prog: str = PROG) -> int:
         if not any(r.trials for r in runs):
             reporter.error('nothing to compare')
             return 1
+        earlier = [p for p in comparison_paths(args.out, args.name, plots=not args.no_plots) if p.exists()]
+        if earlier and not args.force:
+            reporter.error(f'{earlier[0]} holds an earlier comparison: give this one another --name '
+                           '(or --force to replace it)')
+            return 2
         for line in table_lines(comparison_rows(runs)):
             reporter.say(line)
         written = write_comparison(args.out, args.name, runs, plots=not args.no_plots)
