@@ -13,7 +13,7 @@
   decisions read) and casting only what decisions read (scans far from
   every wall skipped, each beam to its reach, the beams that cannot meet a
   wall within it left out); the share of skipped scans and the beams cast
-  per batch are printed. The two alternate
+  per batch and the wall-proximity queries per decision are printed. The two alternate
   ``--repeat`` times and the fastest of each is kept (a shared machine's
   bursts of load hit both alike).
 * The whole ``experiment --trials 30`` process, start-up included (simulated
@@ -95,6 +95,7 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
         'scans_per_tick': result.scans / result.ticks,
         'skipped': result.skipped_scans / max(1, result.scans + result.skipped_scans),
         'rays_per_scan': (sim.rays_cast - bare['count'] * LASER_BEAMS) / max(1, result.scans),
+        'queries_per_tick': sim.proximity_queries / result.ticks,
     }
 
 
@@ -167,6 +168,7 @@ def main() -> int:
     print(f'  share of scans skipped:                 {cast["skipped"]:10.3f}   {m["skipped"]:10.3f}')
     print(f'  laser batches per decision:             {cast["scans_per_tick"]:10.3f}   {m["scans_per_tick"]:10.3f}')
     print(f'  beams cast per batch:                   {cast["rays_per_scan"]:10.1f}   {m["rays_per_scan"]:10.1f}')
+    print(f'  wall-proximity queries per decision:    {cast["queries_per_tick"]:10.3f}   {m["queries_per_tick"]:10.3f}')
     print(f'  (one bare ray batch per 0.1 s alone allows at most {0.1 / m["bare"]:.0f} simulated s per wall s)')
     print(f'whole `experiment --trials {process["trials"]}` process, start-up included: {process["sim"]:.0f} s '
           f'simulated in {process["wall"]:.2f} s wall = {process["speed"]:.0f} simulated s per wall s '

@@ -5,6 +5,7 @@ import pytest
 
 from navstrat_sim.simulator import (
     LASER_MAX_RANGE,
+    PROXIMITY_MARGIN,
     ROBOT_RADIUS,
     WHEEL_BASE,
     Pose,
@@ -15,7 +16,7 @@ from navstrat_sim.simulator import (
 )
 from navstrat_sim.world import load_world, parse_world
 
-from .geometry import disc_penetration, laser_by_hand
+from .geometry import disc_penetration, laser_by_hand, signed_distance
 
 BOX_WORLD = {  # a 200 x 100 room with one pillar, for hand-computed ranges
     'name': 'room',
@@ -299,12 +300,40 @@ def test_clear_of_walls_agrees_with_the_laser_and_with_a_fresh_query(field, room
             clear = sim.clear_of_walls(distance)
             assert fresh.teleport(*sim.pose)
             assert fresh.clear_of_walls(distance) == clear
-            fresh._wall_distance = None  # noqa: SLF001 - forget the bound: each pose is asked afresh
+            fresh._proximity = None  # noqa: SLF001 - forget the last query: each pose is asked afresh
             if clear:
                 assert sim.laser().min() > distance
             answers.add(clear)
         fresh.close()
         assert answers == {True, False}
+
+
+def test_one_proximity_query_serves_the_motion_the_far_scan_skip_and_the_beam_cull(room):
+    """One closest-points query answers all three questions until the robot has moved PROXIMITY_MARGIN from where
+    it was made, and its bounds hold the true wall distance (independent geometry) wherever the robot has gone."""
+    reach = np.full(200, 60.0)
+    with Simulator(load_world(), Pose(300.0, 60.0, 0.0)) as sim:  # 56 from the bottom border's face
+        sim.laser(reach)
+        assert sim.proximity_queries == 1
+        assert sim.clear_of_walls(40.0) and not sim.clear_of_walls(56.5)
+        moved = 0.0
+        while moved + 2.0 <= PROXIMITY_MARGIN:  # along the border, away from every other wall
+            assert sim.step(2.0, 2.0).moved
+            moved += 2.0
+            assert sim.laser(reach)[10] == pytest.approx(56.0)
+            assert sim.clear_of_walls(40.0)
+        assert sim.proximity_queries == 1
+        sim.step(2.0, 2.0)
+        sim.laser(reach)
+        assert sim.clear_of_walls(40.0)
+        assert sim.proximity_queries == 2
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        room.step(*rng.uniform(-1.0, 3.0, 2))
+        x, y, _ = room.pose
+        lower, upper = room._proximity.bounds(x, y)  # noqa: SLF001 - the cached answer, however old
+        true = min(signed_distance(wall, x, y) for wall in room.world.walls)
+        assert lower - 1e-3 <= true <= upper + 1e-3
 
 
 def test_without_walls_everything_is_clear():

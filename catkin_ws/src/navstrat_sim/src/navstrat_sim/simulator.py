@@ -70,8 +70,10 @@ from navstrat_sim.contract import (
 from navstrat_sim.world.model import Outline, Polygon, World
 
 MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
-CLEARANCE_QUERY = 20.0  # how far the clearance query looks for walls (world units)
-FAR_QUERY_FACTOR = 2.0  # clear_of_walls(d) looks this many times d around: one query answers the next few calls
+# The one wall-proximity query (Simulator._proximity_at) looks this much farther than the longest distance it has
+# been asked about (the laser's longest reach, clear_of_walls' distance; the motion asks about the disc itself), so
+# that its answer serves every question until the robot has moved this far from where it was made (world units).
+PROXIMITY_MARGIN = 15.0
 STRAIGHT_EPS = 1e-10  # |alpha| below which a step is a straight line
 OVERLAP_EPS = 1e-7  # penetration below which a touch is not an overlap
 WALL_HALF_HEIGHT = 20.0  # walls are prisms around the z = 0 plane of motion
@@ -97,7 +99,6 @@ _ALL_BEAMS = np.arange(LASER_BEAMS)
 # A wall's closest point, as pybullet finds it, lies within this of the outline the rays meet (hull corners are
 # rounded by HULL_MARGIN; boxes are exact): the beam cull of Simulator.laser allows for it.
 CULL_SLACK = 0.05
-CULL_REUSE = 15.0  # world units the robot may move before the beam cull asks pybullet for the walls again
 
 
 # The pybullet window (gui=True): colours, redraw rate, and the trail drawn behind the robot.
@@ -224,13 +225,56 @@ class StepResult(NamedTuple):
 _MOVED = StepResult(True, False, False)
 
 
-class _HalfPlanes(NamedTuple):
-    """The beam cull's bounds: wall i lies in {z : z . normals[i] >= offsets[i]}; found from (x, y)."""
+class Proximity(NamedTuple):
+    """What one closest-points query found around the robot centre at (x, y): every wall within ``reach`` of it.
+
+    Its answers hold wherever the robot is, loosened by how far it has moved
+    since (:meth:`bounds`): the distance to a set changes by at most the
+    centre's displacement, and a half-plane bounds its convex wall whatever
+    the pose. A plain value, one per robot: the motion clearance, the
+    far-scan skip and the beam cull all read the same one.
+    """
 
     x: float
     y: float
-    normals: np.ndarray  # k x 2, unit
-    offsets: np.ndarray  # k
+    reach: float  # no wall nearer than this to (x, y) is missing
+    nearest: float  # the centre's distance to the nearest wall (math.inf: none within reach)
+    normals: np.ndarray  # k x 2, unit: the wall whose closest point was in direction normals[i] from (x, y) ...
+    offsets: np.ndarray  # k: ... lies in {z : z . normals[i] >= offsets[i]}
+
+    def moved(self, x: float, y: float) -> float:
+        """How far (x, y) is from where the query was made."""
+        return math.hypot(x - self.x, y - self.y)
+
+    def covers(self, x: float, y: float, distance: float) -> bool:
+        """True if every wall within ``distance`` of (x, y) is among those found."""
+        return self.moved(x, y) + distance <= self.reach
+
+    def bounds(self, x: float, y: float) -> tuple[float, float]:
+        """A lower and an upper bound of the distance from (x, y) to the nearest wall."""
+        moved = self.moved(x, y)
+        return min(self.nearest, self.reach) - moved, self.nearest + moved
+
+
+def _beams_that_may_hit(proximity: Proximity, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray | None:
+    """The beams from (x, y) that may meet a wall within their reach (indices); ``beam_vectors``: each beam to its
+    reach. None: the centre has gone round a corner of some wall since the query, whose half-plane says nothing.
+
+    A batch costs pybullet about the same for every ray, hit or miss, so
+    the beams that cannot meet a wall are left out. Every wall is convex:
+    with p its point closest to some point q, in unit direction n from q,
+    the whole wall lies in the half-plane {z : (z - p) . n >= 0}. From
+    the robot centre, at distance h from that half-plane's edge, a beam
+    at angle phi to n meets the wall no nearer than h / cos(phi); it is
+    cast if some wall has cos(phi) * reach > h - ``CULL_SLACK`` (the
+    slack covers the hulls' rounded corners). No wall found: no beam.
+    """
+    if not len(proximity.offsets):
+        return _NO_BEAMS
+    heights = proximity.offsets - proximity.normals @ (x, y)  # the centre's distance to each half-plane
+    if heights.min() < 2 * CULL_SLACK:
+        return None
+    return np.flatnonzero((beam_vectors @ proximity.normals.T > heights - CULL_SLACK).any(axis=1))
 
 
 @contextmanager
@@ -350,11 +394,11 @@ class Simulator:
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
         self._beam_reach = _BEAM_REACH
-        self._planes: _HalfPlanes | None = None  # the beam cull's (see _beams_to_cast)
+        self._proximity: Proximity | None = None  # the last wall-proximity query's answer (see _proximity_at)
+        self._distance_asked = ROBOT_RADIUS  # the longest distance from the centre a question has been about
         self.rays_cast = 0  # laser beams cast so far (the benchmarks' count)
+        self.proximity_queries = 0  # wall-proximity queries made so far (the benchmarks' count)
         self.steps = 0
-        self._known_clearance: float | None = None
-        self._wall_distance: tuple[float, float, float, float] | None = None  # x, y, lower, upper bound there
         start = pose if pose is not None else Pose(*world.start, world.start_theta)
         self.pose = Pose(float('nan'), float('nan'), 0.0)
         if not self.teleport(*start):
@@ -515,12 +559,10 @@ class Simulator:
         path_length = abs(speed_left + speed_right) / 2  # distance the centre travels
         end = arc_pose(start, speed_left, speed_right)
         # No point of the path is farther from the start than its length: a
-        # path shorter than the clearance cannot touch a wall (no sub-steps),
-        # and what is left of the clearance still holds at the end.
-        clearance = self._clearance()
+        # path shorter than the clearance cannot touch a wall (no sub-steps).
+        clearance = self._clearance(path_length + OVERLAP_EPS)
         if path_length < clearance - OVERLAP_EPS and self.in_field(end.x, end.y):
             self.pose = end
-            self._known_clearance = clearance - path_length
             if self._view is not None:
                 self._show()
             return _MOVED
@@ -534,49 +576,68 @@ class Simulator:
             if not self.in_field(pose.x, pose.y):
                 return StepResult(False, False, False)
         self.pose = end
-        self._known_clearance = None
         self._show()
         return StepResult(True, False, False)
 
-    def _clearance(self) -> float:
-        """A lower bound of the distance from the robot disc to the nearest wall (capped at CLEARANCE_QUERY)."""
-        if self._known_clearance is None:
-            x, y, _ = self.pose
-            points = self._contacts(x, y, CLEARANCE_QUERY)
-            self._known_clearance = min((p[8] for p in points), default=CLEARANCE_QUERY)
-        return self._known_clearance
+    # -- the wall-proximity query --------------------------------------------------
+
+    def _proximity_at(self, x: float, y: float, distance: float) -> Proximity:
+        """The answer for questions about the walls within ``distance`` of the centre at (x, y): the last query's
+        while it covers them, else a new query's made there."""
+        if distance > self._distance_asked:
+            self._distance_asked = distance
+        proximity = self._proximity
+        if proximity is None or not proximity.covers(x, y, distance):
+            proximity = self._query_proximity(x, y)
+        return proximity
+
+    def _query_proximity(self, x: float, y: float) -> Proximity:
+        """One closest-points query at (x, y) looking ``PROXIMITY_MARGIN`` beyond the longest distance asked about."""
+        reach = self._distance_asked + PROXIMITY_MARGIN
+        self.proximity_queries += 1
+        nearest = math.inf
+        normals, offsets = [], []
+        for point in self._contacts(x, y, reach - ROBOT_RADIUS):
+            nearest = min(nearest, point[8] + ROBOT_RADIUS)
+            px, py = point[6][0], point[6][1]
+            d = math.hypot(px - x, py - y)
+            if d > 0.0:
+                n = ((px - x) / d, (py - y) / d)
+                normals.append(n)
+                offsets.append(px * n[0] + py * n[1])
+        self._proximity = Proximity(x, y, reach, nearest, np.array(normals).reshape(-1, 2), np.array(offsets))
+        return self._proximity
+
+    def _clearance(self, needed: float) -> float:
+        """A lower bound of the distance from the robot disc to the nearest wall, from a new query made here if the
+        last one's is not above ``needed``."""
+        x, y, _ = self.pose
+        proximity = self._proximity_at(x, y, 0.0)
+        clearance = proximity.bounds(x, y)[0] - ROBOT_RADIUS
+        if clearance <= needed and proximity.moved(x, y) > 0.0:
+            clearance = self._query_proximity(x, y).bounds(x, y)[0] - ROBOT_RADIUS
+        return clearance
 
     def clear_of_walls(self, distance: float) -> bool:
         """True if the robot centre is farther than ``distance`` from every wall (any wall shape).
 
-        One pybullet closest-points query (robot disc against the walls body, looking ``FAR_QUERY_FACTOR`` x
-        ``distance`` around) bounds the centre's wall distance; the distance to a set changes by at most the
-        centre's displacement, so that bound answers the next calls until the robot has moved far enough to
-        make them doubtful (teleports included: the bound follows the pose, not the path).
+        Answered from the wall-proximity query (:class:`Proximity`): its
+        bounds at the current pose decide unless the robot has moved too far
+        since to tell, and then a new query made here does (teleports
+        included: the bounds follow the pose, not the path).
         """
         x, y, _ = self.pose
-        known = self._wall_distance
-        if known is not None:
-            moved = math.hypot(x - known[0], y - known[1])
-            if known[2] - moved > distance:
-                return True
-            if known[3] + moved <= distance:
-                return False
-        reach = FAR_QUERY_FACTOR * distance
-        points = self._contacts(x, y, reach - ROBOT_RADIUS)
-        if points:
-            nearest = min(p[8] for p in points) + ROBOT_RADIUS
-            self._wall_distance = (x, y, nearest, nearest)
-        else:
-            self._wall_distance = (x, y, reach, math.inf)
-        return self._wall_distance[2] > distance
+        proximity = self._proximity_at(x, y, distance)
+        lower, upper = proximity.bounds(x, y)
+        if lower <= distance < upper:  # (never at the query's own pose: there both bounds are exact)
+            lower = self._query_proximity(x, y).bounds(x, y)[0]
+        return lower > distance
 
     def teleport(self, x: float, y: float, theta: float) -> bool:
         """Moves the robot if (x, y) is free; returns False (pose unchanged) otherwise."""
         if not (math.isfinite(theta) and self.pose_is_free(x, y)):
             return False
         self.pose = Pose(float(x), float(y), wrap_angle(float(theta)))
-        self._known_clearance = None
         self._show(teleported=True)
         return True
 
@@ -632,45 +693,14 @@ class Simulator:
         return np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
 
     def _beams_to_cast(self, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray:
-        """The beams that may meet a wall within their reach (indices); ``beam_vectors``: each beam to its reach.
-
-        A batch costs pybullet about the same for every ray, hit or miss, so
-        the beams that cannot meet a wall are left out. Every wall is convex:
-        with p its point closest to some point q, in unit direction n from q,
-        the whole wall lies in the half-plane {z : (z - p) . n >= 0}. From
-        the robot centre, at distance h from that half-plane's edge, a beam
-        at angle phi to n meets the wall no nearer than h / cos(phi); it is
-        cast if some wall has cos(phi) * reach > h - ``CULL_SLACK`` (the
-        slack covers the hulls' rounded corners). A half-plane holds
-        wherever the robot is, so those of one closest-points query serve
-        the scans until the robot is ``CULL_REUSE`` from where it was made
-        (the query looks that much farther than the longest reach).
-        """
-        planes = self._planes
-        if planes is None or math.hypot(x - planes.x, y - planes.y) > CULL_REUSE:
-            planes = self._planes = self._half_planes(x, y)
-        if not len(planes.offsets):
-            return _NO_BEAMS
-        heights = planes.offsets - planes.normals @ (x, y)  # the centre's distance to each half-plane
-        if heights.min() < 2 * CULL_SLACK:  # the centre went round a corner: that half-plane says nothing
-            planes = self._planes = self._half_planes(x, y)
-            heights = planes.offsets - planes.normals @ (x, y)
-            if heights.min() < 2 * CULL_SLACK:
-                return _ALL_BEAMS
-        return np.flatnonzero((beam_vectors @ planes.normals.T > heights - CULL_SLACK).any(axis=1))
-
-    def _half_planes(self, x: float, y: float) -> _HalfPlanes:
-        """The half-plane of each wall within the longest reach plus ``CULL_REUSE`` of (x, y), from its closest
-        point."""
-        normals, offsets = [], []
-        for point in self._contacts(x, y, self._max_reach + CULL_REUSE - ROBOT_RADIUS):
-            px, py = point[6][0], point[6][1]
-            d = math.hypot(px - x, py - y)
-            if d > 0.0:
-                n = ((px - x) / d, (py - y) / d)
-                normals.append(n)
-                offsets.append(px * n[0] + py * n[1])
-        return _HalfPlanes(x, y, np.array(normals).reshape(-1, 2), np.array(offsets))
+        """The beams that may meet a wall within their reach (:func:`_beams_that_may_hit` on the wall-proximity query's
+        answer; a new query if the robot has gone round a corner since the last; all of them if even that one's
+        half-planes say nothing)."""
+        proximity = self._proximity_at(x, y, self._max_reach)
+        beams = _beams_that_may_hit(proximity, x, y, beam_vectors)
+        if beams is None and proximity.moved(x, y) > 0.0:
+            beams = _beams_that_may_hit(self._query_proximity(x, y), x, y, beam_vectors)
+        return _ALL_BEAMS if beams is None else beams
 
     def _set_reach(self, reach: np.ndarray | None) -> None:
         if reach is None:
@@ -683,7 +713,6 @@ class Simulator:
             self._beam_reach = _BEAM_REACH * (lengths / LASER_MAX_RANGE)[:, None]
             self._max_reach = float(lengths.max())
         self._reach = reach
-        self._planes = None
 
     def radar(self) -> list[int]:
         """One slice per goal (the worlds have one goal)."""
