@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.io import results_csv as results
-from tests.conftest import default_sigint
+from tests.helpers import default_sigint
 
 from navigation_strategies.experiments.sweep import SweepError, SweepPlan, load_record, run_key, run_sweep, write_sweep_outputs
 
@@ -83,16 +83,21 @@ def test_ctrl_c_writes_the_completed_trials(tmp_path):
                             preexec_fn=default_sigint)
     trials = tmp_path / 'out'
     deadline = time.monotonic() + 60
-    time.sleep(2.5)
     while time.monotonic() < deadline and not trials.exists():
         time.sleep(0.1)
+    time.sleep(1.0)  # some trials, or on a busy machine none: what follows holds for any number
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert 'interrupted' in err and 'Traceback' not in err
-    written = list(trials.glob('qlearning-s0_Trials_*.csv'))
-    assert len(written) == 1
-    assert 0 <= len(results.read_trials_csv(written[0])) < 5000
+    (written,) = trials.glob('qlearning-s0_Trials_*.csv')
+    finished = written.read_text().splitlines()
+    assert finished[0] == ','.join(results.TRIALS_HEADER) and len(finished) - 1 < 5000
+    if len(finished) > 1:  # exactly the first trials of the run, as an uninterrupted run of that many writes them
+        done = cli('--trials', str(len(finished) - 1), '--max-trial-duration', '5', '--out', 'whole', cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        (whole,) = (tmp_path / 'whole').glob('qlearning-s0_Trials_*.csv')
+        assert whole.read_text().splitlines() == finished
 
 
 # --------------------------------------------------------------------------- sweeps
@@ -139,10 +144,10 @@ def test_empty_grid_is_refused():
 
 
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
-    # 8 runs of 12 trials of up to 60 s on 2 processes: when the first record appears, at least 3 runs' worth of
-    # work (seconds of wall time) is left, so the interrupt always lands mid-sweep.
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '12',
-            '--max-trial-duration', '60', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
+    # 8 runs on 2 processes: when the first record appears, 5 runs have not started (the interrupt, sent within
+    # 10 ms, lands mid-sweep whatever a run costs).
+    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '6',
+            '--max-trial-duration', '30', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
                             preexec_fn=default_sigint)
     runs = tmp_path / 'sw' / 'runs'
@@ -161,7 +166,7 @@ def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     assert f'{len(finished)} of 8 runs already done' in done.stderr
     assert f'{8 - len(finished)}/{8 - len(finished)} runs done' in done.stderr  # only the missing runs ran
     assert all((runs / name).stat().st_mtime_ns == stamp for name, stamp in finished.items())
-    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 12
+    assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 6
 
 
 def test_experiment_takes_the_world_files_goal_radius_unless_given_one(tmp_path):
