@@ -15,7 +15,15 @@ import sys
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS, WORLD_GOAL_RADIUS
+from navigation_strategies.core.contract import (
+    DEFAULT_PROFILE,
+    GATING_TYPES,
+    PROFILES,
+    RUN_DEFAULTS,
+    TIMING_MODELS,
+    VARIANTS,
+    WORLD_GOAL_RADIUS,
+)
 
 LAUNCH_DIR = Path(__file__).resolve().parents[1] / 'catkin_ws' / 'src' / 'navigation_strategies' / 'launch'
 SHARED = 'navstrat.launch.xml'
@@ -49,6 +57,8 @@ LAUNCH_ARGS = (
     *(LaunchArg(name, getattr(RUN_DEFAULTS, name), ' | '.join(values)) for name, values in VARIANTS.items()),
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius),
               f"reward radius around the goal (world units); {_number(WORLD_GOAL_RADIUS)}: the world file's goal.radius"),
+    LaunchArg('profile', DEFAULT_PROFILE, f'{" | ".join(PROFILES)} (original: the original system\'s value for each '
+                                          'variant left at its default)'),
 )
 
 

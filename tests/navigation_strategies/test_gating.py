@@ -254,7 +254,7 @@ def test_config_defaults():
         ({"beta": "8"}, "beta must be a finite number, got '8'"),
         ({"nb_trials": 0}, "nb_trials must be >= 1, got 0"),
         ({"nb_trials": 2.5}, "nb_trials must be an integer"),
-        ({"terminal": "episodic"}, "valid variants: tutorial, textbook"),
+        ({"terminal": "episodic"}, "valid variants: tutorial, textbook, original"),
     ],
 )
 def test_bad_config_raises_gating_error(kwargs, message):

@@ -10,6 +10,8 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from navigation_strategies.core.contract import PROFILES
+
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.nodes.gating_node import ChannelMessage, GatingNode, Outputs
 from navigation_strategies.nodes.strategy_nodes import strategy_tick
@@ -75,8 +77,10 @@ class LockstepGraph:
                           q_update=self.sent['q_update'].append, choice=self.sent['choice'].append,
                           trial=self.sent['trial'].append, info=lambda text: None, warn=self.sent['warn'].append)
         self.gating = GatingNode(info, world, outputs)
-        self.strategy_latches = (SensorLatch(), SensorLatch())  # wall_follower, radar_guidance
-        self.strategies = (WallFollower(info.wall_follower), RadarGuidance())
+        # wall_follower, radar_guidance, with the run's variants as the strategy nodes take them
+        self.strategy_latches = (SensorLatch(info.bumper_reading), SensorLatch(info.bumper_reading))
+        self.strategies = (WallFollower(info.wall_follower, side_beams=info.side_beams, rules=info.wall_rules),
+                           RadarGuidance(info.guidance_rules))
         self.last_step = (False, False)
         self.speeds = (0.0, 0.0)
         self.decisions = []
@@ -131,10 +135,13 @@ class LockstepGraph:
         return self
 
 
-@pytest.mark.parametrize('gating', ['qlearning', 'randomPersist'])
-def test_headless_lockstep_takes_the_gating_nodes_decisions(gating, tmp_path):
-    # A large goal radius so that goals, resets and the goal reward happen in a few seconds.
-    spec = RunSpec(gating=gating, seed=2, timing='lockstep', trials=4, max_trial_duration=12.0, goal_radius=280.0)
+@pytest.mark.parametrize(('gating', 'profile'), [('qlearning', 'none'), ('randomPersist', 'none'),
+                                               ('qlearning', 'original'), ('randomPersist', 'original')])
+def test_headless_lockstep_takes_the_gating_nodes_decisions(gating, profile, tmp_path):
+    # A large goal radius so that goals, resets and the goal reward happen in a few seconds. The original profile:
+    # every mechanism of the original system, in the node's code and in the runner's.
+    spec = RunSpec(gating=gating, seed=2, timing='lockstep', trials=4, max_trial_duration=12.0, goal_radius=280.0,
+                   **PROFILES[profile])
     info = spec.run_info()
     graph = LockstepGraph(info).run()
 

@@ -66,7 +66,7 @@ BAD = [
     ('seed', -1, 'seed must be an integer >= 0, got -1'),
     ('max_trial_duration', -5.0, 'max_trial_duration must be a number > 0, got -5.0'),
     ('goal_radius', -3.0, "goal_radius must be a number > 0 (or 0: the world file's), got -3.0"),
-    ('terminal', 'episodic', "unknown terminal variant 'episodic'; valid variants: tutorial, textbook"),
+    ('terminal', 'episodic', "unknown terminal variant 'episodic'; valid variants: tutorial, textbook, original"),
     ('bump_reward', 'always', "unknown bump_reward 'always'; valid: tick, onset"),
     ('wall_follower', 'clever', "unknown wall_follower 'clever'; valid: original, fixed"),
 ]

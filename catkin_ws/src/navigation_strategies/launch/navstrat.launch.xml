@@ -24,6 +24,12 @@
   <arg name="terminal"/>
   <arg name="reward"/>
   <arg name="goal_radius"/>
+  <arg name="bumper_reading"/>
+  <arg name="choice_timer"/>
+  <arg name="side_beams"/>
+  <arg name="wall_rules"/>
+  <arg name="guidance_rules"/>
+  <arg name="profile"/>
 
   <param name="/use_sim_time" value="true"/>
   <include file="$(find navstrat_sim)/launch/sim.launch">
@@ -43,10 +49,17 @@
     <node pkg="navigation_strategies" type="wall_follower" name="wall_follower" output="log"
           respawn="true" respawn_delay="1">
       <param name="wall_follower" value="$(arg wall_follower)"/>
+      <param name="side_beams" value="$(arg side_beams)"/>
+      <param name="wall_rules" value="$(arg wall_rules)"/>
+      <param name="bumper_reading" value="$(arg bumper_reading)"/>
+      <param name="profile" value="$(arg profile)"/>
       <param name="timing" value="$(arg timing)"/>
     </node>
     <node pkg="navigation_strategies" type="radar_guidance" name="radar_guidance" output="log"
           respawn="true" respawn_delay="1">
+      <param name="guidance_rules" value="$(arg guidance_rules)"/>
+      <param name="bumper_reading" value="$(arg bumper_reading)"/>
+      <param name="profile" value="$(arg profile)"/>
       <param name="timing" value="$(arg timing)"/>
     </node>
     <node pkg="navigation_strategies" type="strategy_gating" name="strategy_gating" output="screen" required="true">
@@ -65,6 +78,12 @@
       <param name="start_heading" value="$(arg start_heading)"/>
       <param name="terminal" value="$(arg terminal)"/>
       <param name="reward" value="$(arg reward)"/>
+      <param name="bumper_reading" value="$(arg bumper_reading)"/>
+      <param name="choice_timer" value="$(arg choice_timer)"/>
+      <param name="side_beams" value="$(arg side_beams)"/>
+      <param name="wall_rules" value="$(arg wall_rules)"/>
+      <param name="guidance_rules" value="$(arg guidance_rules)"/>
+      <param name="profile" value="$(arg profile)"/>
       <param name="timing" value="$(arg timing)"/>
       <param name="wait_for_recorder" value="$(arg record)"/>
     </node>

@@ -17,9 +17,15 @@
   <arg name="bump_reward" default="tick"/>                                 <!-- tick | onset -->
   <arg name="wall_follower" default="original"/>                           <!-- original | fixed -->
   <arg name="start_heading" default="uniform"/>                            <!-- uniform | original -->
-  <arg name="terminal" default="tutorial"/>                                <!-- tutorial | textbook -->
+  <arg name="terminal" default="tutorial"/>                                <!-- tutorial | textbook | original -->
   <arg name="reward" default="tutorial"/>                                  <!-- tutorial | distance -->
+  <arg name="bumper_reading" default="latched"/>                           <!-- latched | latest -->
+  <arg name="choice_timer" default="since_choice"/>                        <!-- since_choice | grid -->
+  <arg name="side_beams" default="symmetric"/>                             <!-- symmetric | original -->
+  <arg name="wall_rules" default="ours"/>                                  <!-- ours | original -->
+  <arg name="guidance_rules" default="ours"/>                              <!-- ours | original -->
   <arg name="goal_radius" default="0"/>                                    <!-- reward radius around the goal (world units); 0: the world file's goal.radius -->
+  <arg name="profile" default="none"/>                                     <!-- none | original (original: the original system's value for each variant left at its default) -->
   <include file="$(find navigation_strategies)/launch/navstrat.launch.xml" pass_all_args="true">
     <arg name="gating_type" value="random"/>
     <arg name="timing" value="$(eval timing if timing in ('ros', 'lockstep') else {}['timing:=' + timing + ' is not a timing model; valid: ros, lockstep'])"/>  <!-- an unknown timing stops roslaunch at once -->

@@ -16,3 +16,9 @@ float64 goal_radius
 float64 max_trial_duration
 string world
 string timing         # ros | lockstep: how the ticks were timed (bags without it: ros)
+# the original system's mechanisms, each a variant (docs/fidelity.md); bags without them: the defaults
+string bumper_reading
+string choice_timer
+string side_beams
+string wall_rules
+string guidance_rules

@@ -43,7 +43,7 @@ from navigation_strategies.io import results_csv as results
 from navigation_strategies.io.bag_reader import BagAnalysisError, Problem
 from navigation_strategies.io.run_assembly import RunRecording, analyse_bags
 from navigation_strategies.io.results_csv import ResultsError
-from navigation_strategies.core.contract import PINNED_STATES, WORLD_GOAL_RADIUS
+from navigation_strategies.core.contract import PINNED_STATES, VARIANTS, WORLD_GOAL_RADIUS
 from navigation_strategies.core.records import TrialRecord
 
 PROG = 'analyze_bag'
@@ -309,8 +309,8 @@ def _load_compared(arguments: Sequence[str], labels: list[str] | None, reporter:
 
 
 #: The settings a default label may name, in the order they are named; then the run id.
-LABEL_SETTINGS = ('gating_type', 'alpha', 'beta', 'gamma', 'seed', 'nb_trials', 'bump_reward', 'wall_follower',
-                  'start_heading', 'terminal', 'reward', 'goal_radius', 'max_trial_duration', 'world')
+LABEL_SETTINGS = ('gating_type', 'alpha', 'beta', 'gamma', 'seed', 'nb_trials', *VARIANTS, 'goal_radius',
+                  'max_trial_duration', 'world')
 
 
 def _setting_text(info: results.RunInfo, name: str) -> str:

@@ -5,7 +5,10 @@ Usage::
     experiment [--gating G] [--trials N] [--seed S] [--seeds K] [--alpha A] [--beta B] [--gamma C]
                [--world W] [--timing ros|lockstep] [--bump-reward tick|onset]
                [--wall-follower original|fixed] [--start-heading uniform|original]
-               [--terminal tutorial|textbook] [--reward tutorial|distance] [--goal-radius R]
+               [--terminal tutorial|textbook|original] [--reward tutorial|distance]
+               [--bumper-reading latched|latest] [--choice-timer since_choice|grid]
+               [--side-beams symmetric|original] [--wall-rules ours|original]
+               [--guidance-rules ours|original] [--profile none|original] [--goal-radius R]
                [--max-trial-duration T] [--out DIR] [--bag] [--jobs J | --scheduler ADDRESS] [--quiet]
     experiment sweep [the same options, each taking a comma-separated list of values] [--no-plots] [--run-csvs]
     sweep ...                                   (the same as ``experiment sweep``)
@@ -15,8 +18,8 @@ Also, without sourcing ROS: ``.venv/bin/python -m navigation_strategies.cli.expe
 ``experiment`` runs seeds S .. S+K-1 (``--seeds K``, default 1), in ``--jobs``
 processes, and writes for each run into DIR (default ``results``) the
 tutorial's CSVs (docs/outputs.md) with the run id ``<gating>[-<variants>]-s<seed>`` (variants:
-the non-default settings among timing, bump reward, wall follower, start
-heading, terminal, reward, goal radius, e.g. ``qlearning-lockstep-fixed-s3``),
+the non-default settings among timing, the variants and the goal radius,
+e.g. ``qlearning-lockstep-fixed-s3``, ``qlearning-latest-start_heading_original-s0``),
 plus ``<id>_TrialDetails_<gating>_<p>.csv`` (timeouts and stalls per trial),
 and with ``--bag`` the bag ``<id>_<gating>.bag`` of the live topics, which
 ``analyze_bag`` reads (same topics and types as a recording of the graph,
@@ -61,7 +64,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
-from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
+from navigation_strategies.core.contract import (
+    DEFAULT_PROFILE,
+    GATING_TYPES,
+    PROFILES,
+    RUN_DEFAULTS,
+    TIMING_MODELS,
+    VARIANTS,
+)
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
 from navigation_strategies.io.output_dir import prepare_output_dir
@@ -174,6 +184,9 @@ def _parser(prog: str, sweep: bool) -> _Parser:
         parser.add_argument(option.flag, dest=option.field, default=None, type=_setting_type(option, sweep),
                             metavar='LIST' if sweep else _metavar(option),
                             help=f'{option.help}{"; comma-separated values" if sweep else ""}')
+    parser.add_argument('--profile', default=DEFAULT_PROFILE, choices=tuple(PROFILES),
+                        help=f'{" or ".join(PROFILES)} (default {DEFAULT_PROFILE}): original sets every variant not '
+                             "given to the original system's value (docs/fidelity.md)")
     parser.add_argument('--seed', default=RUN_DEFAULTS.seed, type=_count_type('--seed', 0),
                         help=f'first seed (default {RUN_DEFAULTS.seed})')
     parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
@@ -197,7 +210,7 @@ def _parser(prog: str, sweep: bool) -> _Parser:
 def _values(args, option: RunOption, sweep: bool) -> list:
     value = getattr(args, option.field)
     if value is None:
-        return [SPEC_DEFAULTS[option.field]]
+        return [PROFILES[args.profile].get(option.field, SPEC_DEFAULTS[option.field])]
     return value if sweep else [value]
 
 

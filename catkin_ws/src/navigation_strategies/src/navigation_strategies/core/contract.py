@@ -23,6 +23,7 @@ run settings           :data:`RUN_DEFAULTS` (the tutorial's choices) and the
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from typing import NamedTuple
 
 from navstrat_sim.contract import TIMINGS
 
@@ -103,8 +104,14 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     'bump_reward': ('tick', 'onset'),
     'wall_follower': ('original', 'fixed'),
     'start_heading': ('uniform', 'original'),
-    'terminal': ('tutorial', 'textbook'),
+    'terminal': ('tutorial', 'textbook', 'original'),
     'reward': ('tutorial', 'distance'),
+    # The original system's mechanisms, each on its own (MECHANISMS below says where each is in the practical's code).
+    'bumper_reading': ('latched', 'latest'),
+    'choice_timer': ('since_choice', 'grid'),
+    'side_beams': ('symmetric', 'original'),
+    'wall_rules': ('ours', 'original'),
+    'guidance_rules': ('ours', 'original'),
 }
 #: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep`` (the simulator's timings).
 TIMING_MODELS = TIMINGS
@@ -129,6 +136,11 @@ class RunDefaults:
     start_heading: str = VARIANTS['start_heading'][0]
     terminal: str = VARIANTS['terminal'][0]
     reward: str = VARIANTS['reward'][0]
+    bumper_reading: str = VARIANTS['bumper_reading'][0]
+    choice_timer: str = VARIANTS['choice_timer'][0]
+    side_beams: str = VARIANTS['side_beams'][0]
+    wall_rules: str = VARIANTS['wall_rules'][0]
+    guidance_rules: str = VARIANTS['guidance_rules'][0]
     timing: str = TIMING_MODELS[0]
     real_time_factor: float = 20.0  # graph runs: simulated s per wall s
 
@@ -137,3 +149,68 @@ class RunDefaults:
 
 
 RUN_DEFAULTS = RunDefaults()
+
+
+# --- the original system's mechanisms -------------------------------------------------------------------------
+
+
+class Mechanism(NamedTuple):
+    """A mechanism of the original system that our defaults do differently, as a variant value (the study's ledger).
+
+    ``where``: the file and lines of the practical's code (the original's three nodes) that show it;
+    ``original``: what the original does; ``ours``: what the default does; ``default_why``: why the default is ours
+    (a mechanism is the default only where the original has it and nothing pins ours: the design's "quirks to avoid",
+    or a contract the graph and the headless runner share).
+    """
+
+    variant: str
+    value: str
+    where: str
+    original: str
+    ours: str
+    default_why: str
+
+
+MECHANISMS = (
+    Mechanism('bumper_reading', 'latest', 'strategy_gating.py 44-53, 199; radarGuidance.py 16-24, 109-113',
+              'each node keeps the latest bumper message (a callback storing the value) and reads it at its tick',
+              'a bumper reads true at a tick if any step since the previous tick set it (the messages OR-ed)',
+              'the design pins the latch: the graph and the headless runner see every contact, whatever the '
+              'machine\'s scheduling; the latest message loses a contact that ends between two ticks'),
+    Mechanism('choice_timer', 'grid', 'strategy_gating.py 241, 276-278 (and 253-254, randomPersist)',
+              'a timed choice at every 20th tick of the run (ts % 20 == 0), ts counting across trials',
+              'a timed choice when 20 ticks have passed since the last choice (of any kind)',
+              "the design lists ts % 20 among the original's quirks to avoid: a choice forced by a state change "
+              'can be followed by a timed one a tick later'),
+    Mechanism('start_heading', 'original', 'strategy_gating.py 180',
+              'randrange(360)/2*math.pi under Python 2 (integer division): heading 0 or pi, 50/50',
+              'heading uniform in [0, 2 pi)',
+              "the design lists it among the original's quirks to avoid (the code meant a uniform heading)"),
+    Mechanism('side_beams', 'original', 'wallFollower.py 108-125',
+              'side ranges projected on beams 10 and 189 (cos((189 - i) deg) on beams 144-198)',
+              'beams 10 and 190, the side normals (+/-90 deg)',
+              'the design pins 10 and 190 (189 is 89 deg: an asymmetry, not a choice of the practical)'),
+    Mechanism('wall_rules', 'original', 'wallFollower.py 74, 101-125, 131-184',
+              'per-beam bands (a side is "ok" if any projected range is in [20, 30), "too far" in [30, 40)); the '
+              'side decided by the raw (unprojected) minimum ranges; turns (0.9, 1) / (1, 0.9); wall lost: curve '
+              '(1, 0.5) toward the last side; the beams 0-54 side first, and followed first',
+              'the nearer projected side distance decides side and band; turns (0.5, 0.9) / (0.9, 0.5); wall '
+              'lost: straight (1, 1); beams 144-198 followed first',
+              "not the default yet: the design asks for the original's behaviour (the candidate default), measured "
+              'here first against ours'),
+    Mechanism('guidance_rules', 'original', 'radarGuidance.py 60-68, 85-94, 105-143',
+              'spins at v_fwd (1.5) to avoid a wall or face a goal behind; beams 55, 143 and 199 in no sector; '
+              'both bumpers: the beams 144-198 side\'s spin (its bumper is tested first)',
+              'spins at v_turn (0.75); the sectors tile the scan; both bumpers back up',
+              'not yet the default: measured here first; as for wall_rules'),
+    Mechanism('terminal', 'original', 'strategy_gating.py 166-195, 207-237, 278-293',
+              'the +1 is learned at the goal tick itself, bootstrapping from the state of that tick (sensors from '
+              'before the teleport); the next tick learns the step across the teleport (reward 0) and chooses',
+              'the +1 is learned at the first tick after the reset, bootstrapping from the state seen there',
+              'the design pins it (the goal update bootstraps from the state seen after the reset, the variant '
+              "table's tutorial value), so that the goal's value is learned toward the start's, not the goal's"),
+)
+#: The profiles: a name for a set of variant values (``none`` first: the default). ``original``: every mechanism of
+#: :data:`MECHANISMS`. A profile sets each of its variants that is left at its default.
+PROFILES: dict[str, dict[str, str]] = {'none': {}, 'original': {m.variant: m.value for m in MECHANISMS}}
+DEFAULT_PROFILE = 'none'

@@ -14,8 +14,10 @@ it did. Five gating types (docs/topics.md):
 
 All randomness comes from an injected `numpy.random.Generator`, so a run is
 deterministic for a given seed. The original's quirks are not reproduced:
-the 2 s timer counts ticks since the last choice (not ``ts % 20``), the
-softmax subtracts the maximum (never overflows) and always returns an action.
+the 2 s timer counts ticks since the last choice (not ``ts % 20``; variant
+``choice_timer='grid'`` does as the original, strategy_gating.py 241, 253-254,
+276-278), the softmax subtracts the maximum (never overflows) and always
+returns an action.
 
 Pure Python and numpy: no ROS. The gating node converts to and from messages.
 """
@@ -314,6 +316,9 @@ class GatingConfig:
             (the goal update does not bootstrap).
         nb_trials: number of trials of the run, >= 1 (the gating itself does
             not count trials; validated here so a run fails at start).
+        choice_timer: 'since_choice' (a timed choice 20 ticks after the last
+            choice) or 'grid' (at every 20th tick of the run, the original's
+            ``ts % 20 == 0`` with ``ts`` counting the gating's ticks from 1).
     """
 
     gating_type: str = RUN_DEFAULTS.gating_type
@@ -322,6 +327,7 @@ class GatingConfig:
     gamma: float = RUN_DEFAULTS.gamma
     terminal: str = RUN_DEFAULTS.terminal
     nb_trials: int = RUN_DEFAULTS.nb_trials
+    choice_timer: str = RUN_DEFAULTS.choice_timer
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -359,6 +365,16 @@ class Gating(ABC):
         self.config = config
         self.rng = rng
         self.action: int | None = None
+        self._grid_timer = config.choice_timer == "grid"
+        self._ticks = 0  # the gating's ticks so far (the original's ts)
+        self._ticks_since_choice = 0
+
+    def _timer_due(self) -> bool:
+        """The 2 s timer, counted at this tick: since the last choice, or on the run's 20-tick grid."""
+        self._ticks += 1
+        if self._grid_timer:
+            return self._ticks % CHOICE_PERIOD_TICKS == 0
+        return self._ticks_since_choice >= CHOICE_PERIOD_TICKS
 
     @abstractmethod
     def tick(self, state: str, reward: float = 0.0, goal_reached: bool = False) -> TickResult:
@@ -391,13 +407,10 @@ class RandomPersistGating(Gating):
     counter ran across trials).
     """
 
-    def __init__(self, config: GatingConfig, rng: np.random.Generator) -> None:
-        super().__init__(config, rng)
-        self._ticks_since_choice = 0
-
     def tick(self, state: str, reward: float = 0.0, goal_reached: bool = False) -> TickResult:
         choice = None
-        if self.action is None or self._ticks_since_choice >= CHOICE_PERIOD_TICKS:
+        timer_due = self._timer_due()
+        if self.action is None or timer_due:
             self.action = int(self.rng.integers(N_STRATEGIES))
             self._ticks_since_choice = 0
             choice = Choice(self.action, state)
@@ -456,7 +469,6 @@ class QLearningGating(Gating):
         super().__init__(config, rng)
         self.q_table = QTable(N_STRATEGIES)
         self._previous_state: str | None = None  # S(t-dt); None: nothing to credit
-        self._ticks_since_choice = 0
 
     def _choose(self, state: str) -> Choice:
         self.q_table.visit(state)
@@ -473,11 +485,12 @@ class QLearningGating(Gating):
         updates: list[QUpdateRecord] = []
         choice = None
         previous_state = self._previous_state
+        timer_due = self._timer_due()
 
         if previous_state is None or self.action is None:
             choice = self._choose(state)
         else:
-            choice_due = self._ticks_since_choice >= CHOICE_PERIOD_TICKS or state != previous_state
+            choice_due = timer_due or state != previous_state
             if choice_due or reward != 0.0 or goal_reached:
                 terminal = goal_reached and self.config.terminal == "textbook"
                 updates.append(

@@ -43,6 +43,11 @@ class RunInfo:
     start_heading: str = RUN_DEFAULTS.start_heading
     terminal: str = RUN_DEFAULTS.terminal
     reward: str = RUN_DEFAULTS.reward
+    bumper_reading: str = RUN_DEFAULTS.bumper_reading
+    choice_timer: str = RUN_DEFAULTS.choice_timer
+    side_beams: str = RUN_DEFAULTS.side_beams
+    wall_rules: str = RUN_DEFAULTS.wall_rules
+    guidance_rules: str = RUN_DEFAULTS.guidance_rules
     goal_radius: float = RUN_DEFAULTS.goal_radius
     max_trial_duration: float = RUN_DEFAULTS.max_trial_duration
     world: str = ''

@@ -2,14 +2,17 @@
 
 The sim publishes at 30 Hz; strategies and gating decide at 10 Hz. A bumper
 reads true at a decision if any simulation step since the previous decision
-set it, so the latch ORs bumper messages until it is read.
+set it, so the latch ORs bumper messages until it is read (``bumper_reading`` ``latched``, the default). With
+``latest`` it keeps the latest message of each bumper, as the original nodes' callbacks did
+(strategy_gating.py 44-53, radarGuidance.py 16-24): a contact that ended before the tick is not seen.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from navigation_strategies.core.contract import TICK_HZ
+from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ
+from navigation_strategies.core.settings import check_setting
 from navigation_strategies.core.strategies import Perception
 
 SENSOR_TIMEOUT = 1.0  # s of (sim) time after which the last scan is stale
@@ -18,9 +21,10 @@ CHANNEL_GAP = 0.5
 
 
 class SensorLatch:
-    """The newest laser and radar, and the bumpers OR-ed since the last read."""
+    """The newest laser and radar, and the bumpers OR-ed since the last read (``latest``: the latest messages)."""
 
-    def __init__(self) -> None:
+    def __init__(self, bumper_reading: str = RUN_DEFAULTS.bumper_reading) -> None:
+        self.latest = check_setting('bumper_reading', bumper_reading) == 'latest'
         self.laser: np.ndarray | None = None
         self.radar: int | None = None
         self.laser_time: float | None = None
@@ -35,6 +39,13 @@ class SensorLatch:
             self.radar = int(slices[0])
 
     def on_bumpers(self, left: bool | None = None, right: bool | None = None) -> None:
+        """A bumper message (a lockstep tick gives both); ``None``: no message of that bumper."""
+        if self.latest:
+            if left is not None:
+                self._left = bool(left)
+            if right is not None:
+                self._right = bool(right)
+            return
         self._left |= bool(left)
         self._right |= bool(right)
 
@@ -46,9 +57,10 @@ class SensorLatch:
         return self.laser_time is None or now - self.laser_time > SENSOR_TIMEOUT
 
     def read(self) -> Perception:
-        """The perception for this decision; clears the bumper latch."""
+        """The perception for this decision; clears the bumper latch (``latest``: the messages stay the latest)."""
         perception = Perception(self.laser, self.radar, self._left, self._right)
-        self._left = self._right = False
+        if not self.latest:
+            self._left = self._right = False
         return perception
 
 

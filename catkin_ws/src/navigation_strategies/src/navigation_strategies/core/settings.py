@@ -15,7 +15,14 @@ import math
 from collections.abc import Callable
 from numbers import Integral, Real
 
-from navigation_strategies.core.contract import GATING_TYPES, TIMING_MODELS, VARIANTS, WORLD_GOAL_RADIUS
+from navigation_strategies.core.contract import (
+    GATING_TYPES,
+    PROFILES,
+    RUN_DEFAULTS,
+    TIMING_MODELS,
+    VARIANTS,
+    WORLD_GOAL_RADIUS,
+)
 
 
 class RunConfigError(ValueError):
@@ -75,6 +82,7 @@ CHECKS: dict[str, Callable[[object], object]] = {
     'terminal': _one_of('terminal', VARIANTS['terminal'], 'terminal variant', 'valid variants'),
     **{name: _one_of(name, values) for name, values in VARIANTS.items() if name != 'terminal'},
     'timing': _one_of('timing', TIMING_MODELS, 'timing model'),
+    'profile': _one_of('profile', tuple(PROFILES)),
 }
 
 
@@ -86,3 +94,18 @@ def check_setting(name: str, value: object, error: type[Exception] = RunConfigEr
         if error is RunConfigError:
             raise
         raise error(str(err)) from None
+
+
+def with_profile(values: dict[str, object], profile: str, error: type[Exception] = RunConfigError) -> dict[str, object]:
+    """``values`` (run setting -> value) with ``profile``'s variant values wherever a value is left at its default.
+
+    What ``--profile`` (the CLIs) and ``~profile`` (the nodes, so ``profile:=`` of the launch files) do: a variant
+    set to anything but its default keeps that value; to pair a profile with a variant's default value, leave the
+    profile out and name the variants one by one.
+    """
+    profile = check_setting('profile', profile, error)
+    out = dict(values)
+    for name, value in PROFILES[profile].items():
+        if out.get(name, getattr(RUN_DEFAULTS, name)) == getattr(RUN_DEFAULTS, name):
+            out[name] = value
+    return out

@@ -29,6 +29,7 @@ import numpy as np
 
 from navstrat_sim.contract import LASER_BEAMS, LASER_MAX_RANGE, RADAR_SLICES
 from navigation_strategies.core.contract import (
+    RUN_DEFAULTS,
     STATE_FRONT_SECTOR,
     STATE_LEFT_SECTOR,
     STATE_RIGHT_SECTOR,
@@ -93,10 +94,11 @@ WF_FIXED_FRONT_SECTOR = BeamSector(56, 143)
 WF_RIGHT_SECTOR = STATE_RIGHT_SECTOR
 WF_LEFT_SECTOR = STATE_LEFT_SECTOR
 # Side ranges are projected on the side's normal: beam 10 is -90 deg (right),
-# beam 190 is +90 deg (left). The original used 189 on one side; we use the
-# true normal on both.
+# beam 190 is +90 deg (left). The original used 189 on the left (wallFollower.py
+# 119-125: variant side_beams=original); we use the true normal on both.
 WF_RIGHT_NORMAL_BEAM = 10
 WF_LEFT_NORMAL_BEAM = 190
+WF_ORIGINAL_LEFT_NORMAL_BEAM = 189
 
 WF_FRONT_OBSTACLE_DISTANCE = 30.0
 WF_TOO_CLOSE_DISTANCE = 20.0
@@ -106,6 +108,8 @@ WF_TOO_FAR_DISTANCE = 40.0  # at or beyond this a side wall is ignored
 WF_V_FWD = 1.0
 WF_V_TURN = 0.9
 WF_V_TURNF = 0.5
+# The original's rules (wall_rules=original, wallFollower.py 131-184) steer with these: (v_turn, v_fwd) a gentle turn
+# to correct the distance, (v_fwd, v_turnf) the curve toward the side last followed when every wall is lost.
 
 WALL_FOLLOWER_VARIANTS = VARIANTS["wall_follower"]
 
@@ -120,6 +124,9 @@ GUIDANCE_OBSTACLE_DISTANCE = 13.0
 GUIDANCE_RIGHT_SECTOR = BeamSector(0, 55)
 GUIDANCE_FRONT_SECTOR = STATE_FRONT_SECTOR
 GUIDANCE_LEFT_SECTOR = BeamSector(143, 199)
+# The original's sectors (guidance_rules=original, radarGuidance.py 60-68): beams 55, 143 and 199 in none.
+GUIDANCE_ORIGINAL_RIGHT_SECTOR = BeamSector(0, 54)
+GUIDANCE_ORIGINAL_LEFT_SECTOR = BeamSector(144, 198)
 
 
 class StrategyError(ValueError):
@@ -183,21 +190,36 @@ def _normal_projection_weights(sector: BeamSector, normal_beam: int) -> np.ndarr
     return np.cos(np.radians(offsets_deg))
 
 
-# The side projections over the whole scan (1 outside the side sectors, so the front ranges stay as they are).
-_PROJECTION_WEIGHTS = np.ones(LASER_BEAM_COUNT)
-_PROJECTION_WEIGHTS[WF_RIGHT_SECTOR.beams] = _normal_projection_weights(WF_RIGHT_SECTOR, WF_RIGHT_NORMAL_BEAM)
-_PROJECTION_WEIGHTS[WF_LEFT_SECTOR.beams] = _normal_projection_weights(WF_LEFT_SECTOR, WF_LEFT_NORMAL_BEAM)
+def projection_weights(side_beams: str = "symmetric") -> np.ndarray:
+    """The side projections over the whole scan (1 outside the side sectors, so the front ranges stay as they are)."""
+    left_normal = WF_ORIGINAL_LEFT_NORMAL_BEAM if side_beams == "original" else WF_LEFT_NORMAL_BEAM
+    weights = np.ones(LASER_BEAM_COUNT)
+    weights[WF_RIGHT_SECTOR.beams] = _normal_projection_weights(WF_RIGHT_SECTOR, WF_RIGHT_NORMAL_BEAM)
+    weights[WF_LEFT_SECTOR.beams] = _normal_projection_weights(WF_LEFT_SECTOR, left_normal)
+    weights.setflags(write=False)
+    return weights
 
 
-def _decisive_ranges() -> np.ndarray:
-    # Per beam, the longest range a decision compares: the guidance's obstacle distance on every beam, the wall
-    # follower's front distance on either variant's front sector, and its too-far distance over the beam's
-    # projection weight on the side sectors (a side range counts while range * weight < too-far).
+_PROJECTION_WEIGHTS = projection_weights()
+
+
+def decisive_ranges(side_beams: str = "symmetric", wall_rules: str = "ours") -> np.ndarray:
+    """Per beam, the longest range a decision of these variants compares (with either wall follower front sector).
+
+    The guidance's obstacle distance on every beam, the wall follower's front distance on its front sector, and
+    on the side sectors its too-far distance over the beam's projection weight (a side range counts while
+    range * weight < too-far); the original's rules also compare the sides' raw minimum ranges, so there every beam
+    of a side sector counts up to the sector's longest such range.
+    """
+    weights = projection_weights(side_beams)
     ranges = np.full(LASER_BEAM_COUNT, GUIDANCE_OBSTACLE_DISTANCE)
     for front in (WF_FRONT_SECTOR, WF_FIXED_FRONT_SECTOR):
         ranges[front.beams] = np.maximum(ranges[front.beams], WF_FRONT_OBSTACLE_DISTANCE)
     for side in (WF_RIGHT_SECTOR, WF_LEFT_SECTOR):
-        ranges[side.beams] = np.maximum(ranges[side.beams], WF_TOO_FAR_DISTANCE / _PROJECTION_WEIGHTS[side.beams])
+        side_ranges = WF_TOO_FAR_DISTANCE / weights[side.beams]
+        if wall_rules == "original":
+            side_ranges = np.full_like(side_ranges, side_ranges.max())
+        ranges[side.beams] = np.maximum(ranges[side.beams], side_ranges)
     ranges.setflags(write=False)
     return ranges
 
@@ -206,7 +228,7 @@ def _decisive_ranges() -> np.ndarray:
 #: beyond these all read ``LASER_MAX_RANGE`` gives the same commands. (Every decision compares sector minima with a
 #: distance; a side range is projected, so it counts up to ``WF_TOO_FAR_DISTANCE`` over its projection weight, about
 #: 58 at the side sectors' ends.)
-DECISIVE_RANGES = _decisive_ranges()
+DECISIVE_RANGES = decisive_ranges()
 #: The longest of them: a scan whose every range is beyond it gives the commands of a scan of nothing but the max range.
 DECISIVE_RANGE = float(DECISIVE_RANGES.max())
 
@@ -275,15 +297,30 @@ class WallFollower:
     sector is beams 56-143 instead of 81-117. (Beam 55 stays in no sector, as
     the side sectors are those of the original.)
 
+    Variant ``side_beams='original'``: the left side is projected on beam 189 (89 deg), as the original did.
+    Variant ``rules='original'``: after the front obstacle, the original's rules (wallFollower.py 101-184; see
+    ``_original_rules``): per-beam bands, the side chosen by the raw minimum ranges, the right (the original's
+    "left", beams 0-54) tested first and followed first, turns (0.9, 1) / (1, 0.9), and a lost wall sought with the
+    curve (1, 0.5) / (0.5, 1) toward the side last followed.
+
     After each `command`, ``last_situation`` names the row applied:
     'bumper', 'front_obstacle', 'too_close', 'ok', 'too_far' or 'wall_lost'.
     """
 
-    def __init__(self, variant: str = "original", initial_side: Side = Side.LEFT) -> None:
+    def __init__(self, variant: str = "original", initial_side: Side | None = None, *,
+                 side_beams: str = RUN_DEFAULTS.side_beams, rules: str = RUN_DEFAULTS.wall_rules) -> None:
         check_setting("wall_follower", variant, StrategyError)
         self.variant = variant
+        self.side_beams = check_setting("side_beams", side_beams, StrategyError)
+        self.rules = check_setting("wall_rules", rules, StrategyError)
         self.front_sector = WF_FIXED_FRONT_SECTOR if variant == "fixed" else WF_FRONT_SECTOR
         self._minima = SectorMinima(WF_RIGHT_SECTOR, self.front_sector, WF_LEFT_SECTOR)
+        self._weights = projection_weights(self.side_beams)
+        #: per beam, the longest range this wall follower's decisions compare (the headless runner's scan reach)
+        self.decisive_ranges = decisive_ranges(self.side_beams, self.rules)
+        if initial_side is None:
+            # The original's lastWallOnLeft = True (wallFollower.py 74) is fastsim's left: beams 0-54, our right.
+            initial_side = Side.RIGHT if self.rules == "original" else Side.LEFT
         self._initial_side = Side(initial_side)
         self.last_side = self._initial_side
         self.last_situation = ""
@@ -305,10 +342,13 @@ class WallFollower:
             return _spin_away_from(self.last_side, WF_V_TURN)
 
         # Projected side distances and the front's plain ranges (weight 1 there) in one reduction.
-        right, front, left = self._minima(ranges * _PROJECTION_WEIGHTS).tolist()
+        projected = ranges * self._weights
+        right, front, left = self._minima(projected).tolist()
         if front < WF_FRONT_OBSTACLE_DISTANCE:
             self.last_situation = "front_obstacle"
             return _spin_away_from(self.last_side, WF_V_TURN)
+        if self.rules == "original":
+            return self._original_rules(ranges, projected)
 
         if min(left, right) >= WF_TOO_FAR_DISTANCE:
             self.last_situation = "wall_lost"
@@ -330,6 +370,39 @@ class WallFollower:
             return WheelSpeeds(WF_V_FWD, WF_V_FWD)
         self.last_situation = "too_far"
         return turn_left if toward_left else turn_right
+
+    def _original_rules(self, ranges: np.ndarray, projected: np.ndarray) -> WheelSpeeds:
+        """wallFollower.py 101-184 with physical sides: its "L" (beams 0-54) is our right, its "R" our left.
+
+        Each side's band flags come from its beams one by one (a beam is too close < 20, else ok < 30, else too far
+        < 40), the side is chosen by the raw minimum ranges, and the checks run in the original's order.
+        """
+        sides = {}
+        for side, sector in ((Side.RIGHT, WF_RIGHT_SECTOR), (Side.LEFT, WF_LEFT_SECTOR)):
+            p = projected[sector.beams]
+            sides[side] = (bool((p < WF_TOO_CLOSE_DISTANCE).any()),
+                           bool(((p >= WF_TOO_CLOSE_DISTANCE) & (p < WF_OK_DISTANCE)).any()),
+                           bool(((p >= WF_OK_DISTANCE) & (p < WF_TOO_FAR_DISTANCE)).any()),
+                           float(ranges[sector.beams].min()))
+        (close_r, ok_r, far_r, d_r), (close_l, ok_l, far_l, d_l) = sides[Side.RIGHT], sides[Side.LEFT]
+        # Moving away from the right wall is a left turn: (v_turn, v_fwd); toward it, (v_fwd, v_turn).
+        away_right = toward_left = WheelSpeeds(WF_V_TURN, WF_V_FWD)
+        away_left = toward_right = WheelSpeeds(WF_V_FWD, WF_V_TURN)
+        rows = (
+            (close_r and (not close_l or d_r < d_l), Side.RIGHT, "too_close", away_right),
+            (close_l and (not close_r or d_r > d_l), Side.LEFT, "too_close", away_left),
+            (ok_r, Side.RIGHT, "ok", WheelSpeeds(WF_V_FWD, WF_V_FWD)),
+            (ok_l, Side.LEFT, "ok", WheelSpeeds(WF_V_FWD, WF_V_FWD)),
+            (far_r and (not far_l or d_r < d_l), Side.RIGHT, "too_far", toward_right),
+            (far_l and (not far_r or d_r > d_l), Side.LEFT, "too_far", toward_left),
+        )
+        for applies, side, situation, speeds in rows:
+            if applies:
+                self.last_side, self.last_situation = side, situation
+                return speeds
+        self.last_situation = "wall_lost"
+        # The lost wall is sought on the side last followed.
+        return WheelSpeeds(WF_V_FWD, WF_V_TURNF) if self.last_side is Side.RIGHT else WheelSpeeds(WF_V_TURNF, WF_V_FWD)
 
 
 _GUIDANCE_MINIMA = SectorMinima(GUIDANCE_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR, GUIDANCE_LEFT_SECTOR)
@@ -358,12 +431,23 @@ class RadarGuidance:
     Backing up uses -v_fwd on both wheels; both bumpers at once mean a head-on
     contact, handled like a front obstacle. It has no memory.
 
+    Variant ``rules='original'`` (radarGuidance.py 60-143): every spin at v_fwd (1.5) instead of v_turn, the
+    side sectors 0-54 and 144-198 (beams 55, 143 and 199 unseen), and both bumpers spin right as the left
+    bumper alone does (the original tests that bumper, its "right" one, first).
+
     After each `command`, ``last_situation`` names the row applied:
     'back_up', 'avoid_left', 'avoid_right', 'goal_front', 'goal_side' or
     'goal_behind'.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, rules: str = RUN_DEFAULTS.guidance_rules) -> None:
+        self.rules = check_setting("guidance_rules", rules, StrategyError)
+        if self.rules == "original":
+            self._minima = SectorMinima(GUIDANCE_ORIGINAL_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR,
+                                        GUIDANCE_ORIGINAL_LEFT_SECTOR)
+            self._spin = GUIDANCE_V_FWD  # radarGuidance.py 109-116, 136-143: every spin at v_fwd
+        else:
+            self._minima, self._spin = _GUIDANCE_MINIMA, GUIDANCE_V_TURN
         self.last_situation = ""
 
     def reset(self) -> None:
@@ -374,18 +458,20 @@ class RadarGuidance:
         """The wheel speeds for this perception."""
         ranges = checked_laser(p.laser)
         radar = checked_radar(p.radar)
-        v_fwd, v_turn = GUIDANCE_V_FWD, GUIDANCE_V_TURN
-        right, front, left = _GUIDANCE_MINIMA(ranges)
+        v_fwd, v_turn, spin = GUIDANCE_V_FWD, GUIDANCE_V_TURN, self._spin
+        right, front, left = self._minima(ranges)
+        # Both bumpers (head-on) back up; the original tests its "right" bumper (our left) first and spins.
+        head_on = p.left_bumper and p.right_bumper and self.rules != "original"
 
-        if front < GUIDANCE_OBSTACLE_DISTANCE or (p.left_bumper and p.right_bumper):
+        if front < GUIDANCE_OBSTACLE_DISTANCE or head_on:
             self.last_situation = "back_up"
             return WheelSpeeds(-v_fwd, -v_fwd)
         if p.left_bumper or left < GUIDANCE_OBSTACLE_DISTANCE:
             self.last_situation = "avoid_left"
-            return _spin_away_from(Side.LEFT, v_turn)
+            return _spin_away_from(Side.LEFT, spin)
         if p.right_bumper or right < GUIDANCE_OBSTACLE_DISTANCE:
             self.last_situation = "avoid_right"
-            return _spin_away_from(Side.RIGHT, v_turn)
+            return _spin_away_from(Side.RIGHT, spin)
 
         if radar == 0:
             self.last_situation = "goal_front"
@@ -401,5 +487,5 @@ class RadarGuidance:
             return WheelSpeeds(v_fwd, v_turn)
         self.last_situation = "goal_behind"
         # Slice 3 is behind-left: spinning left faces the goal sooner.
-        return _spin_left(v_turn) if radar == 3 else _spin_right(v_turn)
+        return _spin_left(spin) if radar == 3 else _spin_right(spin)
 

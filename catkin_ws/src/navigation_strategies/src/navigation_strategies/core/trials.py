@@ -23,7 +23,9 @@ goal / timeout tick         the trial ends (:class:`TrialRecord`; a timed-out
                             (``TickOutcome.reset_pose``); the gating is not
                             run at this tick, and the goal reward reaches it
                             at the next tick, with the state seen after the
-                            reset (the ``terminal`` variant's ``tutorial``)
+                            reset (the ``terminal`` variant's ``tutorial``;
+                            ``original``: the gating runs at the goal tick
+                            with the goal reward and that tick's state)
 out                         :class:`TickOutcome`
 ==========================  ==================================================
 
@@ -81,7 +83,7 @@ def validate_run(info: RunInfo) -> GatingConfig:
         if f.name in CHECKS:
             check_setting(f.name, getattr(info, f.name))
     return GatingConfig(gating_type=info.gating_type, alpha=info.alpha, beta=info.beta, gamma=info.gamma,
-                        terminal=info.terminal, nb_trials=info.nb_trials)
+                        terminal=info.terminal, nb_trials=info.nb_trials, choice_timer=info.choice_timer)
 
 
 def with_goal_radius(info: RunInfo, world_goal_radius: float) -> RunInfo:
@@ -215,6 +217,14 @@ class TrialRunner:
 
         at_goal = distance <= self.info.goal_radius
         timed_out = not at_goal and now - c.start_time >= self.info.max_trial_duration
+        if at_goal and self.info.terminal == 'original':
+            # strategy_gating.py 166-195, 278-293: the +1 is learned at the goal tick itself, from this tick's state
+            # (its sensors are from before the teleport); the tick after the reset learns the step across it.
+            reward += GOAL_REWARD
+            result = self.gating.tick(state, reward, False)
+            record = self._end_trial(now, False)
+            reset = None if self.done else self._new_trial(now)
+            return TickOutcome(result.action, state, reward, result.choice, result.updates, record, reset, self.done)
         if at_goal or timed_out:
             record = self._end_trial(now, timed_out)
             # The gating learns of it at the next tick, from the state after the reset.

@@ -94,8 +94,9 @@ STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker pro
 SCAN_SKIP_MARGIN = 0.5
 
 
-def _scan_reach() -> np.ndarray:
-    reach = DECISIVE_RANGES.copy()
+def scan_reach(decisive: np.ndarray = DECISIVE_RANGES) -> np.ndarray:
+    """How far each beam looks for strategies whose decisions compare ranges up to ``decisive`` (per beam)."""
+    reach = np.array(decisive, dtype=float)
     for sector in (STATE_RIGHT_SECTOR, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR):
         reach[sector.beams] = np.maximum(reach[sector.beams], STATE_WALL_THRESHOLD)
     reach += SCAN_SKIP_MARGIN
@@ -105,7 +106,7 @@ def _scan_reach() -> np.ndarray:
 
 #: How far each beam of a scan looks: the longest range any decision reads on that beam (a strategy's or the
 #: gating's state), plus the margin; beyond it the beam reads the max range, which no decision tells apart.
-SCAN_REACH = _scan_reach()
+SCAN_REACH = scan_reach()
 SCAN_SKIP_DISTANCE = float(SCAN_REACH.max())
 FAR_SCAN = np.full(LASER_BEAMS, LASER_MAX_RANGE)  # what the decisions read when the scan is skipped
 FAR_SCAN.setflags(write=False)
@@ -262,10 +263,13 @@ class HeadlessRun:
             self.sim = self._sim or Simulator(self.world, laser_threads=1)
         except SimulatorError as err:
             raise HeadlessError(str(err)) from err
-        self.wall_follower = WallFollower(self.info.wall_follower)
-        self.guidance = RadarGuidance()
-        self.gating_latch = SensorLatch()
-        self.strategy_latch = SensorLatch()
+        self.wall_follower = WallFollower(self.info.wall_follower, side_beams=self.info.side_beams,
+                                          rules=self.info.wall_rules)
+        self.guidance = RadarGuidance(self.info.guidance_rules)
+        self.gating_latch = SensorLatch(self.info.bumper_reading)
+        self.strategy_latch = SensorLatch(self.info.bumper_reading)
+        self._latest_bumpers = self.gating_latch.latest
+        self._step_bumpers = (False, False)  # bumper_reading latest: the bumpers of the last step
         self.q_record = QTable()
         self.speeds = (0.0, 0.0)
         self.channels: tuple[tuple[float, float], tuple[float, float]] | None = None
@@ -274,8 +278,10 @@ class HeadlessRun:
         self.applied: list | None = None  # the channel values the last tick's gating applied
         self.perception = None  # what the last tick's gating read
         self.skipped_scans = 0
-        self._skip_distance = SCAN_SKIP_DISTANCE if self.skip_far_scans and self.bag is None else None
-        self._reach = SCAN_REACH if self._skip_distance is not None else None
+        reach = SCAN_REACH if self.wall_follower.rules == 'ours' and self.wall_follower.side_beams == 'symmetric' \
+            else scan_reach(self.wall_follower.decisive_ranges)
+        self._skip_distance = float(reach.max()) if self.skip_far_scans and self.bag is None else None
+        self._reach = reach if self._skip_distance is not None else None
         self._sensed_step = -1
         self._sensed_pose = (math.nan, math.nan)
         self._sensed_theta = 0.0
@@ -296,7 +302,9 @@ class HeadlessRun:
         left, right = self.speeds
         step = sim.step
         bag = self.bag
-        latches = (self.gating_latch, self.strategy_latch)
+        # bumper_reading latest: nothing is OR-ed; the tick gives the latches the bumpers of the step it reads.
+        latches = () if self._latest_bumpers else (self.gating_latch, self.strategy_latch)
+        result = None
         while sim.steps < to_step:
             result = step(left, right)
             if result[0]:
@@ -308,6 +316,8 @@ class HeadlessRun:
                 t = sim.steps * STEP_DT
                 bag.odom(t, *sim.pose)
                 bag.bumpers(t, result[1], result[2])
+        if result is not None:
+            self._step_bumpers = (bool(result[1]), bool(result[2]))
 
     def _sense(self, step: int) -> None:
         """The sensor messages published after ``step`` (the simulator is there), into both latches."""
@@ -336,6 +346,7 @@ class HeadlessRun:
             msg = f'the simulator refused the start pose ({pose.x:g}, {pose.y:g})'
             raise HeadlessError(msg)
         self._sensed_step = -1  # (the simulator publishes the new pose after its next step, as simu_fastsim does)
+        self._step_bumpers = (False, False)  # a teleport is no contact
 
     # -- the nodes' side -------------------------------------------------------------------
 
@@ -385,8 +396,12 @@ class HeadlessRun:
         boundary, read_step, kind = slot
         self._advance(read_step)
         self._sense(read_step)
+        read_bumpers = self._step_bumpers  # bumper_reading latest: the messages of the step the nodes read
         x, y = self._sensed_pose
         self._advance(boundary)
+        if self._latest_bumpers:
+            for latch in (self.gating_latch, self.strategy_latch):
+                latch.on_bumpers(*read_bumpers)
         now = boundary * STEP_DT
         self._track_contact(now)
         stale = self.model.stale_channels

@@ -19,7 +19,7 @@ from contextlib import ExitStack
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-from navigation_strategies.core.contract import RUN_DEFAULTS
+from navigation_strategies.core.contract import RUN_DEFAULTS, VARIANTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.settings import RunConfigError, check_setting  # noqa: F401 - RunConfigError: raised
 from navigation_strategies.core.trials import validate_run
@@ -28,7 +28,10 @@ from navigation_strategies.io import results_csv as results
 
 D = RUN_DEFAULTS
 #: Settings whose non-default values name a run (run ids, sweep combinations).
-VARIANT_KEYS = ('timing', 'bump_reward', 'wall_follower', 'start_heading', 'terminal', 'reward', 'goal_radius')
+VARIANT_KEYS = ('timing', *VARIANTS, 'goal_radius')
+#: Variant values that more than one variant has (``original``): a run id names them with their variant.
+_SHARED_VALUES = {v for name, values in VARIANTS.items() for v in values
+                  if sum(v in other for other in VARIANTS.values()) > 1}
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,11 @@ class RunSpec:
     start_heading: str = D.start_heading
     terminal: str = D.terminal
     reward: str = D.reward
+    bumper_reading: str = D.bumper_reading
+    choice_timer: str = D.choice_timer
+    side_beams: str = D.side_beams
+    wall_rules: str = D.wall_rules
+    guidance_rules: str = D.guidance_rules
     goal_radius: float = D.goal_radius
     max_trial_duration: float = D.max_trial_duration
     trials: int = D.nb_trials
@@ -61,12 +69,16 @@ class RunSpec:
                 object.__setattr__(self, name, float(value))
 
     def variant_tag(self) -> str:
-        """The non-default variant settings, e.g. ``lockstep-fixed-r50`` ('' for the tutorial's)."""
+        """The non-default variant settings, e.g. ``lockstep-fixed-r50`` ('' for the tutorial's).
+
+        A value several variants have is named with its variant: ``start_heading_original``.
+        """
         parts = []
         for key in VARIANT_KEYS:
             value = getattr(self, key)
             if value != SPEC_DEFAULTS[key]:
-                parts.append(f'r{value:g}' if key == 'goal_radius' else str(value))
+                parts.append(f'r{value:g}' if key == 'goal_radius' else
+                             f'{key}_{value}' if value in _SHARED_VALUES else str(value))
         return '-'.join(parts)
 
     @property

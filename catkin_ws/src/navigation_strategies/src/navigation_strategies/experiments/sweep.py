@@ -18,6 +18,7 @@ themselves go through :func:`~navigation_strategies.experiments.pool.run_many`
 
 from __future__ import annotations
 
+
 import contextlib
 import csv
 import hashlib
@@ -118,10 +119,8 @@ def load_record(path) -> RunResult | None:
 
 def result_spec(result: RunResult) -> RunSpec:
     info = result.info
-    return RunSpec(gating=info.gating_type, alpha=info.alpha, beta=info.beta, gamma=info.gamma, timing=result.timing,
-                   bump_reward=info.bump_reward, wall_follower=info.wall_follower, start_heading=info.start_heading,
-                   terminal=info.terminal, reward=info.reward, goal_radius=info.goal_radius,
-                   max_trial_duration=info.max_trial_duration, trials=info.nb_trials, world=info.world, seed=info.seed)
+    shared = {f.name: getattr(info, f.name) for f in fields(RunSpec) if hasattr(info, f.name)}
+    return RunSpec(**{**shared, 'gating': info.gating_type, 'timing': result.timing, 'trials': info.nb_trials})
 
 
 # --------------------------------------------------------------------------- sweeps

@@ -10,9 +10,10 @@ from dataclasses import fields
 
 from navstrat_sim import contract as sim
 from navstrat_sim.rosutil import param
-from navigation_strategies.core.contract import RUN_DEFAULTS
+from navigation_strategies.core.contract import DEFAULT_PROFILE, RUN_DEFAULTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.sensing import SensorLatch
+from navigation_strategies.core.settings import with_profile
 
 
 def subscribe_sensors(latch: SensorLatch) -> None:
@@ -39,9 +40,16 @@ def latch_lockstep_tick(tick, latch: SensorLatch) -> None:
 RUN_PARAMS = {f.name: type(getattr(RUN_DEFAULTS, f.name)) for f in fields(RunInfo) if hasattr(RUN_DEFAULTS, f.name)}
 
 
+def settings_from_params(names) -> dict[str, object]:
+    """The run settings ``names`` from the node's private parameters (defaults :data:`RUN_DEFAULTS`), with
+    ``~profile``'s values for those left at their defaults (RunConfigError for an unknown profile)."""
+    values = {name: param(f'~{name}', getattr(RUN_DEFAULTS, name), RUN_PARAMS[name]) for name in names}
+    return with_profile(values, param('~profile', DEFAULT_PROFILE, str))
+
+
 def run_info_from_params(world: str) -> RunInfo:
     """The run's settings from the node's private parameters (``~alpha`` ...), defaults :data:`RUN_DEFAULTS`."""
-    values = {name: param(f'~{name}', getattr(RUN_DEFAULTS, name), kind) for name, kind in RUN_PARAMS.items()}
+    values = settings_from_params(RUN_PARAMS)
     return RunInfo(run_id=time.strftime('%Y%m%d-%H%M%S'), world=param('~world', world, str), **values)
 
 

@@ -5,8 +5,10 @@ run logic the headless runner uses); inside a trial it logs a progress line
 every 30 s of sim time. Private params: the run settings
 (``~gating_type ~nb_trials ~alpha ~beta ~gamma ~seed ~max_trial_duration
 ~goal_radius`` and the variants ``~bump_reward ~wall_follower ~start_heading
-~terminal ~reward``, defaults the run defaults; ``~goal_radius`` 0: the world
-file's), ``~world`` (the default world), ``~output_dir`` (results),
+~terminal ~reward ~bumper_reading ~choice_timer ~side_beams ~wall_rules
+~guidance_rules``, defaults the run defaults; ``~goal_radius`` 0: the world
+file's; ``~profile`` ``original`` sets each variant left at its default to
+the original system's value), ``~world`` (the default world), ``~output_dir`` (results),
 ``~sim_timeout`` (30 s of wall time to wait for the simulator),
 ``~wait_for_recorder`` (false; true: start only once a bag recorder listens)
 and ``~timing`` (a run setting too: ``ros``, or ``lockstep``: the node ticks at
@@ -105,7 +107,7 @@ class GatingNode:
         self.info = self.runner.info  # the settings used: the world's goal radius if unset
         self.outputs = outputs
         self.q_record = QTable()  # what the q_update / choice messages say, as the analyser replays them
-        self.latch = SensorLatch()
+        self.latch = SensorLatch(self.info.bumper_reading)
         self.pose: tuple[float, float] | None = None
         self.odom_time = 0.0
         self.channels: list[tuple[ChannelMessage, float] | None] = [None] * N_STRATEGIES  # (message, receive time)
@@ -249,7 +251,10 @@ class _RosGating:
         from navigation_strategies.msg import RunInfo as RunInfoMsg  # noqa: PLC0415
 
         self.rospy = rospy
-        info = run_info_from_params(str(DEFAULT_WORLD))
+        try:
+            info = run_info_from_params(str(DEFAULT_WORLD))
+        except RunConfigError as err:
+            exit_with(f'{NODE_NAME}: {err}', 2)
         self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
         try:
             prepare_output_dir(self.output_dir)

@@ -1,7 +1,10 @@
 """wall_follower / radar_guidance: a strategy's suggested wheel speeds on channel0 / channel1 at 10 Hz.
 
 Thin nodes around :mod:`navigation_strategies.core.strategies`. Private params:
-``~wall_follower`` (variant ``original`` or ``fixed``, wall follower only) and
+``~wall_follower`` (variant ``original`` or ``fixed``), ``~side_beams`` and
+``~wall_rules`` (wall follower only), ``~guidance_rules`` (guidance only),
+``~bumper_reading`` (``latched`` or ``latest``), ``~profile`` (``original``:
+the original system's value for each of these left at its default) and
 ``~timing`` (``ros`` or ``lockstep``).
 Until a scan and a radar reading arrive, or when the scan is more than 1 s
 old, the channel says ``activated: false`` with zero speeds.
@@ -24,8 +27,21 @@ from navigation_strategies.core.contract import (
 )
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.settings import RunConfigError, check_setting
-from navigation_strategies.nodes.conversions import latch_lockstep_tick, subscribe_sensors
+from navigation_strategies.nodes.conversions import latch_lockstep_tick, settings_from_params, subscribe_sensors
 from navigation_strategies.core.strategies import RadarGuidance, StrategyError, WallFollower
+
+#: Each strategy node's run settings (its ~params), by strategy id.
+STRATEGY_SETTINGS = {WALL_FOLLOWER: ('wall_follower', 'side_beams', 'wall_rules', 'bumper_reading'),
+                     GUIDANCE: ('guidance_rules', 'bumper_reading')}
+
+
+def strategy_settings(node: str, strategy: int) -> dict[str, object]:
+    """The node's settings from its ~params (and ~profile); a bad value ends the node with one line (exit 2)."""
+    try:
+        return settings_from_params(STRATEGY_SETTINGS[strategy])
+    except RunConfigError as err:
+        exit_with(f'{node}: {err}', 2)
+
 
 def strategy_tick(latch: SensorLatch, strategy, now: float) -> tuple[bool, float, float]:
     """One tick of a strategy node: (activated, speed_left, speed_right) of its Channel message."""
@@ -35,13 +51,13 @@ def strategy_tick(latch: SensorLatch, strategy, now: float) -> tuple[bool, float
     return False, 0.0, 0.0
 
 
-def run_strategy(channel: str, strategy) -> None:
+def run_strategy(channel: str, strategy, bumper_reading: str) -> None:
     """Publishes ``strategy``'s speeds on ``channel`` at 10 Hz until shutdown (node already initialised)."""
     import rospy  # noqa: PLC0415
 
     from navigation_strategies.msg import Channel  # noqa: PLC0415
 
-    latch = SensorLatch()
+    latch = SensorLatch(bumper_reading)
     subscribe_sensors(latch)
     # Written within the tick (no queue thread that a busy machine could hold back): the gating takes a channel
     # silent for 0.5 s of sim time, 25 ms of wall time at real_time_factor 20, for a dead node.
@@ -64,7 +80,7 @@ def timing_param(node: str) -> str:
         exit_with(f'{node}: {err}', 2)
 
 
-def run_strategy_lockstep(index: int, strategy) -> None:
+def run_strategy_lockstep(index: int, strategy, bumper_reading: str) -> None:
     """Answers every lockstep tick with ``strategy``'s speeds on that tick's sensors, until shutdown."""
     import rospy  # noqa: PLC0415
 
@@ -72,7 +88,7 @@ def run_strategy_lockstep(index: int, strategy) -> None:
     from navstrat_sim.lockstep import Ticks, lockstep_publisher  # noqa: PLC0415
     from navstrat_sim.msg import LockstepSpeeds  # noqa: PLC0415
 
-    latch = SensorLatch()
+    latch = SensorLatch(bumper_reading)
     pub = rospy.Publisher(CHANNELS[index], Channel, queue_size=10)  # as with ros timing: the recorder, your tools
     answer = lockstep_publisher(LOCKSTEP_CHANNEL_TOPICS[index], LockstepSpeeds)
     ticks = Ticks()
@@ -87,22 +103,29 @@ def run_strategy_lockstep(index: int, strategy) -> None:
         pass
 
 
-def _run(node: str, index: int, strategy) -> None:
+def _run(node: str, index: int, strategy, bumper_reading: str) -> None:
     if timing_param(node) == 'lockstep':
-        run_strategy_lockstep(index, strategy)
+        run_strategy_lockstep(index, strategy, bumper_reading)
     else:
-        run_strategy(CHANNELS[index], strategy)
+        run_strategy(CHANNELS[index], strategy, bumper_reading)
 
 
 def main_wall_follower() -> None:
     init_node_or_exit('wall_follower')
+    settings = strategy_settings('wall_follower', WALL_FOLLOWER)
     try:
-        strategy = WallFollower(param('~wall_follower', RUN_DEFAULTS.wall_follower, str))
+        strategy = WallFollower(settings['wall_follower'], side_beams=settings['side_beams'],
+                                rules=settings['wall_rules'])
     except StrategyError as err:
         exit_with(f'wall_follower: {err}', 2)
-    _run('wall_follower', WALL_FOLLOWER, strategy)
+    _run('wall_follower', WALL_FOLLOWER, strategy, settings['bumper_reading'])
 
 
 def main_radar_guidance() -> None:
     init_node_or_exit('radar_guidance')
-    _run('radar_guidance', GUIDANCE, RadarGuidance())
+    settings = strategy_settings('radar_guidance', GUIDANCE)
+    try:
+        strategy = RadarGuidance(settings['guidance_rules'])
+    except StrategyError as err:
+        exit_with(f'radar_guidance: {err}', 2)
+    _run('radar_guidance', GUIDANCE, strategy, settings['bumper_reading'])
