@@ -179,3 +179,20 @@ def test_the_report_says_which_world_the_graph_numbers_were_recorded_on():
     assert 'earlier version' in graph_world({'world': 'entonnoir.yaml', 'world_digest': world_digest('entonnoir_flat')})
     assert graph_world({'world': 'entonnoir.yaml', 'world_digest': world_digest('')}) == \
         ', on the default world (entonnoir.yaml, as it is now)'
+
+
+def test_section_10_is_a_ledger_of_the_original_systems_mechanisms(tiny_study):
+    from navigation_strategies.core.contract import MECHANISMS, RUN_DEFAULTS
+    from navigation_strategies.experiments.study.findings import LEDGER_FIGURES
+
+    report, _, _ = tiny_study
+    original = section_text(report, SECTIONS[10])
+    ledger = original.split("**The original system's mechanisms, one at a time**")[1]
+    header = ledger.split('\n| ')[1]
+    assert all(name in header for name, *_ in LEDGER_FIGURES)
+    for m in MECHANISMS:
+        effects = next(line for line in ledger.splitlines() if line.startswith(f'| `{m.variant}={m.value}` |'))
+        assert effects.count('[') == len(LEDGER_FIGURES)  # every figure with its interval
+        why = [line for line in ledger.splitlines() if line.startswith(f'| `{m.variant}={m.value}` | {m.where} |')]
+        assert why and f'`{m.variant}={getattr(RUN_DEFAULTS, m.variant)}`' in why[0] and m.default_why in why[0]
+    assert '| `profile=original` |' in ledger

@@ -97,6 +97,31 @@ def bootstrap_over_runs(runs: Sequence[Sequence[float]], statistic: Callable[[np
     return estimate, float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
+def paired_difference_over_runs(runs_a: Sequence[Sequence[float]], runs_b: Sequence[Sequence[float]],
+                                statistic: Callable[[np.ndarray], float] = np.median, seed: int = 0,
+                                resamples: int = BOOTSTRAP_RESAMPLES) -> Interval:
+    """statistic(pooled a) - statistic(pooled b) and its 95 % percentile bootstrap interval, runs paired by index.
+
+    ``runs_a[i]`` and ``runs_b[i]`` are runs of the same seed: a resample draws seed indices with replacement and
+    takes both runs of each (what the seed decides is shared, so the interval is that of the setting's effect).
+    """
+    a = [np.asarray(r, dtype=float) for r in runs_a]
+    b = [np.asarray(r, dtype=float) for r in runs_b]
+    if len(a) != len(b) or not a:
+        return (math.nan, *_NAN_INTERVAL)
+    estimate = float(statistic(np.concatenate(a)) - statistic(np.concatenate(b)))
+    if len(a) < 2:
+        return (estimate, *_NAN_INTERVAL)
+
+    def difference(indices: np.ndarray) -> float:
+        picked = indices.astype(int)
+        return statistic(np.concatenate([a[i] for i in picked])) - statistic(np.concatenate([b[i] for i in picked]))
+
+    result = stats.bootstrap((np.arange(len(a)),), difference, n_resamples=resamples, confidence_level=LEVEL,
+                             method='percentile', vectorized=False, rng=np.random.default_rng(seed))
+    return estimate, float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
 def proportion_ci(count: int, n: int) -> Interval:
     """count / n and its exact (Clopper-Pearson) 95 % interval."""
     if n <= 0:

@@ -202,7 +202,8 @@ MECHANISMS = (
               'spins at v_fwd (1.5) to avoid a wall or face a goal behind; beams 55, 143 and 199 in no sector; '
               'both bumpers: the beams 144-198 side\'s spin (its bumper is tested first)',
               'spins at v_turn (0.75); the sectors tile the scan; both bumpers back up',
-              'not yet the default: measured here first; as for wall_rules'),
+              "not the default yet: the design asks for the original's behaviour (the candidate default), measured "
+              'here first against ours'),
     Mechanism('terminal', 'original', 'strategy_gating.py 166-195, 207-237, 278-293',
               'the +1 is learned at the goal tick itself, bootstrapping from the state of that tick (sensors from '
               'before the teleport); the next tick learns the step across the teleport (reward 0) and chooses',

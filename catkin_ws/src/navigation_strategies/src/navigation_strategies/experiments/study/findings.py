@@ -17,10 +17,11 @@ from navigation_strategies.analysis.statistics import (
     contains,
     mean_ci,
     overlap,
+    paired_difference_over_runs,
     proportion_ci,
     within,
 )
-from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, MECHANISMS, RUN_DEFAULTS, WALL_FOLLOWER
 from navigation_strategies.experiments.study.contacts import Locator
 from navigation_strategies.experiments.study.plan import (
     ALL,
@@ -29,11 +30,14 @@ from navigation_strategies.experiments.study.plan import (
     LAST,
     MAIN_GATINGS,
     WORLDS,
+    LEDGER,
+    LEDGER_DEFAULTS,
     Group,
     Plan,
     block_means,
     bumps,
     durations,
+    ledger_group,
     world_group,
 )
 from navigation_strategies.experiments.study.reference import (
@@ -291,6 +295,66 @@ def original_comparisons(w: WorldFindings, g: dict[str, Group], plan: Plan) -> l
     out.append(Comparison('randomPersist bumps per trial', f'{fmt_ci(drp.bumps, 2)} (t CI over seeds)',
                           fmt(orp.bumps_mean), inside, how))
     return out
+
+
+# --------------------------------------------------------------------------- the ledger of mechanisms
+
+
+def _share_without_bump(values: np.ndarray) -> float:
+    return float(np.mean(values == 0))
+
+
+#: The figures of the original's recorded runs the ledger measures each mechanism's effect on: (name, the runs'
+#: per-trial values, the statistic of the pooled values, the original's figure).
+LEDGER_FIGURES = (
+    ('median duration (s)', durations, np.median, ORIGINAL_QLEARNING.median[0]),
+    ('1st quartile (s)', durations, _duration_quantile(25), ORIGINAL_QLEARNING.q1),
+    ('3rd quartile (s)', durations, _duration_quantile(75), ORIGINAL_QLEARNING.q3),
+    ('90th percentile (s)', durations, _duration_quantile(90), ORIGINAL_QLEARNING.p90),
+    ('bumps per trial', bumps, np.mean, ORIGINAL_QLEARNING.bumps_mean),
+    ('trials without a bump', bumps, _share_without_bump, ORIGINAL_QLEARNING.no_bump_share),
+)
+
+
+@dataclass
+class LedgerRow:
+    """One mechanism (or the whole profile): its effect on each figure, minus the defaults on the same seeds."""
+
+    label: str  # variant=value, or profile=original
+    where: str  # the practical's lines ('' for the profile)
+    default_why: str  # why the default is ours
+    effects: list[Interval]  # per LEDGER_FIGURES: mechanism minus defaults, paired bootstrap over seeds
+    values: list[float]  # per LEDGER_FIGURES: the mechanism's pooled figure
+    default_values: list[float]  # the defaults' pooled figure
+
+
+def mechanism_ledger(g: dict[str, Group]) -> list[LedgerRow] | None:
+    """Each mechanism of the original system alone, and the profile, against the defaults (None: runs missing)."""
+    if LEDGER_DEFAULTS not in g or any(ledger_group(label) not in g for label, _ in LEDGER):
+        return None
+    base = g[LEDGER_DEFAULTS]
+    by_label = {f'{m.variant}={m.value}': m for m in MECHANISMS}
+    rows = []
+    for label, _ in LEDGER:
+        group = g[ledger_group(label)]
+        by_seed = {r.info.seed: r for r in group.runs}
+        pairs = [(by_seed[r.info.seed], r) for r in base.runs if r.info.seed in by_seed]
+        effects, values, default_values = [], [], []
+        for index, (_, per_trial, statistic, _) in enumerate(LEDGER_FIGURES):
+            mine, theirs = [per_trial(a) for a, _ in pairs], [per_trial(b) for _, b in pairs]
+            effects.append(paired_difference_over_runs(mine, theirs, statistic, seed=index))
+            values.append(float(statistic(np.concatenate(mine))))
+            default_values.append(float(statistic(np.concatenate(theirs))))
+        m = by_label.get(label)
+        rows.append(LedgerRow(label, m.where if m else '', m.default_why if m else '', effects, values,
+                              default_values))
+    return rows
+
+
+def ledger_default(label: str) -> str:
+    """variant=default for a ledger label (the profile: 'defaults')."""
+    variant = label.split('=')[0]
+    return f'{variant}={getattr(RUN_DEFAULTS, variant)}' if hasattr(RUN_DEFAULTS, variant) else 'defaults'
 
 
 # --------------------------------------------------------------------------- all of it

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from navigation_strategies.analysis.statistics import mean_ci
-from navigation_strategies.core.contract import TRIAL_BLOCK
+from navigation_strategies.core.contract import MECHANISMS, PROFILES, TRIAL_BLOCK
 from navigation_strategies.engine.run import RunResult
 from navigation_strategies.experiments.specs import RunSpec
 from navigation_strategies.experiments.sweep import SweepPlan, load_record, result_spec, run_key, run_sweep
@@ -54,6 +54,11 @@ VARIANTS = (
     ('reward=distance', {'reward': 'distance'}, False),
     ('goal_radius=50', {'goal_radius': 50.0}, True),
 )
+#: The ledger of the original system's mechanisms (core.contract.MECHANISMS): each alone, then all of them (the
+#: original profile), qlearning, ``main_trials`` trials, ``grid_seeds`` seeds, against the defaults on the same seeds.
+LEDGER = (*((f'{m.variant}={m.value}', {m.variant: m.value}) for m in MECHANISMS),
+          ('profile=original', dict(PROFILES['original'])))
+LEDGER_DEFAULTS = 'ledger defaults'
 PARAMETER_GRID = (('alpha', (0.4, 0.6, 0.8)), ('beta', (0.1, 1.0, 8.0)), ('gamma', (0.1, 0.5, 0.9)))
 
 
@@ -146,6 +151,11 @@ def default_spec(trials: int, max_duration: float) -> RunSpec:
     return RunSpec(trials=trials, max_trial_duration=max_duration)
 
 
+def ledger_group(label: str) -> str:
+    """The label of a ledger group: ``ledger bumper_reading=latest``."""
+    return f'ledger {label}'
+
+
 def world_group(gating: str, world: str, trials: int) -> str:
     """The label of a main-comparison group: ``qlearning entonnoir_flat 100``."""
     return f'{gating} {world} {trials}'
@@ -177,6 +187,10 @@ class Plan:
         # The defaults at the grids' length: the first trials of the main runs (see run_groups), not run again.
         self.groups['qlearning defaults'] = [grid.with_(seed=s) for s in self.grid_seeds]
         self.groups['randomPersist defaults'] = [grid.with_(gating='randomPersist', seed=s) for s in self.grid_seeds]
+        # The ledger's defaults are the first seeds of the main runs (the same specs: not run again).
+        self.groups[LEDGER_DEFAULTS] = [base.with_(seed=s) for s in self.grid_seeds]
+        for label, changes in LEDGER:
+            self.groups[ledger_group(label)] = [base.with_(**changes, seed=s) for s in self.grid_seeds]
         for label, changes, with_random in VARIANTS:
             self.groups[f'qlearning {label}'] = [grid.with_(**changes, seed=s) for s in self.grid_seeds]
             if with_random:

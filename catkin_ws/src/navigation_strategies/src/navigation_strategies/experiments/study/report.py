@@ -22,12 +22,15 @@ from navigation_strategies.experiments.specs import world_digest
 from navigation_strategies.experiments.study import figures
 from navigation_strategies.experiments.study.contacts import TIP_REACH
 from navigation_strategies.experiments.study.findings import (
+    LEDGER_FIGURES,
     Findings,
     WorldFindings,
     compute_findings,
     fmt,
     fmt_ci,
     fmt_pct_ci,
+    ledger_default,
+    mechanism_ledger,
     pct,
     percentile_range,
     run_means,
@@ -684,6 +687,36 @@ def section_original(rep: Report, f: Findings, g: dict[str, Group], plan: Plan) 
         rep.add('')
 
 
+def _effect(name: str, effect) -> str:
+    if name == 'trials without a bump':
+        return f'{100 * effect[0]:+.0f} [{100 * effect[1]:+.0f}, {100 * effect[2]:+.0f}] pts'
+    return f'{effect[0]:+.{2 if name.startswith("bumps") else 1}f} [{effect[1]:+.2g}, {effect[2]:+.2g}]'
+
+
+def section_ledger(rep: Report, g: dict[str, Group], plan: Plan) -> None:
+    """Section 10's ledger: each mechanism of the original system alone, its effect on each of the original's figures."""
+    rows = mechanism_ledger(g)
+    rep.add(f'**The original system\'s mechanisms, one at a time** (docs/fidelity.md; qlearning, default world, '
+            f'{plan.main_trials} trials, {len(plan.grid_seeds)} seeds, each minus the defaults on the same seeds, 95 % '
+            'paired bootstrap over seeds):', '')
+    if rows is None:
+        rep.para('Not in this report: the ledger\'s runs are not all in the cache yet (`make study` computes them).')
+        return
+    names = [name for name, *_ in LEDGER_FIGURES]
+    rep.table(('mechanism', *names), [
+        ('defaults', *(fmt(v, 2) if n.startswith('bumps') else f'{100 * v:.0f} %' if n == 'trials without a bump'
+                       else fmt(v) for n, v in zip(names, rows[0].default_values))),
+        *((f'`{r.label}`', *(_effect(n, e) for n, e in zip(names, r.effects))) for r in rows),
+        ('the original system\'s runs', *(fmt(v, 2) if n.startswith('bumps') else f'{100 * v:.0f} %'
+                                           if n == 'trials without a bump' else fmt(v)
+                                           for n, (*_, v) in zip(names, LEDGER_FIGURES))),
+    ])
+    rep.table(('mechanism', 'the practical\'s lines', 'the default', 'why'), [
+        (f'`{r.label}`', r.where, f'`{ledger_default(r.label)}`', r.default_why) for r in rows if r.where])
+    rep.para('A default follows a mechanism only where the original has it and nothing pins ours; the effects above '
+             'say what each mechanism does to the figures, they choose no default.')
+
+
 def section_dynamics(rep: Report, f: Findings, plan: Plan) -> None:
     o = ORIGINAL_QLEARNING
     rep.section(SECTIONS[11])
@@ -800,6 +833,7 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | No
     section_timing(rep, g, plan, timing_text)
     section_graph(rep, meta)
     section_original(rep, f, g, plan)
+    section_ledger(rep, g, plan)
     section_dynamics(rep, f, plan)
     section_agreement(rep, f, g, plan, meta)
     out.mkdir(parents=True, exist_ok=True)
