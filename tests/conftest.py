@@ -1,146 +1,26 @@
-"""Shared fixtures: real roscore / roslaunch processes on free ports, always ended."""
+"""Shared fixtures: real roscore / roslaunch processes on free ports, always ended (helpers in tests/helpers.py)."""
 
 from __future__ import annotations
 
-import os
-import signal
-import socket
-import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-VENV_PYTHON = REPO / '.venv' / 'bin' / 'python'
-
-
-def default_sigint() -> None:
-    """``preexec_fn`` for a child the test will interrupt: SIGINT back to its default action, so that Python turns
-    it into KeyboardInterrupt even when the tests run in a background job (which ignores SIGINT, and a child
-    inherits that; Python then leaves it ignored)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
-class RosLaunch:
-    """A roslaunch (with its own roscore) in its own process group, on a free port."""
-
-    def __init__(self, tmp_path: Path, *args: str, port: int | None = None, cwd: Path | None = None,
-                 command: tuple[str, ...] = ('roslaunch',)):
-        self.port = port or free_port()
-        self.env = dict(os.environ)
-        self.env['ROS_MASTER_URI'] = f'http://127.0.0.1:{self.port}'
-        self.env['ROS_HOSTNAME'] = '127.0.0.1'
-        self.env['ROS_HOME'] = str(tmp_path / 'ros_home')
-        self.cwd = cwd or tmp_path
-        self.env['PWD'] = str(self.cwd)  # as a shell started in cwd would set it
-        self.log_path = tmp_path / f'roslaunch_{self.port}.log'
-        self._log = open(self.log_path, 'wb')  # noqa: SIM115 - closed in stop()
-        self.proc = subprocess.Popen(
-            [*command, '-p', str(self.port), *args],
-            env=self.env,
-            cwd=self.cwd,
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-
-    def log(self) -> str:
-        return self.log_path.read_text(errors='replace')
-
-    def run(self, *cmd: str, timeout: float = 30, **kwargs) -> subprocess.CompletedProcess:
-        """Runs a command (rostopic, rosservice, a probe) against this master."""
-        return subprocess.run(cmd, env=self.env, capture_output=True, text=True, timeout=timeout, **kwargs)
-
-    def wait(self, timeout: float) -> int | None:
-        try:
-            return self.proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            return None
-
-    def interrupt(self) -> None:
-        """Ctrl-C as a user would give it: SIGINT to the whole process group."""
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGINT)
-
-    def stop(self) -> None:
-        """SIGINT (roslaunch's clean shutdown), then SIGTERM / SIGKILL to whatever is left.
-
-        roslaunch puts each node in a session of its own, so the process tree
-        is collected first and every member is checked, not just the group.
-        """
-        tree = [self.proc.pid, *_descendants(self.proc.pid)]
-        for sig, grace in ((signal.SIGINT, 20), (signal.SIGTERM, 5), (signal.SIGKILL, 5)):
-            alive = [pid for pid in tree if _alive(pid)]
-            if not alive:
-                break
-            targets = [self.proc.pid] if sig == signal.SIGINT and self.proc.pid in alive else alive
-            for pid in targets:
-                try:
-                    os.kill(pid, sig)
-                except ProcessLookupError:
-                    pass
-            deadline = time.monotonic() + grace
-            while time.monotonic() < deadline and any(_alive(pid) for pid in tree):
-                self.proc.poll()
-                time.sleep(0.1)
-        self.proc.wait(timeout=5)
-        self._log.close()
-
-
-def end_process(proc: subprocess.Popen) -> None:
-    """SIGTERM, then SIGKILL after 10 s, and reap it (a process started without a group of its own)."""
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-
-
-def children_map() -> dict[int, list[int]]:
-    """pid -> the pids of its children, read from /proc."""
-    children: dict[int, list[int]] = {}
-    for stat in Path('/proc').glob('[0-9]*/stat'):
-        try:
-            fields = stat.read_text().rsplit(')', 1)[1].split()
-        except OSError:
-            continue
-        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
-    return children
-
-
-def _descendants(pid: int) -> list[int]:
-    children, out, todo = children_map(), [], [pid]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            out.append(child)
-            todo.append(child)
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != 'Z'
+from tests.helpers import VENV_PYTHON, RosLaunch
 
 
 @pytest.fixture
-def roslaunch(tmp_path):
-    """Factory: roslaunch(*args) starts one; every one started is ended at teardown."""
+def roslaunch(tmp_path, shared_master):
+    """Factory: roslaunch(*args) starts one on the shared roscore (``own_master=True``: with a roscore of its own, for a
+    test that kills nodes, whose registrations would outlive it); every one started is ended at teardown, and the
+    parameters they set are deleted from the shared master."""
     started: list[RosLaunch] = []
+    before = shared_master.param_names()
 
-    def start(*args: str, **kwargs) -> RosLaunch:
+    def start(*args: str, own_master: bool = False, **kwargs) -> RosLaunch:
+        if not own_master and kwargs.get('command', ('roslaunch',)) == ('roslaunch',):
+            kwargs.setdefault('port', shared_master.port)
         launch = RosLaunch(tmp_path, *args, **kwargs)
         started.append(launch)
         return launch
@@ -148,18 +28,32 @@ def roslaunch(tmp_path):
     yield start
     for launch in started:
         launch.stop()
+    shared_master.delete_params(shared_master.param_names() - before)
+
+
+@pytest.fixture(scope='session')
+def shared_master(tmp_path_factory):
+    """One roscore for every test's nodes and launch files that need none of their own (see ``roslaunch`` and
+    ``roscore``): a master starts once per session, not once per test."""
+    core = RosLaunch(tmp_path_factory.mktemp('shared_master'), command=('roscore',))
+    try:
+        deadline = time.monotonic() + 60
+        while not core.master_is_up():
+            if time.monotonic() > deadline or core.proc.poll() is not None:
+                pytest.fail('roscore did not start: ' + core.log())
+            time.sleep(0.1)
+        yield core
+    finally:
+        core.stop()
 
 
 @pytest.fixture
-def roscore(roslaunch):
-    """A bare roscore on a free port (a RosLaunch: .env, .run(), .log())."""
-    core = roslaunch(command=('roscore',))
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        if core.run('rosnode', 'list', timeout=10).returncode == 0:
-            return core
-        time.sleep(0.3)
-    pytest.fail('roscore did not start: ' + core.log())
+def roscore(shared_master):
+    """The shared roscore (a RosLaunch: .env, .run(), .log()); the parameters the test set are deleted after it, so
+    the next test finds the master as this one did."""
+    before = shared_master.param_names()
+    yield shared_master
+    shared_master.delete_params(shared_master.param_names() - before)
 
 
 @pytest.fixture

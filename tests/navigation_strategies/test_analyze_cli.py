@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from navigation_strategies.cli import analyze_bag as analyze_cli
+from navigation_strategies.cli import compare_runs as compare_cli
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.io.bag_writer import RunBagWriter
@@ -31,7 +32,9 @@ def run_bag(tmp_path):
 
 
 def run_cli(capsys, *argv):
-    status = analyze_cli.main([str(a) for a in argv])
+    """``analyze_bag ARGV``; ``compare_runs ARGV`` when the first argument is ``compare``."""
+    cli, argv = (compare_cli, argv[1:]) if argv and argv[0] == 'compare' else (analyze_cli, argv)
+    status = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     assert 'Traceback' not in out + err
     return status, out, err
@@ -120,7 +123,7 @@ def test_shim_scripts():
         '#!/usr/bin/env python3\nfrom navigation_strategies.cli.analyze_bag import main; main()\n'
     )
     assert (SCRIPTS / 'compare_runs').read_text() == (
-        '#!/usr/bin/env python3\nfrom navigation_strategies.cli.analyze_bag import main_compare; main_compare()\n'
+        '#!/usr/bin/env python3\nfrom navigation_strategies.cli.compare_runs import main; main()\n'
     )
 
 
@@ -222,6 +225,33 @@ def test_bad_world_file(run_bag, tmp_path, capsys):
     assert len(list((tmp_path / 'out').glob('*.csv'))) == 4
 
 
+def test_a_recorded_world_that_cannot_be_read_here_draws_the_default_field_with_a_warning(tmp_path, capsys):
+    path = tmp_path / 'moved.bag'
+    write_run_bag(path, qlearning_info(world=str(tmp_path / 'gone.yaml')), trial_records(DURATIONS, BUMPS))
+    status, _, err = run_cli(capsys, path, '--out', tmp_path / 'out', '--trajectories', '1')
+    assert status == 0
+    (warning,) = err.splitlines()
+    assert warning.startswith('analyze_bag: warning: ') and 'gone.yaml' in warning, err
+    assert warning.endswith('drawing the default field'), err
+    assert list((tmp_path / 'out').glob('*_Trajectory_1_*.png'))
+
+
+def test_a_bug_while_reading_the_recorded_world_is_an_internal_error_not_the_default_field(tmp_path, capsys,
+                                                                                         monkeypatch):
+    import navstrat_sim.world
+
+    def broken(world=None):
+        raise TypeError('a bug')
+
+    monkeypatch.setattr(navstrat_sim.world, 'load_world', broken)
+    path = tmp_path / 'run.bag'
+    write_run_bag(path, qlearning_info(world='entonnoir'), trial_records(DURATIONS, BUMPS))
+    status, _, err = run_cli(capsys, path, '--out', tmp_path / 'out', '--trajectories', '1')
+    assert status == 1
+    one_error_line(err, 'TypeError: a bug', 'internal error')
+    assert 'default field' not in err
+
+
 def test_parse_trial_list():
     assert analyze_cli.parse_trial_list('1,96,101') == [1, 96, 101]
     assert analyze_cli.parse_trial_list('3-5,1,3') == [3, 4, 5, 1]
@@ -274,9 +304,9 @@ def test_compare_with_labels_option_and_bad_inputs(tmp_path, capsys):
 def test_compare_runs_entry_point(tmp_path, capsys):
     path = tmp_path / 'r.bag'
     write_run_bag(path, RunInfo('r', 'guidance', nb_trials=1), trial_records([3.5], [2]))
-    assert analyze_cli.main_compare([str(path), '--out', str(tmp_path / 'c'), '--no-plots']) == 0
+    assert compare_cli.main([str(path), '--out', str(tmp_path / 'c'), '--no-plots']) == 0
     assert '\nr         1               3.5' in capsys.readouterr().out  # one run: labelled by its id
-    assert analyze_cli.main_compare([str(tmp_path / 'nothing.bag'), '--out', str(tmp_path / 'c')]) == 1
+    assert compare_cli.main([str(tmp_path / 'nothing.bag'), '--out', str(tmp_path / 'c')]) == 1
     assert 'nothing to compare' in capsys.readouterr().err
 
 
@@ -309,7 +339,7 @@ def test_compare_warns_when_labels_do_not_match_the_runs(tmp_path, capsys):
     status, out, err = run_cli(capsys, 'compare', *paths, '--labels', 'slow', '--out', tmp_path / 'c', '--no-plots')
     assert status == 0
     (warning,) = err.splitlines()
-    assert warning == 'analyze_bag compare: warning: --labels gives 1 label(s) for 2 run(s): ' \
+    assert warning == 'compare_runs: warning: --labels gives 1 label(s) for 2 run(s): ' \
                       'the last run(s) get default labels'
     rows = (tmp_path / 'c' / 'comparison_Compare.csv').read_text().splitlines()[1:]
     assert [r.split(',')[0] for r in rows] == ['slow', 'alpha=0.8']

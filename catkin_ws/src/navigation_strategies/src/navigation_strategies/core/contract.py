@@ -149,6 +149,24 @@ class RunDefaults:
 
 
 RUN_DEFAULTS = RunDefaults()
+#: Where a run writes its files unless told otherwise, relative to the current directory (the gating and recorder
+#: nodes' ``~output_dir``, the launch files' ``output_dir``, ``experiment --out``).
+OUTPUT_DIR = 'results'
+
+# --- without ROS: the pip distribution and the Gymnasium ids ---------------------
+
+#: The pip distribution (pyproject.toml) and its extras, each with the module it brings: what a missing import asks
+#: the user to install (tests/test_packaging.py checks them against pyproject.toml).
+DISTRIBUTION = 'navstrat'
+EXTRAS = {'gym': 'gymnasium', 'dask': 'distributed', 'notebook': 'nbclient'}
+#: The Gymnasium environments (``import navstrat`` or ``import navigation_strategies.envs`` registers them).
+GATING_ENV_ID = 'navstrat/Gating-v0'
+WHEELS_ENV_ID = 'navstrat/Wheels-v0'
+
+
+def install_hint(extra: str) -> str:
+    """``pip install 'navstrat[<extra>]'``: what brings the extra's module (:data:`EXTRAS`)."""
+    return f"pip install '{DISTRIBUTION}[{extra}]'"
 
 
 # --- the original system's mechanisms -------------------------------------------------------------------------

@@ -39,7 +39,7 @@ from typing import NamedTuple
 
 
 from navstrat_sim import contract as sim_contract
-from navstrat_sim.contract import Pose
+from navstrat_sim.contract import Pose, quaternion_yaw
 from navigation_strategies.core.contract import (
     CHANNEL_TOPICS,
     CHOICE_TOPIC,
@@ -114,7 +114,7 @@ def decode_odometry_pose(data: bytes | memoryview) -> Pose:
     offset = 16 + frame_len
     (child_len,) = _odom_strlen(data, offset)
     x, y, _z, qx, qy, qz, qw = _odom_pose(data, offset + 4 + child_len)
-    theta = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    theta = quaternion_yaw(qx, qy, qz, qw)
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
@@ -122,13 +122,18 @@ def decode_odometry_pose(data: bytes | memoryview) -> Pose:
 
 
 def _pose_from_odometry(message) -> Pose:
-    pose = message.pose.pose
-    q = pose.orientation
-    theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-    if not (math.isfinite(pose.position.x) and math.isfinite(pose.position.y) and math.isfinite(theta)):
+    """The pose of a decoded Odometry; ValueError when its definition (one the bag embeds) has none."""
+    try:
+        pose = message.pose.pose
+        x, y, q = float(pose.position.x), float(pose.position.y), pose.orientation
+        theta = quaternion_yaw(float(q.x), float(q.y), float(q.z), float(q.w))
+    except (AttributeError, TypeError) as err:  # of the message's own fields, which a bag's definition sets
+        msg = f'an Odometry message without a numeric pose.pose ({err})'
+        raise ValueError(msg) from err
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         msg = 'a non-finite pose'
         raise ValueError(msg)
-    return Pose(pose.position.x, pose.position.y, theta)
+    return Pose(x, y, theta)
 
 
 _typestores: dict[tuple[str, str], object] = {}
@@ -187,7 +192,7 @@ def _decode_errors() -> tuple[type[BaseException], ...]:
     from rosbags.serde import SerdeError  # noqa: PLC0415
     from rosbags.typesys import TypesysError  # noqa: PLC0415
 
-    return (SerdeError, TypesysError, struct.error, ValueError, UnicodeDecodeError, IndexError, TypeError, AttributeError)
+    return (SerdeError, TypesysError, struct.error, ValueError, UnicodeDecodeError, IndexError)
 
 
 class _Scanned(NamedTuple):

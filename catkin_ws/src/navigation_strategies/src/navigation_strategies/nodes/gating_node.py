@@ -48,6 +48,7 @@ from navigation_strategies.core.contract import (
     GATING_NODE,
     LOCKSTEP_CHANNEL_TOPICS,
     N_STRATEGIES,
+    OUTPUT_DIR,
     STRATEGY_NAMES,
     TICK_HZ,
 )
@@ -255,7 +256,7 @@ class _RosGating:
             info = run_info_from_params(str(DEFAULT_WORLD))
         except RunConfigError as err:
             exit_with(f'{NODE_NAME}: {err}', 2)
-        self.output_dir = Path(param('~output_dir', 'results', str)).expanduser()
+        self.output_dir = Path(param('~output_dir', OUTPUT_DIR, str)).expanduser()
         try:
             prepare_output_dir(self.output_dir)
         except OutputDirError as err:
