@@ -52,7 +52,7 @@ import numpy as np
 BENCH = Path(__file__).resolve().parent
 sys.path.insert(0, str(BENCH.parent))  # the repository: the tests' process helpers
 sys.path.insert(0, str(BENCH))
-from tests.conftest import free_port  # noqa: E402
+from tests.helpers import free_port  # noqa: E402
 
 ORIGINAL_FILES = ('strategy_gating.py', 'wallFollower.py', 'radarGuidance.py')
 WORLD_XML, WORLD_PBM = 'entonnoir.xml', 'entonnoir2.pbm'
@@ -324,6 +324,8 @@ def main() -> int:
     parser.add_argument('--out', type=Path, default=BENCH.parent / 'study' / 'original_nodes',
                         help='writes OUT.md and OUT.json')
     parser.add_argument('--keep', type=Path, default=None, help='keep the graphs\' logs, CSVs and bags here')
+    parser.add_argument('--reuse', action='store_true',
+                        help='with --keep: read the graphs a previous run left there instead of running them')
     args = parser.parse_args()
     missing = [n for n in (*ORIGINAL_FILES, WORLD_XML, WORLD_PBM) if not (args.original / n).is_file()]
     if missing:
@@ -355,6 +357,22 @@ def main() -> int:
                                                              stopping, run))
                 for i, run in enumerate(ours)]
     started = time.monotonic()
+    if args.reuse:
+        threads = []
+        for i, run in enumerate(originals):
+            for log in sorted((work / f'original{i}').glob('attempt*/strategy_gating.py.log')):
+                run.attempts += 1
+                run.trials += [(float(d), int(b)) for _, d, b in TRIAL_LINE.findall(log.read_text(errors='replace'))]
+                run.achieved += achieved_factors(log.parent / 'sim.log')
+        for i, run in enumerate(ours):
+            out = work / f'ours{i}'
+            run.achieved = achieved_factors(out / 'roslaunch.log')
+            from navigation_strategies.io import results_csv as results  # noqa: PLC0415
+
+            files = sorted(out.glob('*_Trials_qlearning_*.csv'))
+            run.trials = [(t.duration, t.bumps) for t in results.read_trials_csv(files[-1])] if files else []
+            bags = sorted(out.glob('*.bag'))
+            run.bag = str(bags[-1]) if bags else ''
     print(f'{len(threads)} graphs in {work}: {args.graphs} of the original nodes ({per_graph} trials each), '
           f'{args.ours} of ours ({args.our_trials} trials each), real time', flush=True)
     interrupted = False
