@@ -20,9 +20,11 @@ from typing import NamedTuple
 from navstrat_sim import contract as sim
 from navstrat_sim.world import DEFAULT_WORLD
 from navigation_strategies.core.contract import (
+    DEFAULT_PROFILE,
     GATING_TYPES,
     OUTPUT_DIR,
     PACKAGE,
+    PROFILES,
     RUN_DEFAULTS,
     TIMING_MODELS,
     VARIANTS,
@@ -69,6 +71,8 @@ LAUNCH_ARGS = (
     *(LaunchArg(name, getattr(RUN_DEFAULTS, name), ' | '.join(values)) for name, values in VARIANTS.items()),
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius),
               f"reward radius around the goal (world units); {_number(WORLD_GOAL_RADIUS)}: the world file's goal.radius"),
+    LaunchArg('profile', DEFAULT_PROFILE, f'{" | ".join(PROFILES)} (original: the original system\'s value for each '
+                                          'variant left at its default)'),
 )
 
 

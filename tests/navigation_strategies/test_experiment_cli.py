@@ -25,7 +25,10 @@ ENV = {k: v for k, v in os.environ.items() if k != 'DASK_SCHEDULER_ADDRESS'}
 
 
 def cli(*args, cwd, timeout=120):
-    return subprocess.run([PYTHON, '-m', 'navigation_strategies.cli.experiment', *args], cwd=cwd,
+    """``experiment ARGS``; ``sweep ARGS`` when the first argument is ``sweep``."""
+    module = 'sweep' if args and args[0] == 'sweep' else 'experiment'
+    args = args[1:] if module == 'sweep' else args
+    return subprocess.run([PYTHON, '-m', f'navigation_strategies.cli.{module}', *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout, env=ENV)
 
 
@@ -146,7 +149,7 @@ def test_empty_grid_is_refused():
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     # 8 runs on 2 processes: when the first record appears, 5 runs have not started (the interrupt, sent within
     # 10 ms, lands mid-sweep whatever a run costs).
-    args = [PYTHON, '-m', 'navigation_strategies.cli.experiment', 'sweep', '--trials', '6',
+    args = [PYTHON, '-m', 'navigation_strategies.cli.sweep', '--trials', '6',
             '--max-trial-duration', '30', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
                             preexec_fn=default_sigint)
