@@ -51,12 +51,12 @@ def read_only_dir(tmp_path: Path) -> Path:
 @pytest.mark.ros
 def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunch, tmp_path):
     results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=7', 'real_time_factor:=20',
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=10', 'real_time_factor:=20',
                        'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2',
                        own_master=True)
-    assert launch.wait_for(r'trial 2/7', 240), launch.log()
+    assert launch.wait_for(r'trial 2/10', 240), launch.log()
     first = node_pid(launch, 'wall_follower')
-    done_before = max(int(n) for n in re.findall(r'trial (\d+)/7 ', launch.log()))
+    done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     os.kill(first, signal.SIGKILL)
     deadline = time.monotonic() + 60
     while (again := node_pid(launch, 'wall_follower')) in (None, first) and time.monotonic() < deadline:
@@ -72,8 +72,8 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     assert killed_during > done_before and killed_during in marked, (done_before, killed_during, marked)
     # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
     # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
-    assert any(n not in marked for n in range(killed_during + 1, 8)), marked
-    assert f'7/7 trials, {len(marked)} with a silent strategy channel' in log
+    assert any(n not in marked for n in range(killed_during + 1, 11)), marked
+    assert f'10/10 trials, {len(marked)} with a silent strategy channel' in log
 
 
 @pytest.mark.ros

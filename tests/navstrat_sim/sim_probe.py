@@ -25,7 +25,7 @@ TOPICS = {
 }
 last = {}
 bumps = {'left': 0, 'right': 0}
-drive = []  # (sim time, x) of every odometry message while `recording`
+drive = []  # (sim time, x, y) of every odometry message while `recording`
 recording = False
 
 
@@ -37,7 +37,7 @@ def keep(topic):
         if topic.endswith('right_bumper') and msg.data:
             bumps['right'] += 1
         if recording and topic.endswith('odom'):
-            drive.append((msg.header.stamp.to_sec(), msg.pose.pose.position.x))
+            drive.append((msg.header.stamp.to_sec(), msg.pose.pose.position.x, msg.pose.pose.position.y))
     return callback
 
 

@@ -33,12 +33,15 @@ def test_sim_launch_publishes_every_topic_and_serves_teleport(roslaunch, python)
     assert out['laser_ahead'] == pytest.approx(294, abs=1e-3)
     assert out['radar'] == [2]  # goal (300, 480) at +90 deg from (300, 100) heading 0: [90, 135) is slice 2
 
-    # Every step of the drive moved 1 unit, or none once the watchdog stopped a wheel (when this busy machine held
-    # the probe back more than 1 s of sim time between two commands): never another distance.
-    steps = [(x1 - x0, round((t1 - t0) / STEP_DT)) for (t0, x0), (t1, x1) in zip(out['drive'], out['drive'][1:])]
-    assert steps and all(n == 1 for _, n in steps)  # one odometry message per step
-    assert all(dx == pytest.approx(1.0, abs=1e-6) or dx == pytest.approx(0.0, abs=1e-9) for dx, _ in steps), steps
-    assert sum(dx for dx, _ in steps) >= 30  # at least 1 s of sim time driven
+    # Each step of the drive moved the centre 1 unit (both wheels at 1), 2 R sin(alpha / 2) with R = 10 and
+    # alpha = 1 / 20 (one wheel's command arrived a step before the other's: two topics), or not at all (the
+    # watchdog stopped the wheels when this busy machine held the probe back more than 1 s of sim time).
+    drive = out['drive']
+    assert all(round((b[0] - a[0]) / STEP_DT) == 1 for a, b in zip(drive, drive[1:]))  # one odometry per step
+    one_wheel = 2 * 10 * math.sin(1 / 20 / 2)
+    moves = [math.dist(a[1:], b[1:]) for a, b in zip(drive, drive[1:])]
+    assert all(min(abs(d - 1.0), abs(d - one_wheel), d) < 1e-6 for d in moves), moves
+    assert sum(moves) >= 30  # at least 1 s of sim time driven
     assert out['watchdog_drift'] == pytest.approx(0, abs=1e-6)
     nan_pose = out['pose_after_nan']
     turned = math.remainder(nan_pose[2] - out['pose_before_nan'][2], math.tau)
