@@ -189,7 +189,9 @@ def test_a_marked_trial_is_the_one_in_progress():
 @pytest.mark.ros
 def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslaunch, tmp_path, python):
     results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=4', 'real_time_factor:=20',
+    # At factor 5 a trial of up to 20 s takes up to 4 s: the trials after the kill outlast the respawn
+    # (1 s delay, then rospy and rosbag starting), which at factor 20 a busy machine did not.
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=4', 'real_time_factor:=5',
                        'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1', own_master=True)
     assert launch.wait_for(r'trial 2/4', 240), launch.log()
     os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)

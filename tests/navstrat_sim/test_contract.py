@@ -46,7 +46,7 @@ def test_an_installed_module_finds_its_share_folder_on_the_ros_package_path(tmp_
 
 def test_a_package_found_nowhere_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv('ROS_PACKAGE_PATH', str(tmp_path))
-    with pytest.raises(FileNotFoundError, match='cannot find the pkg_b package'):
+    with pytest.raises(FileNotFoundError, match='cannot find the data files of pkg_b'):
         contract.package_share('pkg_b', str(tmp_path / 'lib' / 'pkg_b' / 'mod.py'))
 
 
