@@ -2,7 +2,8 @@
 
 roslaunch takes from its command line only the arguments the top-level file declares (it ignores any other, which
 ``launch_check`` then reports), so each gating launch file must declare every argument; they are generated instead
-of written by hand. The shared ``navstrat.launch.xml`` takes them all, without defaults. The hand-written launch
+of written by hand. The shared ``navstrat.launch.xml`` takes them all, without defaults, and passes them all to
+the launch check (that list is written from here too). The hand-written launch
 files that take a ``world`` (``sim.launch``, ``sim_and_strategies.launch``, ``view.launch``, ``rviz.launch.xml``)
 get its default from here too. ``tests/navigation_strategies/test_launch_files.py`` checks that the committed files
 are what this writes.
@@ -21,9 +22,11 @@ from typing import NamedTuple
 from navstrat_sim import contract as sim
 from navstrat_sim.world import DEFAULT_WORLD
 from navigation_strategies.core.contract import (
+    DEFAULT_PROFILE,
     GATING_TYPES,
     OUTPUT_DIR,
     PACKAGE,
+    PROFILES,
     RUN_DEFAULTS,
     TIMING_MODELS,
     VARIANTS,
@@ -39,6 +42,8 @@ WORLD_DEFAULT = f'$(find {sim.PACKAGE})/{DEFAULT_WORLD.relative_to(sim.share_dir
 WORLD_ARG_FILES = (SRC / sim.PACKAGE / 'launch' / 'sim.launch', LAUNCH_DIR / 'sim_and_strategies.launch',
                    LAUNCH_DIR / 'view.launch', LAUNCH_DIR / 'rviz.launch.xml')
 _WORLD_ARG = re.compile(r'(<arg name="world" default=")[^"]*(")')
+#: The shared file's launch check command: its list of arguments is written from :data:`LAUNCH_ARGS`.
+_LAUNCH_CHECK_ARGS = re.compile(r'(launch_check \$\(arg gating_type\)\.launch\n\s*)[^"]*(")')
 
 
 class LaunchArg(NamedTuple):
@@ -69,6 +74,8 @@ LAUNCH_ARGS = (
     *(LaunchArg(name, getattr(RUN_DEFAULTS, name), ' | '.join(values)) for name, values in VARIANTS.items()),
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius),
               f"reward radius around the goal (world units); {_number(WORLD_GOAL_RADIUS)}: the world file's goal.radius"),
+    LaunchArg('profile', DEFAULT_PROFILE, f'{" | ".join(PROFILES)} (original: the original system\'s value for each '
+                                          'variant left at its default)'),
 )
 
 
@@ -98,8 +105,15 @@ def with_world_default(text: str) -> str:
     return _WORLD_ARG.sub(lambda match: f'{match[1]}{WORLD_DEFAULT}{match[2]}', text)
 
 
+def with_launch_check_args(text: str) -> str:
+    """The shared file's text with its launch check given every argument of :data:`LAUNCH_ARGS`."""
+    words = ' '.join(f"'{arg.name}:=$(arg {arg.name})'" for arg in LAUNCH_ARGS)
+    return _LAUNCH_CHECK_ARGS.sub(lambda match: f'{match[1]}{words}{match[2]}', text)
+
+
 def expected_files() -> dict[Path, str]:
     files = {LAUNCH_DIR / f'{gating}.launch': gating_launch_file(gating) for gating in GATING_TYPES}
+    files[LAUNCH_DIR / SHARED] = with_launch_check_args((LAUNCH_DIR / SHARED).read_text())
     for path in WORLD_ARG_FILES:
         files[path] = with_world_default(path.read_text())
     return files
@@ -116,8 +130,8 @@ def main(argv: list[str] | None = None) -> int:
         return 1 if stale else 0
     for path, text in expected_files().items():
         path.write_text(text)
-    print(f'wrote {len(GATING_TYPES)} gating launch files in {LAUNCH_DIR}; the world default of '
-          f'{", ".join(path.name for path in WORLD_ARG_FILES)}')
+    print(f'wrote {len(GATING_TYPES)} gating launch files in {LAUNCH_DIR}; the launch check arguments of {SHARED}; '
+          f'the world default of {", ".join(path.name for path in WORLD_ARG_FILES)}')
     return 0
 
 

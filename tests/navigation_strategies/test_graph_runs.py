@@ -115,6 +115,8 @@ def test_the_launch_check_names_a_misspelled_argument_and_the_closest_one():
     ({'nb_trials': 'five'}, 'nb_trials:=five is not an integer'),
     ({'timing': 'bogus'}, "unknown timing model 'bogus'; valid: ros, lockstep"),
     ({'bump_reward': 'always'}, "unknown bump_reward 'always'; valid: tick, onset"),
+    ({'bumper_reading': 'last'}, "unknown bumper_reading 'last'; valid: latched, latest"),
+    ({'profile': 'orignal'}, "unknown profile 'orignal'; valid: none, original"),
     ({'record': 'maybe'}, 'record:=maybe is not a boolean (true or false)'),
     ({'real_time_factor': 'fast'}, 'real_time_factor:=fast is not a number'),
     ({'world': 'my.yaml'}, 'cannot read world file {cwd}/my.yaml: no such file'),
@@ -125,7 +127,7 @@ def test_the_launch_check_refuses_a_bad_value_with_the_run_settings_message(tmp_
 
     monkeypatch.chdir(tmp_path)
     check_values({'alpha': '0.4', 'nb_trials': '5', 'timing': 'lockstep', 'record': 'True', 'world': 'entonnoir',
-                  'output_dir': 'results', 'real_time_factor': '20'})
+                  'output_dir': 'results', 'real_time_factor': '20', 'profile': 'original', 'bumper_reading': 'latest'})
     with pytest.raises(LaunchCheckError) as refused:
         check_values(values)
     assert message.format(cwd=tmp_path) in str(refused.value)

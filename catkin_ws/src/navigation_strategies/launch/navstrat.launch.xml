@@ -24,12 +24,18 @@
   <arg name="terminal"/>
   <arg name="reward"/>
   <arg name="goal_radius"/>
+  <arg name="bumper_reading"/>
+  <arg name="choice_timer"/>
+  <arg name="side_beams"/>
+  <arg name="wall_rules"/>
+  <arg name="guidance_rules"/>
+  <arg name="profile"/>
 
   <!-- First, before roslaunch starts anything: a misspelled argument, a bad value, a world or an output directory
        that cannot be used, or a run going on this ROS master stop the launch here, in one line
        (nodes/launch_check.py). -->
   <param name="launch_check" command="rosrun navigation_strategies launch_check $(arg gating_type).launch
-         'nb_trials:=$(arg nb_trials)' 'alpha:=$(arg alpha)' 'beta:=$(arg beta)' 'gamma:=$(arg gamma)' 'seed:=$(arg seed)' 'output_dir:=$(arg output_dir)' 'real_time_factor:=$(arg real_time_factor)' 'record:=$(arg record)' 'world:=$(arg world)' 'max_trial_duration:=$(arg max_trial_duration)' 'gui:=$(arg gui)' 'rviz:=$(arg rviz)' 'timing:=$(arg timing)' 'bump_reward:=$(arg bump_reward)' 'wall_follower:=$(arg wall_follower)' 'start_heading:=$(arg start_heading)' 'terminal:=$(arg terminal)' 'reward:=$(arg reward)' 'goal_radius:=$(arg goal_radius)'"/>
+         'nb_trials:=$(arg nb_trials)' 'alpha:=$(arg alpha)' 'beta:=$(arg beta)' 'gamma:=$(arg gamma)' 'seed:=$(arg seed)' 'output_dir:=$(arg output_dir)' 'real_time_factor:=$(arg real_time_factor)' 'record:=$(arg record)' 'world:=$(arg world)' 'max_trial_duration:=$(arg max_trial_duration)' 'gui:=$(arg gui)' 'rviz:=$(arg rviz)' 'timing:=$(arg timing)' 'bump_reward:=$(arg bump_reward)' 'wall_follower:=$(arg wall_follower)' 'start_heading:=$(arg start_heading)' 'terminal:=$(arg terminal)' 'reward:=$(arg reward)' 'bumper_reading:=$(arg bumper_reading)' 'choice_timer:=$(arg choice_timer)' 'side_beams:=$(arg side_beams)' 'wall_rules:=$(arg wall_rules)' 'guidance_rules:=$(arg guidance_rules)' 'goal_radius:=$(arg goal_radius)' 'profile:=$(arg profile)'"/>
 
   <param name="/use_sim_time" value="true"/>
   <include file="$(find navstrat_sim)/launch/sim.launch">
@@ -49,10 +55,17 @@
     <node pkg="navigation_strategies" type="wall_follower" name="wall_follower" output="log"
           respawn="true" respawn_delay="1">
       <param name="wall_follower" value="$(arg wall_follower)"/>
+      <param name="side_beams" value="$(arg side_beams)"/>
+      <param name="wall_rules" value="$(arg wall_rules)"/>
+      <param name="bumper_reading" value="$(arg bumper_reading)"/>
+      <param name="profile" value="$(arg profile)"/>
       <param name="timing" value="$(arg timing)"/>
     </node>
     <node pkg="navigation_strategies" type="radar_guidance" name="radar_guidance" output="log"
           respawn="true" respawn_delay="1">
+      <param name="guidance_rules" value="$(arg guidance_rules)"/>
+      <param name="bumper_reading" value="$(arg bumper_reading)"/>
+      <param name="profile" value="$(arg profile)"/>
       <param name="timing" value="$(arg timing)"/>
     </node>
     <node pkg="navigation_strategies" type="strategy_gating" name="strategy_gating" output="screen" required="true">
@@ -71,6 +84,12 @@
       <param name="start_heading" value="$(arg start_heading)"/>
       <param name="terminal" value="$(arg terminal)"/>
       <param name="reward" value="$(arg reward)"/>
+      <param name="bumper_reading" value="$(arg bumper_reading)"/>
+      <param name="choice_timer" value="$(arg choice_timer)"/>
+      <param name="side_beams" value="$(arg side_beams)"/>
+      <param name="wall_rules" value="$(arg wall_rules)"/>
+      <param name="guidance_rules" value="$(arg guidance_rules)"/>
+      <param name="profile" value="$(arg profile)"/>
       <param name="timing" value="$(arg timing)"/>
       <param name="wait_for_recorder" value="$(arg record)"/>
     </node>

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
+from navigation_strategies.core.contract import VARIANTS
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.io.bag_reader import Problem, error_problem
@@ -22,8 +23,8 @@ from navigation_strategies.io.run_assembly import analyse_bags
 #: The header of the comparison table (its CSV and its printed form).
 COMPARE_HEADER = ('Run', 'Trials', 'Average duration', 'Average number of bumps')
 #: The settings a default label may name, in the order they are named; then the run id.
-LABEL_SETTINGS = ('gating_type', 'alpha', 'beta', 'gamma', 'seed', 'nb_trials', 'bump_reward', 'wall_follower',
-                  'start_heading', 'terminal', 'reward', 'goal_radius', 'max_trial_duration', 'world')
+LABEL_SETTINGS = ('gating_type', 'alpha', 'beta', 'gamma', 'seed', 'nb_trials', *VARIANTS, 'goal_radius',
+                  'max_trial_duration', 'world')
 #: What a Trials CSV's name tells of its run (the others are unknown, so never named in a label).
 NAMED_SETTINGS = LABEL_SETTINGS[:4]
 

@@ -17,7 +17,15 @@ from pathlib import Path
 from typing import NamedTuple
 
 from navigation_strategies.cli.program import UsageError
-from navigation_strategies.core.contract import GATING_TYPES, OUTPUT_DIR, RUN_DEFAULTS, TIMING_MODELS, VARIANTS
+from navigation_strategies.core.contract import (
+    DEFAULT_PROFILE,
+    GATING_TYPES,
+    OUTPUT_DIR,
+    PROFILES,
+    RUN_DEFAULTS,
+    TIMING_MODELS,
+    VARIANTS,
+)
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.engine.run import HeadlessError
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
@@ -116,6 +124,9 @@ def add_run_arguments(parser: argparse.ArgumentParser, sweep: bool) -> None:
         parser.add_argument(option.flag, dest=option.field, default=None, type=setting_type(option, sweep),
                             metavar='LIST' if sweep else _metavar(option),
                             help=f'{option.help}{"; comma-separated values" if sweep else ""}')
+    parser.add_argument('--profile', default=DEFAULT_PROFILE, choices=tuple(PROFILES),
+                        help=f'{" or ".join(PROFILES)} (default {DEFAULT_PROFILE}): original sets every variant not '
+                             "given to the original system's value (docs/fidelity.md)")
     parser.add_argument('--seed', default=RUN_DEFAULTS.seed, type=_count_type('--seed', 0),
                         help=f'first seed (default {RUN_DEFAULTS.seed})')
     parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
@@ -136,7 +147,7 @@ def axes_and_seeds(args, sweep: bool) -> tuple[dict, list[int]]:
     def values(option: RunOption) -> list:
         value = getattr(args, option.field)
         if value is None:
-            return [SPEC_DEFAULTS[option.field]]
+            return [PROFILES[args.profile].get(option.field, SPEC_DEFAULTS[option.field])]
         return value if sweep else [value]
 
     axes = {option.field: values(option) for option in RUN_OPTIONS}

@@ -116,6 +116,11 @@ def check_values(values: dict[str, str]) -> None:
             check_setting(name, value)
         except RunConfigError as err:
             raise LaunchCheckError(str(err)) from None
+    if 'profile' in values:  # not a RunInfo field: the variants it sets are
+        try:
+            check_setting('profile', values['profile'])
+        except RunConfigError as err:
+            raise LaunchCheckError(str(err)) from None
     for name in BOOLEAN_ARGS:
         if name in values and values[name].strip().lower() not in BOOLEAN_WORDS:
             msg = f'{name}:={values[name]} is not a boolean (true or false)'
