@@ -13,7 +13,8 @@ replayed from ``info['tick_rewards']``:
 * a trial's last tick is not a gating tick: its reward (its bumps, +1 at the goal) is
   learned at the next trial's first tick, bootstrapping from the state seen after the
   reset (``terminal`` ``tutorial``; ``textbook``: no bootstrap at the goal, and after a
-  timeout nothing is learned across the reset).
+  timeout nothing is learned across the reset); the last trial's, after one more
+  reset (:meth:`TutorialQLearning.finish`), as the runners' closing tick learns it.
 
 As in the tutorial, S(t-dt), a(t-dt) and the 20-tick timer carry over from one trial
 to the next: at a trial's first tick the agent keeps the previous action (no draw)
@@ -76,16 +77,22 @@ class TutorialQLearning:
             return None
         return {'choice_state': self.state, 'ticks_since_choice': self.ticks_since_choice}
 
+    def _learn_trial_end(self, state: str) -> tuple[bool, bool]:
+        """The last trial's end learned at the tick after its reset, in ``state``: (choice due, it was the goal)."""
+        pending, self._pending = self._pending, None
+        reward, goal = pending if pending is not None else (0.0, False)
+        choice_due = self.ticks_since_choice >= CHOICE_PERIOD_TICKS or state != self.state
+        if choice_due or reward != 0.0 or goal:
+            self._update(reward, state, bootstrap=not (goal and self.config.terminal == 'textbook'))
+        return choice_due, goal
+
     def begin(self, state: str) -> int:
         """The first tick of an episode (after ``reset``): learns the last trial's end, returns the action."""
-        pending, self._pending = self._pending, None
         if self.state is None or self.action is None:
+            self._pending = None
             action = self._choose(state)
         else:
-            reward, goal = pending if pending is not None else (0.0, False)
-            choice_due = self.ticks_since_choice >= CHOICE_PERIOD_TICKS or state != self.state
-            if choice_due or reward != 0.0 or goal:
-                self._update(reward, state, bootstrap=not (goal and self.config.terminal == 'textbook'))
+            choice_due, goal = self._learn_trial_end(state)
             if choice_due or (goal and self.config.terminal == 'textbook'):
                 action = self._choose(state)
             else:
@@ -104,6 +111,12 @@ class TutorialQLearning:
         self.ticks_since_choice += 1
         return action
 
+    def finish(self, state: str) -> None:
+        """After the run's last episode, on the state seen after one more ``reset``: learns that episode's end as
+        :meth:`begin` would, without a choice (the runners' closing tick: their Q-values hold the last reward)."""
+        if self.state is not None and self.action is not None:
+            self._learn_trial_end(state)
+
     def end(self, tick_rewards: Sequence[float], terminated: bool) -> None:
         """After the step that ended the episode (goal: ``terminated``; time limit otherwise)."""
         self._inner_ticks(tick_rewards[:-1])
@@ -115,7 +128,8 @@ class TutorialQLearning:
     def run_trials(self, env, observation, trials: int) -> int:
         """Runs ``trials`` episodes of ``env`` (a Gating-v0 already reset, ``observation`` its first); returns the steps.
 
-        Between episodes the environment is reset with :meth:`reset_options` (the run goes on, as the gating's).
+        Between episodes the environment is reset with :meth:`reset_options` (the run goes on, as the gating's); after
+        the last one too, once, for :meth:`finish` to learn its end (the environment is left at the next episode).
         """
         from navigation_strategies.envs.gating import observation_state  # noqa: PLC0415 - it imports gymnasium
 
@@ -131,4 +145,7 @@ class TutorialQLearning:
                     self.end(info['tick_rewards'], terminated)
                     break
                 action = self.step(info['tick_rewards'], observation_state(observation))
+        if trials:
+            observation, _ = env.reset(options=self.reset_options())
+            self.finish(observation_state(observation))
         return steps
