@@ -291,7 +291,7 @@ def test_every_subcommand_gives_its_documented_help_and_one_line_for_a_bad_value
 
 def test_the_ros_programs_say_they_need_ros_in_one_line(venv, tmp_path):
     shims = sorted(p for p in SRC.glob('*/scripts/*') if re.search(r'\.nodes\.|navstrat_sim\.node ', p.read_text()))
-    assert len(shims) == 8
+    assert len(shims) == 9
     for shim in shims:
         done = venv.run('python', shim, cwd=tmp_path)
         assert done.returncode == 2, (shim.name, done.stderr)

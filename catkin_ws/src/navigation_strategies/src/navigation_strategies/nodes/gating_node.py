@@ -607,9 +607,9 @@ def report_run_status(began: bool) -> None:
 
 
 def main() -> None:
+    init_node_or_exit(NODE_NAME)  # a refusal here writes no run status: ``make run`` reads that as refused
     graph = None
     try:
-        init_node_or_exit(NODE_NAME)
         import rospy  # noqa: PLC0415
 
         graph = _RosGating()

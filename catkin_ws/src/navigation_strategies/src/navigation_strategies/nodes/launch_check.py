@@ -30,7 +30,7 @@ import sys
 from typing import NamedTuple
 from urllib.parse import urlsplit, urlunsplit
 
-from navstrat_sim.rosutil import node_answers, roslaunch_words, user_path, user_world
+from navstrat_sim.rosutil import node_answers, require_ros, roslaunch_words, user_path, user_world
 from navigation_strategies.core.contract import GATING_NODE, NAMESPACE
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.nodes.conversions import RUN_PARAMS
@@ -205,6 +205,7 @@ def refuse(launch: str, err: LaunchCheckError, roslaunch_pid: int | None) -> Non
 
 
 def main(argv: list[str] | None = None) -> None:
+    require_ros('launch_check')
     args = list(sys.argv[1:] if argv is None else argv)
     if not args:
         print('usage: launch_check LAUNCH_FILE [name:=value ...]', file=sys.stderr)
