@@ -14,6 +14,9 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 VENV_PYTHON = REPO / '.venv' / 'bin' / 'python'
+# The original practical's own files (its world, its nodes), for the tests that measure against them; they skip
+# when the folder is absent (not part of the project: their licence is unknown).
+ORIGINAL_PRACTICAL = Path(os.environ.get('NAVSTRAT_ORIGINAL_PRACTICAL', '/work/shared/original-practical'))
 
 
 def default_sigint() -> None:

@@ -52,8 +52,10 @@ def flat_field():
         yield sim
 
 
-@pytest.mark.parametrize(('world', 'bar'), [('entonnoir', 289), ('entonnoir_flat', 291)])
-def test_laser_in_the_built_in_worlds_matches_hand_computed_ranges(world, bar):
+# The U's bar's lower face at x = 300 and the left border's inner face at y = 40 (the default's pixels: x = 4 there).
+@pytest.mark.parametrize(('world', 'bar', 'left'), [('entonnoir', 291, 4), ('entonnoir_smooth', 289, 3),
+                                                    ('entonnoir_flat', 291, 3)])
+def test_laser_in_the_built_in_worlds_matches_hand_computed_ranges(world, bar, left):
     with Simulator(load_world(world)) as sim:
         assert sim.teleport(300, 40, 0)
         ranges = sim.laser()
@@ -63,7 +65,7 @@ def test_laser_in_the_built_in_worlds_matches_hand_computed_ranges(world, bar):
         assert ranges[10] == pytest.approx(40 - 4)  # -90 deg: the bottom border
         assert ranges[0] == pytest.approx(36 / math.cos(math.radians(10)))  # -100 deg
         assert sim.teleport(300, 40, math.pi)
-        assert sim.laser()[100] == pytest.approx(300 - 3)
+        assert sim.laser()[100] == pytest.approx(300 - left)
 
 
 def test_laser_in_a_room_matches_hand_computed_ranges(room):

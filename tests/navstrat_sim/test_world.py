@@ -1,19 +1,60 @@
 import math
 
+import numpy as np
 import pytest
 
-from navstrat_sim.world import DEFAULT_WORLD, Box, Polygon, Segment, WorldError, load_world
+from navstrat_sim.world import DEFAULT_WORLD, Box, Polygon, Segment, WorldError, load_world, outline_contains
+from navstrat_sim.world.pbm import read_pbm, rasterise
 
+from tests.conftest import ORIGINAL_PRACTICAL
 
 BORDERS = [Box(0, 0, 3, 600), Box(594, 0, 600, 600), Box(0, 0, 600, 4), Box(0, 595, 600, 600)]
+ORIGINAL_BITMAP = ORIGINAL_PRACTICAL / 'entonnoir2.pbm'
 
 
-def test_default_world_is_the_tutorials_field_with_the_original_outlines():
+def test_default_world_is_the_tutorials_field_drawn_in_pixels():
     world = load_world()
     assert world.source == str(DEFAULT_WORLD) and world.name == 'entonnoir'
     assert (world.width, world.height) == (600, 600)
     assert world.goal == (300, 480) and world.goal_radius == 30
     assert world.start == (300, 40)
+    # every wall is pixels of 1 unit; the arms are staircases, about a box per row
+    assert all(isinstance(w, Box) for w in world.walls)
+    assert all(float(v).is_integer() for w in world.walls for v in (w.xmin, w.ymin, w.xmax, w.ymax))
+    arms = [w for w in world.walls if 160 <= w.ymin < 289 and w.xmax - w.xmin < 40]
+    assert len(arms) > 200
+    # a few convex pieces cover them: borders, arms, bar
+    assert 7 <= len(world.pieces) < 20
+    for wall in world.walls:
+        assert any(all(outline_contains(piece, x, y) for x, y in wall.outline()) for piece in world.pieces), wall
+
+
+@pytest.mark.skipif(not ORIGINAL_BITMAP.is_file(), reason=f'the practical\'s bitmap is not at {ORIGINAL_BITMAP}')
+def test_default_world_follows_the_practicals_bitmap(record_property):
+    """Pixel by pixel against the original: the count of wall pixels that differ, printed (pytest -s) and bounded."""
+    original = read_pbm(ORIGINAL_BITMAP).pixels
+    ours = rasterise(load_world().outlines(), 1.0, original.shape)
+    differ = ours != original
+    free = ~ours & ~original
+    facing = np.zeros_like(free)  # next to free space in both: where a robot or a beam meets the difference
+    facing[1:] |= free[:-1]
+    facing[:-1] |= free[1:]
+    facing[:, 1:] |= free[:, :-1]
+    facing[:, :-1] |= free[:, 1:]
+    count, faces = int(differ.sum()), int((differ & facing).sum())
+    record_property('differing_pixels', count)
+    print(f'\nthe default world differs from {ORIGINAL_BITMAP.name} in {count} of its {int(original.sum())} wall pixels '
+          f'({faces} of them on faces toward the free space; {int((ours & ~original).sum())} ours only)')
+    assert count <= 0.04 * original.sum() and faces <= 0.02 * original.sum()
+    # the smooth world's outlines, drawn on the same grid, are much farther from it
+    smooth = rasterise(load_world('entonnoir_smooth').outlines(), 1.0, original.shape)
+    assert int((smooth != original).sum()) > 2 * count
+
+
+def test_smooth_world_has_the_original_outlines():
+    world = load_world('entonnoir_smooth')
+    assert world.name == 'entonnoir_smooth' and not world.pieces
+    assert (world.goal, world.start, world.goal_radius) == ((300, 480), (300, 40), 30)
     assert [w for w in world.walls if isinstance(w, Box)] == BORDERS
     polygons = [w for w in world.walls if isinstance(w, Polygon)]
     assert len(polygons) == 3 and len(world.walls) == 7

@@ -67,7 +67,7 @@ from navstrat_sim.contract import (
     WHEEL_BASE,
     Pose,
 )
-from navstrat_sim.world.model import Outline, Polygon, World
+from navstrat_sim.world.model import Box, Outline, Polygon, World
 
 MAX_SUBSTEP = 1.0  # world units of centre travel between two overlap checks
 # The one wall-proximity query (Simulator._proximity_at) looks this much farther than the longest distance it has
@@ -86,8 +86,8 @@ HULL_MARGIN = 0.001
 _LINKS_PER_BODY = 127  # pybullet's limit of links in one multibody (its MAX_DEGREE_OF_FREEDOM)
 WALL_COLOUR = (0.35, 0.35, 0.35, 1.0)  # the pybullet window's walls, as the pictures draw them
 
-# Collision filter groups: boxes meet only the robot, the mesh only rays.
-_WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP = 8, 2, 4
+# Collision filter groups: walls and their pieces meet only the robot, the mesh only rays.
+_WALLS_GROUP, _RAYS_GROUP, _ROBOT_GROUP, _PIECES_GROUP = 8, 2, 4, 16
 _RAY_CALLBACK_GROUP = 1  # Bullet's RayResultCallback default filter group
 
 BEAM_ANGLES = np.radians(LASER_FIRST_BEAM_DEG + LASER_INCREMENT_DEG * np.arange(LASER_BEAMS))
@@ -374,6 +374,40 @@ def _prisms(outlines, caps: bool) -> tuple[list[list[float]], list[int]]:
     return vertices, indices
 
 
+def _union_faces(boxes) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The boundary of the union of axis-aligned boxes, as maximal straight segments.
+
+    A bitmap's boxes are one per row along a diagonal wall: their own
+    outlines would stack a long face inside the wall at every row, which
+    every ray crossing the wall's bounding volume has to test. The union's
+    boundary keeps only the faces a ray can meet first.
+    """
+    xs = np.unique([v for b in boxes for v in (b.xmin, b.xmax)])
+    ys = np.unique([v for b in boxes for v in (b.ymin, b.ymax)])
+    covered = np.zeros((len(ys) + 1, len(xs) + 1), bool)  # cell [j, i]: ys[j-1]..ys[j] x xs[i-1]..xs[i]
+    for b in boxes:
+        i0, i1 = np.searchsorted(xs, (b.xmin, b.xmax))
+        j0, j1 = np.searchsorted(ys, (b.ymin, b.ymax))
+        covered[j0 + 1:j1 + 1, i0 + 1:i1 + 1] = True
+    faces = []
+    for j, row in enumerate(np.diff(covered, axis=0)):  # at ys[j]: the cells below and above differ
+        edges = np.flatnonzero(np.diff(np.r_[False, row[1:-1], False]))
+        faces += [((xs[a], ys[j]), (xs[b], ys[j])) for a, b in zip(edges[::2], edges[1::2])]
+    for i, column in enumerate(np.diff(covered, axis=1).T):  # at xs[i]: the cells left and right differ
+        edges = np.flatnonzero(np.diff(np.r_[False, column[1:-1], False]))
+        faces += [((xs[i], ys[a]), (xs[i], ys[b])) for a, b in zip(edges[::2], edges[1::2])]
+    return [((float(ax), float(ay)), (float(bx), float(by))) for (ax, ay), (bx, by) in faces]
+
+
+def _faces_mesh(faces, vertices: list[list[float]], indices: list[int]) -> None:
+    """Appends each segment as a vertical face from -WALL_HALF_HEIGHT to WALL_HALF_HEIGHT (two triangles)."""
+    for (ax, ay), (bx, by) in faces:
+        base = len(vertices)
+        vertices += [[ax, ay, -WALL_HALF_HEIGHT], [bx, by, -WALL_HALF_HEIGHT], [bx, by, WALL_HALF_HEIGHT],
+                     [ax, ay, WALL_HALF_HEIGHT]]
+        indices += [base, base + 1, base + 2, base, base + 2, base + 3]
+
+
 class Simulator:
     """A world, a robot pose, and the pybullet client that answers geometry queries.
 
@@ -386,6 +420,7 @@ class Simulator:
         self.laser_threads = laser_threads
         self._client = self._connect(gui)
         self._build_walls()
+        self._build_ray_mesh()
         self._view = GuiView(world) if self.gui else None
         shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=ROBOT_RADIUS, physicsClientId=self._client)
         self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
@@ -427,9 +462,9 @@ class Simulator:
             self._view.show(self.pose, teleported)
 
     def _build_walls(self) -> None:
-        cid = self._client
         self._wall_bodies: list[int] = []
-        self._wall_links: set[tuple[int, int]] = set()
+        self._wall_links: set[tuple[int, int]] = set()  # the walls themselves: contacts
+        self._piece_links: set[tuple[int, int]] = set()  # their convex pieces: the wall-proximity query
         if not self.world.walls:
             return
         # Each box or thick segment is a box shape (exact), each polygon a
@@ -437,7 +472,9 @@ class Simulator:
         # without a base shape (pybullet caps compounds at 16 children and
         # multibodies at 127 links, and a bitmap world has hundreds of
         # boxes). Queries ask the broadphase which links are near, then
-        # only those (see _contacts).
+        # only those (see _contacts). A world with pieces (a bitmap's) has
+        # them as hulls too, which only the proximity query asks about.
+        cid = self._client
         shapes = []
         for wall in self.world.walls:
             if isinstance(wall, Polygon):
@@ -447,6 +484,15 @@ class Simulator:
                 box = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[r.half_length, r.half_width,
                                                     WALL_HALF_HEIGHT], physicsClientId=cid)
                 shapes.append((box, (r.cx, r.cy), r.yaw))
+        self._wall_links = self._add_links(shapes, _WALLS_GROUP)
+        pieces = [(*_hull_shape(outline, cid), 0.0) for outline in self.world.pieces]
+        self._piece_links = self._add_links(pieces, _PIECES_GROUP) if pieces else self._wall_links
+
+    def _add_links(self, shapes: list, group: int) -> set[tuple[int, int]]:
+        """Multibodies holding the collision ``shapes`` (shape, (x, y), yaw) as links of filter ``group``, which
+        meet only the robot; returns their (body, link) pairs."""
+        cid = self._client
+        pairs = set()
         for first in range(0, len(shapes), _LINKS_PER_BODY):
             links = shapes[first:first + _LINKS_PER_BODY]
             n = len(links)
@@ -461,10 +507,20 @@ class Simulator:
                 physicsClientId=cid,
             )
             for link in range(n):
-                pybullet.setCollisionFilterGroupMask(body, link, _WALLS_GROUP, _ROBOT_GROUP, physicsClientId=cid)
-                self._wall_links.add((body, link))
+                pybullet.setCollisionFilterGroupMask(body, link, group, _ROBOT_GROUP, physicsClientId=cid)
+                pairs.add((body, link))
             self._wall_bodies.append(body)
-        vertices, indices = _prisms(self.world.outlines(), caps=False)
+        return pairs
+
+    def _build_ray_mesh(self) -> None:
+        if not self.world.walls:
+            return
+        cid = self._client
+        # The boxes' union (a bitmap's staircases as their outer faces only), and every other wall's outline.
+        boxes = [wall for wall in self.world.walls if isinstance(wall, Box)]
+        vertices, indices = _prisms([wall.outline() for wall in self.world.walls if not isinstance(wall, Box)],
+                                    caps=False)
+        _faces_mesh(_union_faces(boxes) if boxes else [], vertices, indices)
         mesh = pybullet.createCollisionShape(
             pybullet.GEOM_MESH,
             vertices=vertices,
@@ -509,15 +565,17 @@ class Simulator:
 
     # -- geometry queries -------------------------------------------------
 
-    def _contacts(self, x: float, y: float, distance: float) -> list:
-        """Closest points (pybullet's tuples) of every wall within ``distance`` of the robot disc at (x, y)."""
-        if not self._wall_links:
+    def _contacts(self, x: float, y: float, distance: float, links: set[tuple[int, int]] | None = None) -> list:
+        """Closest points (pybullet's tuples) of every wall (or of the given ``links``: the pieces) within
+        ``distance`` of the robot disc at (x, y)."""
+        links = self._wall_links if links is None else links
+        if not links:
             return []
         cid = self._client
         reach = ROBOT_RADIUS + distance + 1.0  # a margin over the shapes' own AABB margins
         near = pybullet.getOverlappingObjects([x - reach, y - reach, -1.0], [x + reach, y + reach, 1.0],
                                               physicsClientId=cid) or ()
-        near = [item for item in near if item in self._wall_links]
+        near = [item for item in near if item in links]
         if not near:
             return []
         pybullet.resetBasePositionAndOrientation(self._robot, [x, y, 0.0], [0, 0, 0, 1], physicsClientId=cid)
@@ -597,7 +655,7 @@ class Simulator:
         self.proximity_queries += 1
         nearest = math.inf
         normals, offsets = [], []
-        for point in self._contacts(x, y, reach - ROBOT_RADIUS):
+        for point in self._contacts(x, y, reach - ROBOT_RADIUS, self._piece_links):
             nearest = min(nearest, point[8] + ROBOT_RADIUS)
             px, py = point[6][0], point[6][1]
             d = math.hypot(px - x, py - y)

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 from navstrat_sim import contract
 from navstrat_sim.world.model import World, WorldError, make_world
-from navstrat_sim.world.pbm import bitmap_boxes, check_start_pixel, pbm_bytes, rasterise, read_pbm
+from navstrat_sim.world.pbm import bitmap_boxes, bitmap_pieces, check_start_pixel, pbm_bytes, rasterise, read_pbm
 
 
 class SensorFacts(NamedTuple):
@@ -168,8 +168,10 @@ def load_fastsim_xml(path: str | Path) -> World:
     warnings += _sensor_warnings(root, source, facts)
     image = read_pbm(map_path)
     check_start_pixel(image, size, start, source)
-    return make_world(name=path.stem, width=size, height=size, walls=bitmap_boxes(image, size / image.width),
-                      goal=goal, start=start, source=source, start_theta=theta, warnings=warnings)
+    scale = size / image.width
+    return make_world(name=path.stem, width=size, height=size, walls=bitmap_boxes(image, scale),
+                      goal=goal, start=start, source=source, start_theta=theta, warnings=warnings,
+                      pieces=bitmap_pieces(image, scale))
 
 
 def fastsim_xml_text(world: World, map_name: str, facts: SensorFacts) -> str:
@@ -208,7 +210,7 @@ def export_fastsim(world: World, xml_path: str | Path, pixels: int | None = None
     if pixels <= 0 or pixels % 8:
         msg = f'the map width ({pixels} pixels) must be a positive multiple of 8'
         raise WorldError(msg)
-    image = rasterise(world.outlines(), world.width, pixels)
+    image = rasterise(world.outlines(), world.width / pixels, (pixels, pixels))
     pbm_path = xml_path.with_suffix('.pbm')
     text = fastsim_xml_text(world, pbm_path.name, sensor_facts())
     data = pbm_bytes(image, f'{world.name}: {world.width:g} units, written by navstrat_sim export_world')

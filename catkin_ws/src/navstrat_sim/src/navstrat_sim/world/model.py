@@ -138,7 +138,10 @@ class World:
     ``start_theta`` (rad) is the heading of a simulator built without a pose
     (the runs draw a new heading at every trial); ``warnings`` lists what a
     loader read but does not simulate (e.g. a fastsim sensor that differs
-    from ours), for callers to print.
+    from ours), for callers to print. ``pieces``: convex outlines that
+    together cover every wall, far fewer than the walls where those are a
+    bitmap's boxes (:func:`~.pbm.bitmap_pieces`); empty: every wall is its
+    own piece (:meth:`convex_pieces`).
     """
 
     name: str
@@ -151,10 +154,15 @@ class World:
     source: str = ''
     start_theta: float = 0.0
     warnings: tuple[str, ...] = field(default=(), compare=False)
+    pieces: tuple[Outline, ...] = ()
 
     def outlines(self) -> tuple[Outline, ...]:
         """Every wall's outline (:func:`wall_outline`), in the order of ``walls``."""
         return tuple(wall_outline(w) for w in self.walls)
+
+    def convex_pieces(self) -> tuple[Outline, ...]:
+        """Convex outlines covering every wall: ``pieces``, or else every wall's outline."""
+        return self.pieces or self.outlines()
 
 
 # --------------------------------------------------------------------------- validation
@@ -240,7 +248,7 @@ def convex_outline(points, where: str) -> Outline:
 
 def make_world(*, name: str, width: float, height: float, walls: Sequence[Wall], goal: tuple[float, float],
                start: tuple[float, float], source: str, goal_radius: float = DEFAULT_GOAL_RADIUS,
-               start_theta: float = 0.0, warnings: Sequence[str] = ()) -> World:
+               start_theta: float = 0.0, warnings: Sequence[str] = (), pieces: Sequence[Outline] = ()) -> World:
     """A :class:`World` after the checks every format shares (sizes, goal and start in the field)."""
     if not (width > 0 and height > 0):
         msg = f'{source}: field width and height must be > 0'
@@ -257,4 +265,4 @@ def make_world(*, name: str, width: float, height: float, walls: Sequence[Wall],
     return World(name=name, width=float(width), height=float(height), walls=tuple(walls),
                  goal=(float(goal[0]), float(goal[1])), goal_radius=float(goal_radius),
                  start=(float(start[0]), float(start[1])), source=source, start_theta=float(start_theta),
-                 warnings=tuple(warnings))
+                 warnings=tuple(warnings), pieces=tuple(pieces))

@@ -10,8 +10,11 @@
       - {polygon: [[x, y], [x, y], [x, y], ...]}     # convex, CW or CCW
     goal: {x: 300, y: 480, radius: 30}
     start: {x: 300, y: 40}
+    pixel_size: 1      # optional: the walls drawn on a grid of 1-unit pixels, as a fastsim bitmap draws them
 
-A YAML world may also take its walls from a fastsim bitmap: ``map: {name: map.pbm, size: 600}`` (name
+With ``pixel_size``, every wall becomes the pixels whose centres it covers (a diagonal edge a staircase), as
+the boxes and convex pieces of that bitmap (:mod:`.pbm`): the same world as the drawing exported to a PBM
+and read back. A YAML world may also take its walls from a fastsim bitmap: ``map: {name: map.pbm, size: 600}`` (name
 relative to the YAML's folder) replaces ``field``; ``walls`` then adds walls to the bitmap's. A bare ``.pbm``
 takes its goal and start from the YAML beside it with the same stem (``map.yaml`` for ``map.pbm``):
 ``goal: {x, y}``, ``start: {x, y}``, optionally ``map: {size: 600}`` (default: 1 unit per pixel) and ``walls``.
@@ -20,6 +23,7 @@ A malformed file raises :class:`~.model.WorldError` naming the file and the offe
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from navstrat_sim.world.model import (
@@ -36,7 +40,8 @@ from navstrat_sim.world.model import (
     convex_outline,
     make_world,
 )
-from navstrat_sim.world.pbm import bitmap_boxes, check_start_pixel, read_pbm
+from navstrat_sim.world.pbm import Bitmap, bitmap_boxes, bitmap_pieces, check_start_pixel, rasterise, read_pbm
+
 
 def _wall(entry, where: str) -> Wall:
     if isinstance(entry, dict) and 'box' in entry:
@@ -82,7 +87,15 @@ def parse_world(data, source: str = '<world>', *, bitmap: str | Path | None = No
             msg = f'{source}: walls must be a list'
             raise WorldError(msg)
         walls = tuple(_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(data['walls']))
-        return _finish(data, source, width, height, walls)
+        if 'pixel_size' not in data:
+            return _finish(data, source, width, height, walls)
+        pixel = check_number(data['pixel_size'], f'{source}: pixel_size')
+        if pixel <= 0:
+            msg = f'{source}: pixel_size must be > 0'
+            raise WorldError(msg)
+        shape = (math.ceil(height / pixel), math.ceil(width / pixel))
+        image = Bitmap(shape[1], shape[0], rasterise([w.outline() for w in walls], pixel, shape))
+        return _finish(data, source, width, height, bitmap_boxes(image, pixel), pieces=bitmap_pieces(image, pixel))
     except WorldError:
         raise
     except (TypeError, AttributeError) as err:
@@ -90,14 +103,14 @@ def parse_world(data, source: str = '<world>', *, bitmap: str | Path | None = No
         raise WorldError(msg) from err
 
 
-def _finish(data: dict, source: str, width: float, height: float, walls, warnings=()) -> World:
+def _finish(data: dict, source: str, width: float, height: float, walls, warnings=(), pieces=()) -> World:
     gx, gy = _point(data, 'goal', source)
     radius = check_number(data['goal'].get('radius', DEFAULT_GOAL_RADIUS), f'{source}: goal.radius')
     sx, sy = _point(data, 'start', source)
     theta = check_number(data['start'].get('theta', 0.0), f'{source}: start.theta')
     return make_world(name=str(data.get('name', Path(source).stem)), width=width, height=height, walls=walls,
                       goal=(gx, gy), goal_radius=radius, start=(sx, sy), source=source, start_theta=theta,
-                      warnings=warnings)
+                      warnings=warnings, pieces=pieces)
 
 
 def _parse_bitmap_world(data, source: str, bitmap: str | Path | None) -> World:
@@ -118,13 +131,14 @@ def _parse_bitmap_world(data, source: str, bitmap: str | Path | None) -> World:
     if size <= 0:
         msg = f'{source}: map.size must be > 0'
         raise WorldError(msg)
-    walls = list(bitmap_boxes(image, size / image.width))
+    scale = size / image.width
     extra = data.get('walls', [])
     if not isinstance(extra, list):
         msg = f'{source}: walls must be a list'
         raise WorldError(msg)
-    walls += [_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(extra)]
-    world = _finish(data, source, size, size, walls)
+    extra = [_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(extra)]
+    world = _finish(data, source, size, size, [*bitmap_boxes(image, scale), *extra],
+                    pieces=[*bitmap_pieces(image, scale), *(w.outline() for w in extra)])
     check_start_pixel(image, size, world.start, str(path))
     return world
 
