@@ -23,6 +23,7 @@ import numpy as np
 from navstrat_sim.world.model import Box, Outline, WorldError
 
 PBM_MAGIC = b'P4'
+MAX_PIXELS = 8192  # pixels on a side of a grid that walls are drawn on (pixel_size): a bigger one is a typo
 # A convex piece's hull may cover this much more than its own pixels, per row of it (in pixels): about one
 # pixel beside the pixels on each side, as the hull of a drawn diagonal line's staircase does.
 PIECE_SLACK = 2.0

@@ -40,7 +40,7 @@ from navstrat_sim.world.model import (
     convex_outline,
     make_world,
 )
-from navstrat_sim.world.pbm import Bitmap, bitmap_boxes, bitmap_pieces, check_start_pixel, rasterise, read_pbm
+from navstrat_sim.world.pbm import MAX_PIXELS, Bitmap, bitmap_boxes, bitmap_pieces, check_start_pixel, rasterise, read_pbm
 
 
 def _wall(entry, where: str) -> Wall:
@@ -75,32 +75,30 @@ def parse_world(data, source: str = '<world>', *, bitmap: str | Path | None = No
     ``bitmap``: the fastsim bitmap this mapping describes (a bare ``.pbm``
     being loaded with its YAML beside it); otherwise a ``map`` entry names one.
     """
-    try:
-        map_entry = data.get('map') if isinstance(data, dict) else None
-        if bitmap is not None or map_entry is not None:
-            return _parse_bitmap_world(data, source, bitmap)
-        data = check_mapping(data, ('field', 'walls', 'goal', 'start'), source)
-        field_ = check_mapping(data['field'], ('width', 'height'), f'{source}: field')
-        width = check_number(field_['width'], f'{source}: field.width')
-        height = check_number(field_['height'], f'{source}: field.height')
-        if not isinstance(data['walls'], list):
-            msg = f'{source}: walls must be a list'
-            raise WorldError(msg)
-        walls = tuple(_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(data['walls']))
-        if 'pixel_size' not in data:
-            return _finish(data, source, width, height, walls)
-        pixel = check_number(data['pixel_size'], f'{source}: pixel_size')
-        if pixel <= 0:
-            msg = f'{source}: pixel_size must be > 0'
-            raise WorldError(msg)
-        shape = (math.ceil(height / pixel), math.ceil(width / pixel))
-        image = Bitmap(shape[1], shape[0], rasterise([w.outline() for w in walls], pixel, shape))
-        return _finish(data, source, width, height, bitmap_boxes(image, pixel), pieces=bitmap_pieces(image, pixel))
-    except WorldError:
-        raise
-    except (TypeError, AttributeError) as err:
-        msg = f'{source}: malformed world ({err})'
-        raise WorldError(msg) from err
+    map_entry = data.get('map') if isinstance(data, dict) else None
+    if bitmap is not None or map_entry is not None:
+        return _parse_bitmap_world(data, source, bitmap)
+    data = check_mapping(data, ('field', 'walls', 'goal', 'start'), source)
+    field_ = check_mapping(data['field'], ('width', 'height'), f'{source}: field')
+    width = check_number(field_['width'], f'{source}: field.width')
+    height = check_number(field_['height'], f'{source}: field.height')
+    if not isinstance(data['walls'], list):
+        msg = f'{source}: walls must be a list'
+        raise WorldError(msg)
+    walls = tuple(_wall(w, f'{source}: walls[{i}]') for i, w in enumerate(data['walls']))
+    if 'pixel_size' not in data:
+        return _finish(data, source, width, height, walls)
+    pixel = check_number(data['pixel_size'], f'{source}: pixel_size')
+    if pixel <= 0:
+        msg = f'{source}: pixel_size must be > 0'
+        raise WorldError(msg)
+    shape = (math.ceil(height / pixel), math.ceil(width / pixel))
+    if max(shape) > MAX_PIXELS:
+        msg = (f'{source}: pixel_size {pixel:g} makes a grid of {shape[1]} x {shape[0]} pixels '
+               f'(at most {MAX_PIXELS} on a side)')
+        raise WorldError(msg)
+    image = Bitmap(shape[1], shape[0], rasterise([w.outline() for w in walls], pixel, shape))
+    return _finish(data, source, width, height, bitmap_boxes(image, pixel), pieces=bitmap_pieces(image, pixel))
 
 
 def _finish(data: dict, source: str, width: float, height: float, walls, warnings=(), pieces=()) -> World:
@@ -165,8 +163,9 @@ def load_pbm_world(path: str | Path, *, goal: tuple[float, float] | None = None,
             data['goal'] = {'x': goal[0], 'y': goal[1]}
         if start is not None:
             data['start'] = {'x': start[0], 'y': start[1]}
-        if size is not None:
-            data['map'] = dict(data.get('map') or {}, size=size)
+        entry = data.get('map') or {}
+        if size is not None and isinstance(entry, dict):  # (a malformed map entry is the parser's to name)
+            data['map'] = dict(entry, size=size)
     return parse_world(data, str(beside), bitmap=path)
 
 
