@@ -23,14 +23,19 @@
   also given per second of CPU time of the process (``time.process_time``,
   the children's rusage for the whole process), which approximates an idle
   core.
+* The default world (pixels) against ``entonnoir_smooth`` (the same field with smooth polygons, the default
+  before): wall and CPU time per simulated second of the same seeds' runs, alternated (bound 1.3x); with
+  ``--original-world XML`` also a fastsim world (the practical's ``entonnoir.xml``).
 * Sweep throughput: the same small sweep with ``--jobs 1`` and ``--jobs 2``.
 
-Usage: ``bench/bench_headless.py [--trials N] [--seed S] [--sweep-runs K] [--no-sweep] [--process-trials M]``
+Usage: ``bench/bench_headless.py [--trials N] [--seed S] [--sweep-runs K] [--no-sweep] [--process-trials M]
+[--world-seeds K] [--original-world XML]``
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import resource
 import re
@@ -43,10 +48,14 @@ from navigation_strategies.engine.run import HeadlessRun
 from navstrat_sim.contract import LASER_BEAMS
 
 from navigation_strategies.experiments.specs import RunSpec
+from navstrat_sim.world import load_world
+
+SMOOTH_WORLD = 'entonnoir_smooth'  # the default world until its walls became pixels
+DEFAULT_WORLD_BOUND = 1.3  # the default (pixel) world's cost per simulated second, at most this times the smooth's
 
 
-def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
-    spec = RunSpec(gating='qlearning', trials=trials, seed=seed, timing=timing)
+def measure_run(trials: int, seed: int, timing: str, skip: bool = True, world: str = '') -> dict:
+    spec = RunSpec(gating='qlearning', trials=trials, seed=seed, timing=timing, world=world)
     run = HeadlessRun(spec.run_info(), timing, skip_far_scans=skip)
     sim = run.sim
     laser = sim.laser
@@ -86,6 +95,7 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
         'trials': len(result.trials),
         'sim_time': result.sim_time,
         'run_wall': run_wall,
+        'cpu': cpu,
         'speed': result.sim_time / run_wall,
         'cpu_speed': result.sim_time / cpu,
         'cpu_ratio': cpu / (result.sim_time * 10) / (bare['cpu'] / max(1, bare['count'])),
@@ -97,6 +107,19 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True) -> dict:
         'rays_per_scan': (sim.rays_cast - bare['count'] * LASER_BEAMS) / max(1, result.scans),
         'queries_per_tick': sim.proximity_queries / result.ticks,
     }
+
+
+def measure_worlds(worlds: list[str], trials: int, seeds: int, timing: str, repeat: int) -> dict[str, dict]:
+    """Wall and CPU time per simulated second of each world's runs (seeds 0.. ``seeds``-1, scans as decisions read
+    them), the worlds alternated ``repeat`` times and the fastest round of each kept."""
+    best = {world: {'wall': math.inf, 'cpu': math.inf} for world in worlds}
+    for _ in range(repeat):
+        for world in worlds:
+            runs = [measure_run(trials, seed, timing, world=world) for seed in range(seeds)]
+            sim = sum(r['sim_time'] for r in runs)
+            for key, run_key in (('wall', 'run_wall'), ('cpu', 'cpu')):
+                best[world][key] = min(best[world][key], sum(r[run_key] for r in runs) / sim)
+    return best
 
 
 def measure_process(trials: int, seed: int) -> dict:
@@ -140,6 +163,9 @@ def main() -> int:
     parser.add_argument('--no-sweep', action='store_true')
     parser.add_argument('--process-trials', type=int, default=30)
     parser.add_argument('--repeat', type=int, default=3, help='runs of each kind, alternated; the best is kept')
+    parser.add_argument('--world-seeds', type=int, default=3, help='seeds of each world in the worlds comparison')
+    parser.add_argument('--original-world', metavar='XML',
+                        help="also a fastsim world's runs, e.g. the original practical's entonnoir.xml")
     args = parser.parse_args()
 
     load = os.getloadavg()[0]
@@ -176,6 +202,20 @@ def main() -> int:
           f'(a 1 s trial): {process["startup"]:.2f} s')
     print(f'  per CPU s of the process: {process["sim"]:.0f} s simulated in {process["cpu"]:.2f} s CPU = '
           f'{process["cpu_speed"]:.0f}x')
+    worlds = [SMOOTH_WORLD, '', *([args.original_world] if args.original_world else [])]
+    costs = measure_worlds(worlds, args.trials, args.world_seeds, args.timing, args.repeat)
+    smooth = costs[SMOOTH_WORLD]
+    print(f'per simulated second, {args.world_seeds} seeds x {args.trials} trials per world, best of {args.repeat} '
+          f'alternated (cost / the smooth world\'s):')
+    for world in worlds:
+        loaded = load_world(world or None)
+        label = f'{world or loaded.name + " (default)"}: {len(loaded.walls)} walls, {len(loaded.convex_pieces())} pieces'
+        c = costs[world]
+        ratio = c['wall'] / smooth['wall']
+        bound = f'   (bound <= {DEFAULT_WORLD_BOUND}: {"met" if ratio <= DEFAULT_WORLD_BOUND else "NOT met"})' \
+            if not world else ''
+        print(f'  {label:58} {c["wall"] * 1e3:6.2f} ms wall {ratio:5.2f}x, {c["cpu"] * 1e3:6.2f} ms CPU '
+              f'{c["cpu"] / smooth["cpu"]:5.2f}x{bound}')
     if not args.no_sweep:
         rows = [measure_sweep(jobs, args.sweep_runs, args.sweep_trials) for jobs in (1, 2)]
         for r in rows:

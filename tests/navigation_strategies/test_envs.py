@@ -167,7 +167,7 @@ def test_the_goal_terminates_and_the_time_limit_truncates():
 
 
 @pytest.mark.parametrize(('timing', 'world', 'seed', 'trials', 'kept'), [
-    ('lockstep', None, 4, 3, 0),  # the tutorial's field: bumps, updates inside intervals
+    ('lockstep', None, 4, 3, 1),  # the tutorial's field: bumps, updates inside intervals
     ('ros', None, 4, 3, 0),
     ('lockstep', 'open', 3, 4, 1),  # a trial begins in the state of the last choice: the timer carries over
     ('ros', 'open', 4, 4, 1),

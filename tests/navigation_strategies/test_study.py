@@ -45,12 +45,17 @@ def test_block_labels_come_from_the_number_of_trials():
     assert last_block_label(4) == '1 to 4'
 
 
-def test_contact_episodes_are_placed_at_the_nearest_wall_and_its_lower_end():
+@pytest.mark.parametrize('name', ['entonnoir_smooth', 'entonnoir'])
+def test_contact_episodes_are_placed_at_the_nearest_wall_and_its_lower_end(name):
+    """On smooth walls and on pixels (the default world: its convex pieces, not its hundreds of boxes)."""
     from navstrat_sim.world import load_world
 
-    world = load_world('entonnoir')
-    assert wall_names(world) == ['left border', 'right border', 'bottom border', 'top border', 'left arm',
-                                 'right arm', 'bar']
+    world = load_world(name)
+    names = wall_names(world)
+    if name == 'entonnoir_smooth':
+        assert names == ['left border', 'right border', 'bottom border', 'top border', 'left arm', 'right arm', 'bar']
+    assert set(names) == {'left border', 'right border', 'bottom border', 'top border', 'left arm', 'right arm', 'bar'}
+    assert names.count('left arm') == names.count('right arm') == 1
     locator = Locator(world)
     tip = locator.place(ContactEpisode(1, 0.0, 5, 136.0, 152.0, 0))  # 10 below the left arm's lowest point
     assert (tip.wall, tip.lower_end) == ('left arm', True)

@@ -1,6 +1,7 @@
 """Where the immobile contact episodes happen: each one assigned to the wall nearest the robot, and to its lower end.
 
-Pure (numpy; the world's outlines). A wall is named from its outline: one touching the field's edge is a border
+Pure (numpy; the world's convex pieces: a bitmap world's walls are hundreds of pixel boxes, its pieces the arms,
+the bar and the borders). A wall is named from its outline: one touching the field's edge is a border
 (left / right / bottom / top); of the others, one wider than tall is the bar, one taller than wide an arm (left or
 right of the field's middle); anything else is "wall k". The *lower end* of an interior wall: the robot centre within
 ``TIP_REACH`` of the wall's lowest vertex (the U's arm tips, where the issue's episodes were found).
@@ -36,9 +37,9 @@ def outline_distance(outline: Sequence[tuple[float, float]], x: float, y: float)
 
 
 def wall_names(world) -> list[str]:
-    """A name per wall of ``world`` (see the module docstring), in the order of its walls."""
+    """A name per convex piece of ``world`` (see the module docstring), in the order of its pieces."""
     names = []
-    for index, outline in enumerate(world.outlines()):
+    for index, outline in enumerate(world.convex_pieces()):
         xs, ys = zip(*outline)
         x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
         if x0 <= EDGE_TOLERANCE and y1 - y0 > world.height / 2:
@@ -73,7 +74,7 @@ class Locator:
     """Assigns episodes to places of one world."""
 
     def __init__(self, world) -> None:
-        self.outlines = world.outlines()
+        self.outlines = world.convex_pieces()
         self.names = wall_names(world)
         self.lowest = [min(o, key=lambda p: (p[1], p[0])) for o in self.outlines]
 
