@@ -51,12 +51,12 @@ def read_only_dir(tmp_path: Path) -> Path:
 @pytest.mark.ros
 def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunch, tmp_path):
     results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=7', 'real_time_factor:=20',
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=10', 'real_time_factor:=20',
                        'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2',
                        own_master=True)
-    assert launch.wait_for(r'trial 2/7', 240), launch.log()
+    assert launch.wait_for(r'trial 2/10', 240), launch.log()
     first = node_pid(launch, 'wall_follower')
-    done_before = max(int(n) for n in re.findall(r'trial (\d+)/7 ', launch.log()))
+    done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     os.kill(first, signal.SIGKILL)
     deadline = time.monotonic() + 60
     while (again := node_pid(launch, 'wall_follower')) in (None, first) and time.monotonic() < deadline:
@@ -72,8 +72,8 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     assert killed_during > done_before and killed_during in marked, (done_before, killed_during, marked)
     # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
     # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
-    assert any(n not in marked for n in range(killed_during + 1, 8)), marked
-    assert f'7/7 trials, {len(marked)} with a silent strategy channel' in log
+    assert any(n not in marked for n in range(killed_during + 1, 11)), marked
+    assert f'10/10 trials, {len(marked)} with a silent strategy channel' in log
 
 
 @pytest.mark.ros
@@ -105,15 +105,15 @@ def test_unwritable_output_dir_stops_the_gating_node_before_the_run(roscore, tmp
         assert 'no simulator answered' not in result.stderr  # refused at start, before waiting for a simulator
 
 
-def run_experiment(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, '-m', 'navigation_strategies.cli.experiment', *args], cwd=cwd,
+def run_cli(module: str, *args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', f'navigation_strategies.cli.{module}', *args], cwd=cwd,
                           capture_output=True, text=True, timeout=120)
 
 
 def test_unwritable_output_dir_stops_the_clis_before_the_run(tmp_path):
     directory = read_only_dir(tmp_path)
-    for args in (['--trials', '1'], ['sweep', '--trials', '1', '--seeds', '1']):
-        done = run_experiment(*args, '--out', str(directory), cwd=tmp_path)
+    for module, args in (('experiment', ['--trials', '1']), ('sweep', ['--trials', '1', '--seeds', '1'])):
+        done = run_cli(module, *args, '--out', str(directory), cwd=tmp_path)
         assert done.returncode == 1
         assert f'cannot write in the output directory {directory}' in done.stderr
         assert 'Traceback' not in done.stderr and 'trials' not in done.stdout
@@ -125,7 +125,7 @@ def test_a_nearly_full_disk_is_refused_with_a_clear_message(tmp_path, monkeypatc
     monkeypatch.setattr(output_dir, 'free_bytes', lambda path: 5 * 2**20)
     with pytest.raises(OutputDirError, match=r'is \(nearly\) full: 5 MB free, a run needs at least 100 MB'):
         prepare_output_dir(tmp_path / 'out')
-    assert experiment.experiment_main(['--trials', '1', '--out', str(tmp_path / 'cli')]) == 1
+    assert experiment.main(['--trials', '1', '--out', str(tmp_path / 'cli')]) == 1
     assert 'experiment: the disk of the output directory' in capsys.readouterr().err
     assert not (tmp_path / 'cli').exists()  # nothing written, not even the directory or the probe
 
@@ -189,7 +189,9 @@ def test_a_marked_trial_is_the_one_in_progress():
 @pytest.mark.ros
 def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslaunch, tmp_path, python):
     results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=4', 'real_time_factor:=20',
+    # At factor 5 a trial of up to 20 s takes up to 4 s: the trials after the kill outlast the respawn
+    # (1 s delay, then rospy and rosbag starting), which at factor 20 a busy machine did not.
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=4', 'real_time_factor:=5',
                        'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1', own_master=True)
     assert launch.wait_for(r'trial 2/4', 240), launch.log()
     os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)
