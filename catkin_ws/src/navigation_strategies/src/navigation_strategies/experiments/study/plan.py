@@ -36,7 +36,7 @@ LONG_TRIALS = 100
 GRID_TRIALS = 30
 BLOCK = TRIAL_BLOCK
 #: (label, RunSpec.world): the worlds of the main comparison; '' is the default world (the original bitmap's
-#: outlines), entonnoir_flat the earlier geometry whose arms end in flat faces.
+#: walls in 1-unit pixels), entonnoir_flat the earlier geometry whose arms end in flat faces.
 WORLDS = (('entonnoir', ''), ('entonnoir_flat', 'entonnoir_flat'))
 DEFAULT_WORLD_LABEL = WORLDS[0][0]
 MAIN_GATINGS = ('qlearning', 'randomPersist')

@@ -335,8 +335,8 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
     rep.para(
         'Set-up. Every run is the headless runner (`rosrun navigation_strategies experiment`): the same simulator, '
         'strategies and gating code as the ROS nodes, with the `ros` timing model (docs/timing.md) unless a table '
-        f'says `lockstep`. The world is the default one, `{DEFAULT_WORLD.name}` (the U\'s arms and bar as the '
-        f'original bitmap\'s outlines), except in the sections that compare it with '
+        f'says `lockstep`. The world is the default one, `{DEFAULT_WORLD.name}` (the original bitmap\'s walls in '
+        f'1-unit pixels: staircase arms), except in the sections that compare it with '
         f'`{resolve_world_path(WORLDS[1][1]).name}` (the earlier geometry, arms ending in flat faces). Defaults as the '
         f'tutorial: {DEFAULT_PARAMETERS_TEXT}, goal radius {DEFAULT_GOAL_RADIUS:g}, start heading '
         f'{RUN_DEFAULTS.start_heading} in [0, 2 pi). **`max_trial_duration` is lowered to {plan.max_duration:g} s for '
