@@ -145,8 +145,9 @@ class GuiView:
         pybullet.resetDebugVisualizerCamera(distance, 0, -89.999, [w / 2, h / 2, 0], physicsClientId=cid)
         self._body(pybullet.GEOM_BOX, GUI_FLOOR_RGBA, [w / 2, h / 2, -WALL_HALF_HEIGHT - 0.5],
                    halfExtents=[w / 2, h / 2, 0.5])
-        for wall in world.walls:
-            self._wall(wall)
+        if world.walls:  # one body for every wall (a GUI client's call waits for a frame: a bitmap has hundreds)
+            vertices, indices = _prisms(world.outlines(), caps=True)
+            self._body(pybullet.GEOM_MESH, GUI_WALL_RGBA, [0, 0, 0], vertices=vertices, indices=indices)
         for (x, y), radius, rgba in ((world.goal, world.goal_radius, GUI_GOAL_RGBA),
                                      (world.start, ROBOT_RADIUS, GUI_START_RGBA)):
             self._body(pybullet.GEOM_CYLINDER, rgba, [x, y, -WALL_HALF_HEIGHT + 1.0], radius=radius, length=1.0)
@@ -167,20 +168,9 @@ class GuiView:
         self.last_point: tuple[float, float] | None = None
         self.last_redraw = -math.inf
 
-    def _body(self, shape: int, rgba, position, yaw: float = 0.0, **sizes) -> int:
+    def _body(self, shape: int, rgba, position, **sizes) -> int:
         visual = pybullet.createVisualShape(shape, rgbaColor=rgba, physicsClientId=self.client, **sizes)
-        return pybullet.createMultiBody(0, -1, visual, position, pybullet.getQuaternionFromEuler([0, 0, yaw]),
-                                        physicsClientId=self.client)
-
-    def _wall(self, wall) -> None:
-        rectangle = getattr(wall, 'rectangle', None)
-        if rectangle is not None:
-            r = rectangle()
-            self._body(pybullet.GEOM_BOX, GUI_WALL_RGBA, [r.cx, r.cy, 0.0], r.yaw,
-                       halfExtents=[r.half_length, r.half_width, WALL_HALF_HEIGHT])
-            return
-        vertices, indices = _prisms([wall.outline()], caps=True)  # any other convex wall: a prism on its outline
-        self._body(pybullet.GEOM_MESH, GUI_WALL_RGBA, [0, 0, 0], vertices=vertices, indices=indices)
+        return pybullet.createMultiBody(0, -1, visual, position, physicsClientId=self.client)
 
     def show(self, pose: Pose, teleported: bool = False) -> None:
         x, y, theta = pose
