@@ -10,7 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import navigation_strategies.envs  # noqa: F401 - registers
-from navigation_strategies.core.contract import CHOICE_PERIOD_TICKS, GUIDANCE, WALL_FOLLOWER
+from navigation_strategies.core.contract import CHOICE_PERIOD_TICKS, GUIDANCE, RUN_DEFAULTS, WALL_FOLLOWER
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.trials import BUMP_REWARD, GOAL_REWARD
 from navigation_strategies.envs import GATING_ENV_ID, WHEELS_ENV_ID
@@ -168,9 +168,9 @@ def test_the_goal_terminates_and_the_time_limit_truncates():
 
 @pytest.mark.parametrize(('timing', 'world', 'seed', 'trials', 'kept'), [
     ('lockstep', None, 4, 3, 0),  # the tutorial's field: bumps, updates inside intervals
-    ('ros', None, 4, 3, 0),
-    ('lockstep', 'open', 3, 4, 1),  # a trial begins in the state of the last choice: the timer carries over
-    ('ros', 'open', 4, 4, 1),
+    ('ros', None, 4, 3, 1),  # and a trial begins in the state of the last choice
+    ('lockstep', 'open', 0, 4, 1),  # a trial begins in the state of the last choice: the timer carries over
+    ('ros', 'open', 16, 4, 1),  # (seeds where that happens)
 ])
 def test_the_tutorial_agent_runs_the_headless_runners_trials(timing, world, seed, trials, kept):
     """Same seed, same decisions, same draws: the trials and Q-values of `experiment`."""
@@ -193,7 +193,8 @@ def test_the_tutorial_agent_runs_the_headless_runners_trials(timing, world, seed
 
 
 def test_the_choice_timer_carries_over_a_reset_when_asked():
-    env = make(timing='lockstep')
+    # The nearest_side wall follower drives straight where no wall is near: the start's state holds for 20 ticks.
+    env = make(timing='lockstep', wall_rules='nearest_side')
     observation, _ = env.reset(seed=3)
     state = observation_state(observation)
     _, _, _, _, plain = env.step(WALL_FOLLOWER)
@@ -218,6 +219,34 @@ def test_the_wall_follower_policy_on_wheels_drives_as_the_wall_follower_on_gatin
     wheels_run = episode(wheels, StrategyPolicy.wall_follower(), seed=3)
     assert same(gating_run[2][-1]['pose'], wheels_run[2][-1]['pose'])
     assert gating_run[2][-1]['bumps'] == wheels_run[2][-1]['bumps']
+    assert sum(gating_run[1]) == pytest.approx(sum(wheels_run[1]))
+    gating.close()
+    wheels.close()
+
+
+#: Every strategy variant at its non-default value.
+OTHER_STRATEGIES = {'wall_follower': 'fixed', 'side_beams': 'original', 'wall_rules': 'nearest_side',
+                    'guidance_rules': 'slow_spin'}
+
+
+@pytest.mark.parametrize('strategy', [WALL_FOLLOWER, GUIDANCE])
+def test_the_strategy_variants_reach_the_strategies_and_the_policies_take_them(strategy):
+    default = make(timing='lockstep', max_trial_duration=SHORT)
+    default.reset(seed=3)
+    run = default.unwrapped.run
+    assert (run.wall_follower.variant, run.wall_follower.side_beams, run.wall_follower.rules, run.guidance.rules) == \
+        (RUN_DEFAULTS.wall_follower, RUN_DEFAULTS.side_beams, RUN_DEFAULTS.wall_rules, RUN_DEFAULTS.guidance_rules)
+    default.close()
+    gating = make(timing='lockstep', max_trial_duration=SHORT, **OTHER_STRATEGIES)
+    wheels = make(WHEELS_ENV_ID, timing='lockstep', max_trial_duration=SHORT, **OTHER_STRATEGIES)
+    gating_run = episode(gating, lambda observation: strategy, seed=3)
+    run = gating.unwrapped.run
+    assert (run.wall_follower.variant, run.wall_follower.side_beams, run.wall_follower.rules, run.guidance.rules) == \
+        tuple(OTHER_STRATEGIES.values())
+    policy = (StrategyPolicy.wall_follower('fixed', side_beams='original', rules='nearest_side')
+              if strategy == WALL_FOLLOWER else StrategyPolicy.guidance('slow_spin'))
+    wheels_run = episode(wheels, policy, seed=3)
+    assert same(gating_run[2][-1]['pose'], wheels_run[2][-1]['pose'])
     assert sum(gating_run[1]) == pytest.approx(sum(wheels_run[1]))
     gating.close()
     wheels.close()
@@ -255,6 +284,10 @@ def test_bad_settings_and_actions_are_refused_clearly():
         make(colour='red')
     with pytest.raises(ValueError, match="unknown bump_reward 'often'; valid: tick, onset"):
         make(bump_reward='often')
+    with pytest.raises(ValueError, match="unknown wall_rules 'ours'; valid: original, nearest_side"):
+        make(WHEELS_ENV_ID, wall_rules='ours')
+    with pytest.raises(ValueError, match="unknown guidance_rules 'ours'; valid: original, slow_spin"):
+        make(guidance_rules='ours')
     with pytest.raises(ValueError, match="unknown timing model 'fast'"):
         make(WHEELS_ENV_ID, timing='fast')
     with pytest.raises(ValueError, match='goal_radius must be a number > 0'):

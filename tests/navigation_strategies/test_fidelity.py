@@ -1,5 +1,5 @@
 """The original system's mechanisms (core.contract.MECHANISMS): each variant does what the original's line does, and
-the default is unchanged. The engine and the gating node run the same code with them (test_headless's lockstep
+the default takes the value the mechanism's reason says. The engine and the gating node run the same code with them (test_headless's lockstep
 comparison runs the original profile too); tests that read the practical's files skip when they are absent."""
 
 from __future__ import annotations
@@ -9,14 +9,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from navigation_strategies.core.contract import CHOICE_PERIOD_TICKS, MECHANISMS, PROFILES, RUN_DEFAULTS, VARIANTS
+from navigation_strategies.core.contract import (
+    CHOICE_PERIOD_TICKS,
+    MECHANISMS,
+    PROFILES,
+    RUN_DEFAULTS,
+    VARIANTS,
+    DefaultReason,
+)
 from navigation_strategies.core.gating import GatingConfig, QLearningGating, RandomPersistGating
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.settings import RunConfigError, with_profile
 from navigation_strategies.core.strategies import Perception, RadarGuidance, Side, WallFollower
 from navigation_strategies.core.trials import GOAL_REWARD, TrialRunner
-from navigation_strategies.engine.run import HeadlessRun, scan_reach, SCAN_SKIP_MARGIN
+from navigation_strategies.engine.run import SCAN_REACH, SCAN_SKIP_MARGIN, HeadlessRun, scan_reach
 from navigation_strategies.experiments.specs import RunSpec
 
 REPO = Path(__file__).resolve().parents[2]
@@ -40,10 +47,15 @@ def command(strategy, beams=None, radar=2, left=False, right=False):
 # --------------------------------------------------------------------------- the list itself
 
 
-def test_every_mechanism_is_a_variant_value_and_the_original_profile_is_all_of_them():
+def test_every_mechanism_is_two_values_of_its_variant_and_the_default_takes_the_one_its_reason_says():
     for m in MECHANISMS:
-        assert m.value in VARIANTS[m.variant] and m.value != getattr(RUN_DEFAULTS, m.variant)
-        assert m.where and m.original and m.ours and m.default_why
+        assert {m.value, m.other} <= set(VARIANTS[m.variant]) and m.value != m.other
+        assert m.where and m.original and m.other_does and m.why
+        # the default (VARIANTS' first value) is the original's exactly where the original has it and nothing pins ours
+        assert getattr(RUN_DEFAULTS, m.variant) == VARIANTS[m.variant][0] == m.default_value
+        assert (m.default_value == m.value) is (m.default is DefaultReason.ORIGINAL)
+        assert m.default_why.startswith(f'{m.default}: ')
+    assert {m.variant for m in MECHANISMS if m.default is DefaultReason.ORIGINAL} == {'wall_rules', 'guidance_rules'}
     assert PROFILES['original'] == {m.variant: m.value for m in MECHANISMS}
     assert PROFILES['none'] == {}
 
@@ -59,16 +71,20 @@ def test_each_mechanism_names_lines_of_the_practicals_files_that_exist():
             assert last <= len(text), f'{m.variant}: {name} has {len(text)} lines'
 
 
-def test_the_docs_list_every_mechanism_with_its_lines():
-    text = (REPO / 'docs' / 'fidelity.md').read_text()
+def test_the_docs_list_every_mechanism_with_its_lines_its_other_value_and_its_default():
+    rows = {line.split(' | ')[0]: line for line in (REPO / 'docs' / 'fidelity.md').read_text().splitlines()
+            if line.startswith('| `')}
     for m in MECHANISMS:
-        assert f'`{m.variant}={m.value}`' in text and m.where in text
+        row = rows[f'| `{m.variant}={m.value}`']
+        assert f' | {m.where} | {m.original} | ' in row
+        assert f'`{m.other}`: {m.other_does}' in row and f'`{m.default_value}`: {m.default_why}' in row
 
 
 def test_a_profile_sets_the_variants_left_at_their_default():
     values = with_profile({'bumper_reading': 'latched', 'wall_follower': 'fixed'}, 'original')
     assert values['bumper_reading'] == 'latest' and values['choice_timer'] == 'grid'
     assert values['wall_follower'] == 'fixed'  # not a mechanism: kept
+    assert with_profile({'wall_rules': 'nearest_side'}, 'original')['wall_rules'] == 'nearest_side'  # given: kept
     assert with_profile({'side_beams': 'symmetric'}, 'none') == {'side_beams': 'symmetric'}
     with pytest.raises(RunConfigError, match="unknown profile 'py2'; valid: none, original"):
         with_profile({}, 'py2')
@@ -173,34 +189,36 @@ def test_the_original_wall_rules_turn_gently_and_curve_toward_a_lost_wall():
     # wallFollower.py 139-145 ("L TOO CLOSE": v_turn, v_fwd), 170-176 ("R TOO FAR": v_turn, v_fwd), 177-180 ("LOST
     # WALL, L": v_fwd, v_turnf); its L is beams 0-54, our right
     assert command(WallFollower(rules='original'), {10: 15.0}) == (0.9, 1.0)
-    assert command(WallFollower(), {10: 15.0}) == (0.5, 0.9)
+    assert command(WallFollower(rules='nearest_side'), {10: 15.0}) == (0.5, 0.9)
     assert command(WallFollower(rules='original'), {190: 35.0}) == (0.9, 1.0)
-    assert command(WallFollower(), {190: 35.0}) == (0.5, 0.9)
+    assert command(WallFollower(rules='nearest_side'), {190: 35.0}) == (0.5, 0.9)
     assert command(WallFollower(rules='original')) == (1.0, 0.5)  # lost: toward the right, followed first
-    assert command(WallFollower()) == (1.0, 1.0)
+    assert command(WallFollower(rules='nearest_side')) == (1.0, 1.0)
 
 
 def test_the_original_wall_rules_follow_the_right_first_and_spin_away_from_it():
     # wallFollower.py 74: lastWallOnLeft = True, fastsim's left = beams 0-54; 131-134: the spin away from it
-    original, ours = WallFollower(rules='original'), WallFollower()
-    assert original.last_side is Side.RIGHT and ours.last_side is Side.LEFT
-    assert command(original, {100: 20.0}) == (-0.9, 0.9) and command(ours, {100: 20.0}) == (0.9, -0.9)
+    original, nearest = WallFollower(rules='original'), WallFollower(rules='nearest_side')
+    assert original.last_side is Side.RIGHT and nearest.last_side is Side.LEFT
+    assert command(original, {100: 20.0}) == (-0.9, 0.9) and command(nearest, {100: 20.0}) == (0.9, -0.9)
     # 153-162: "ok" on beams 0-54 is tested before the other side's, whichever is nearer
-    original, ours = WallFollower(rules='original'), WallFollower()
+    original, nearest = WallFollower(rules='original'), WallFollower(rules='nearest_side')
     command(original, {10: 25.0, 190: 21.0})
-    command(ours, {10: 25.0, 190: 21.0})
-    assert original.last_side is Side.RIGHT and ours.last_side is Side.LEFT
+    command(nearest, {10: 25.0, 190: 21.0})
+    assert original.last_side is Side.RIGHT and nearest.last_side is Side.LEFT
 
 
 def test_the_original_wall_rules_choose_the_side_by_the_raw_ranges():
     # wallFollower.py 105-125 (distWallLMin, distWallRMin: the ranges themselves), 139-152
     beams = {50: 24.0, 190: 19.0}  # right: 24 cos 40 deg = 18.4 projected; left: 19
-    original, ours = WallFollower(rules='original'), WallFollower()
+    original, nearest = WallFollower(rules='original'), WallFollower(rules='nearest_side')
     assert command(original, beams) == (1.0, 0.9) and original.last_side is Side.LEFT  # raw 19 < 24
-    assert command(ours, beams) == (0.5, 0.9) and ours.last_side is Side.RIGHT  # projected 18.4 < 19
+    assert command(nearest, beams) == (0.5, 0.9) and nearest.last_side is Side.RIGHT  # projected 18.4 < 19
 
 
 def test_the_runners_scans_reach_as_far_as_the_original_rules_read():
+    # the default reach is that of the default wall follower (the original's rules)
+    assert np.array_equal(SCAN_REACH, scan_reach(WallFollower().decisive_ranges))
     rng = np.random.default_rng(3)
     for side_beams in VARIANTS['side_beams']:
         strategy = WallFollower(rules='original', side_beams=side_beams)
@@ -220,17 +238,17 @@ def test_the_runners_scans_reach_as_far_as_the_original_rules_read():
 def test_the_original_guidance_spins_at_v_fwd():
     # radarGuidance.py 109-112 ("WALL R": v_fwd, -v_fwd), 136-139 ("BEHIND R": -v_fwd, v_fwd)
     assert command(RadarGuidance('original'), {150: 10.0}) == (1.5, -1.5)
-    assert command(RadarGuidance(), {150: 10.0}) == (0.75, -0.75)
+    assert command(RadarGuidance('slow_spin'), {150: 10.0}) == (0.75, -0.75)
     assert command(RadarGuidance('original'), radar=3) == (-1.5, 1.5)
-    assert command(RadarGuidance(), radar=3) == (-0.75, 0.75)
+    assert command(RadarGuidance('slow_spin'), radar=3) == (-0.75, 0.75)
 
 
 def test_the_original_guidance_does_not_see_beams_55_143_199_and_spins_at_both_bumpers():
     # radarGuidance.py 60-68, 89-94: range(0, 55), range(56, 143), range(144, 199); 105-116: bumper_r first
     assert command(RadarGuidance('original'), {199: 10.0}, radar=0) == (0.95 * 1.5, 1.5)
-    assert command(RadarGuidance(), {199: 10.0}, radar=0) == (0.75, -0.75)
+    assert command(RadarGuidance('slow_spin'), {199: 10.0}, radar=0) == (0.75, -0.75)
     assert command(RadarGuidance('original'), left=True, right=True) == (1.5, -1.5)
-    assert command(RadarGuidance(), left=True, right=True) == (-1.5, -1.5)
+    assert command(RadarGuidance('slow_spin'), left=True, right=True) == (-1.5, -1.5)
 
 
 # --------------------------------------------------------------------------- every variant, in a run
@@ -248,7 +266,7 @@ def test_a_run_records_its_mechanisms_and_names_them_in_its_id(profile):
     for name, value in PROFILES['original'].items():
         assert getattr(result.info, name) == (value if profile == 'original' else getattr(RUN_DEFAULTS, name))
     if profile == 'original':
-        assert spec.run_id == ('qlearning-start_heading_original-terminal_original-latest-grid-side_beams_original-'
-                               'wall_rules_original-guidance_rules_original-s1')
+        assert spec.run_id == 'qlearning-start_heading_original-terminal_original-latest-grid-side_beams_original-s1'
     else:
         assert spec.run_id == 'qlearning-s1'
+    assert spec.with_(wall_rules='nearest_side', guidance_rules='slow_spin').run_id.endswith('nearest_side-slow_spin-s1')

@@ -2,9 +2,10 @@
 
 ``data/headless_reference/<timing>/`` holds the TrialDetails and Q-values CSVs that
 ``experiment --trials 5 --seeds 3 --timing <timing>`` wrote before the run loop was
-split into ``start`` / ``tick`` / ``next_slot`` (the Gymnasium environments' steps);
-any change of what a run gives shows up here (and must bump ``MODEL_VERSION``); columns
-added to the files since are not compared.
+split into ``start`` / ``tick`` / ``next_slot`` (the Gymnasium environments' steps),
+regenerated only where a default was changed on purpose (last: the strategies' rules
+became the original's, ``wall_rules`` / ``guidance_rules`` ``original``); any change of
+what a run gives shows up here; columns added to the files since are not compared.
 """
 
 from __future__ import annotations

@@ -22,8 +22,8 @@
   <arg name="bumper_reading" default="latched"/>                           <!-- latched | latest -->
   <arg name="choice_timer" default="since_choice"/>                        <!-- since_choice | grid -->
   <arg name="side_beams" default="symmetric"/>                             <!-- symmetric | original -->
-  <arg name="wall_rules" default="ours"/>                                  <!-- ours | original -->
-  <arg name="guidance_rules" default="ours"/>                              <!-- ours | original -->
+  <arg name="wall_rules" default="original"/>                              <!-- original | nearest_side -->
+  <arg name="guidance_rules" default="original"/>                          <!-- original | slow_spin -->
   <arg name="goal_radius" default="0"/>                                    <!-- reward radius around the goal (world units); 0: the world file's goal.radius -->
   <arg name="profile" default="none"/>                                     <!-- none | original (original: the original system's value for each variant left at its default) -->
   <include file="$(find navigation_strategies)/launch/navstrat.launch.xml" pass_all_args="true">

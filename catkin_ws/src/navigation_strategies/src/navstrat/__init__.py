@@ -60,7 +60,8 @@ def run_experiment(gating: str = RUN_DEFAULTS.gating_type, *, trials: int = RUN_
     """One headless run, as ``navstrat experiment`` does it (the same trials for the same arguments).
 
     ``settings``: alpha, beta, gamma, timing, bump_reward, wall_follower, start_heading, terminal, reward,
-    goal_radius, max_trial_duration (the run defaults otherwise). ``world``: a world file or a built-in name
+    bumper_reading, choice_timer, side_beams, wall_rules, guidance_rules, goal_radius, max_trial_duration (the run
+    defaults otherwise). ``world``: a world file or a built-in name
     (default: the tutorial's). ``out_dir``: the tutorial's CSVs and the TrialDetails file are written there;
     ``bag``: also a bag of the live topics (True: ``<out_dir>/<id>_<gating>.bag``; or a path). Returns the
     :class:`RunResult`: ``.trials`` (:class:`TrialRecord` list), ``.q_values`` (state -> (wall follower, guidance)),

@@ -15,7 +15,8 @@ state string           4 characters: wall closer than ``STATE_WALL_THRESHOLD``
 timing                 strategies and gating tick at ``TICK_HZ`` (10 Hz); the
                        gating chooses anew when the state changes or
                        ``CHOICE_PERIOD_TICKS`` (20 ticks, 2 s) have passed
-run settings           :data:`RUN_DEFAULTS` (the tutorial's choices) and the
+run settings           :data:`RUN_DEFAULTS` (the tutorial's choices; the original
+                       system's mechanisms as :data:`MECHANISMS` says) and the
                        allowed values of each variant, :data:`VARIANTS`
 =====================  =======================================================
 """
@@ -23,6 +24,7 @@ run settings           :data:`RUN_DEFAULTS` (the tutorial's choices) and the
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from enum import Enum
 from typing import NamedTuple
 
 from navstrat_sim.contract import TIMINGS
@@ -99,7 +101,8 @@ TELEPORT_JUMP = 30.0
 
 GATING_TYPES = ('random', 'randomPersist', 'wallFollower', 'guidance', 'qlearning')
 
-#: Each variant's allowed values, the tutorial's choice first (it is the default).
+#: Each variant's allowed values, the default first (the tutorial's choice; for the original system's mechanisms,
+#: the value :data:`MECHANISMS` says the default takes, and why).
 VARIANTS: dict[str, tuple[str, ...]] = {
     'bump_reward': ('tick', 'onset'),
     'wall_follower': ('original', 'fixed'),
@@ -110,8 +113,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     'bumper_reading': ('latched', 'latest'),
     'choice_timer': ('since_choice', 'grid'),
     'side_beams': ('symmetric', 'original'),
-    'wall_rules': ('ours', 'original'),
-    'guidance_rules': ('ours', 'original'),
+    'wall_rules': ('original', 'nearest_side'),
+    'guidance_rules': ('original', 'slow_spin'),
 }
 #: Timing models of a run: the graph's asynchrony (``ros``) or ``lockstep`` (the simulator's timings).
 TIMING_MODELS = TIMINGS
@@ -121,7 +124,8 @@ WORLD_GOAL_RADIUS = 0.0
 
 @dataclass(frozen=True)
 class RunDefaults:
-    """The defaults of a run's settings: the tutorial's choices."""
+    """The defaults of a run's settings: the tutorial's choices, and for each of the original system's mechanisms the
+    value :data:`MECHANISMS` gives (the original's where nothing pins ours)."""
 
     gating_type: str = 'qlearning'
     nb_trials: int = 50
@@ -172,64 +176,96 @@ def install_hint(extra: str) -> str:
 # --- the original system's mechanisms -------------------------------------------------------------------------
 
 
-class Mechanism(NamedTuple):
-    """A mechanism of the original system that our defaults do differently, as a variant value (the study's ledger).
+class DefaultReason(str, Enum):  # (enum.StrEnum is Python 3.11's; the pip install runs on 3.10 too)
+    """Why the default of a mechanism's variant takes the value it takes (the study's ledger, docs/fidelity.md).
 
-    ``where``: the file and lines of the practical's code (the original's three nodes) that show it;
-    ``original``: what the original does; ``ours``: what the default does; ``default_why``: why the default is ours
-    (a mechanism is the default only where the original has it and nothing pins ours: the design's "quirks to avoid",
-    or a contract the graph and the headless runner share).
+    A default follows the original system's mechanism wherever the original has it and nothing pins ours, whatever
+    the figures do; never because a figure moves toward the original's runs.
+    """
+
+    ORIGINAL = 'the original has it and nothing pins ours'
+    PINNED = 'the design pins ours'
+    QUIRK = "a quirk of the original's to avoid"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class Mechanism(NamedTuple):
+    """A mechanism of the original system, as a variant's values (the study's ledger, docs/fidelity.md).
+
+    ``value``: the variant's value that does what the original does (``original``: what that is, ``where``: the file
+    and lines of the practical's code that show it); ``other``: the value it is measured against (``other_does``: what
+    that does); ``default``: which of the two the default takes, and why (``why``: the details).
     """
 
     variant: str
     value: str
+    other: str
     where: str
     original: str
-    ours: str
-    default_why: str
+    other_does: str
+    default: DefaultReason
+    why: str
+
+    @property
+    def default_value(self) -> str:
+        """The value the default takes: the original's, unless something pins the other."""
+        return self.value if self.default is DefaultReason.ORIGINAL else self.other
+
+    @property
+    def default_why(self) -> str:
+        """The reason and its details, in one line."""
+        return f'{self.default}: {self.why}'
 
 
 MECHANISMS = (
-    Mechanism('bumper_reading', 'latest', 'strategy_gating.py 44-53, 199; radarGuidance.py 16-24, 109-113',
+    Mechanism('bumper_reading', 'latest', 'latched', 'strategy_gating.py 44-53, 199; radarGuidance.py 16-24, 109-113',
               'each node keeps the latest bumper message (a callback storing the value) and reads it at its tick',
               'a bumper reads true at a tick if any step since the previous tick set it (the messages OR-ed)',
-              'the design pins the latch: the graph and the headless runner see every contact, whatever the '
-              'machine\'s scheduling; the latest message loses a contact that ends between two ticks'),
-    Mechanism('choice_timer', 'grid', 'strategy_gating.py 241, 276-278 (and 253-254, randomPersist)',
+              DefaultReason.PINNED,
+              "every contact reaches the graph and the headless runner alike, whatever the machine's scheduling "
+              '(the latest message loses a contact that ends between two ticks)'),
+    Mechanism('choice_timer', 'grid', 'since_choice', 'strategy_gating.py 241, 276-278 (and 253-254, randomPersist)',
               'a timed choice at every 20th tick of the run (ts % 20 == 0), ts counting across trials',
               'a timed choice when 20 ticks have passed since the last choice (of any kind)',
-              "the design lists ts % 20 among the original's quirks to avoid: a choice forced by a state change "
-              'can be followed by a timed one a tick later'),
-    Mechanism('start_heading', 'original', 'strategy_gating.py 180',
+              DefaultReason.QUIRK,
+              'ts % 20 can follow a choice forced by a state change with a timed one a tick later'),
+    Mechanism('start_heading', 'original', 'uniform', 'strategy_gating.py 180',
               'randrange(360)/2*math.pi under Python 2 (integer division): heading 0 or pi, 50/50',
               'heading uniform in [0, 2 pi)',
-              "the design lists it among the original's quirks to avoid (the code meant a uniform heading)"),
-    Mechanism('side_beams', 'original', 'wallFollower.py 108-125',
+              DefaultReason.QUIRK, 'the code meant a uniform heading'),
+    Mechanism('side_beams', 'original', 'symmetric', 'wallFollower.py 108-125',
               'side ranges projected on beams 10 and 189 (cos((189 - i) deg) on beams 144-198)',
               'beams 10 and 190, the side normals (+/-90 deg)',
-              'the design pins 10 and 190 (189 is 89 deg: an asymmetry, not a choice of the practical)'),
-    Mechanism('wall_rules', 'original', 'wallFollower.py 74, 101-125, 131-184',
+              DefaultReason.PINNED,
+              'the side normals, 10 and 190 (189 is 89 deg: an asymmetry, not a choice of the practical)'),
+    Mechanism('wall_rules', 'original', 'nearest_side', 'wallFollower.py 74, 101-125, 131-184',
               'per-beam bands (a side is "ok" if any projected range is in [20, 30), "too far" in [30, 40)); the '
               'side decided by the raw (unprojected) minimum ranges; turns (0.9, 1) / (1, 0.9); wall lost: curve '
               '(1, 0.5) toward the last side; the beams 0-54 side first, and followed first',
               'the nearer projected side distance decides side and band; turns (0.5, 0.9) / (0.9, 0.5); wall '
               'lost: straight (1, 1); beams 144-198 followed first',
-              "not the default yet: the design asks for the original's behaviour (the candidate default), measured "
-              'here first against ours'),
-    Mechanism('guidance_rules', 'original', 'radarGuidance.py 60-68, 85-94, 105-143',
+              DefaultReason.ORIGINAL,
+              "the wall follower behaves as the tutorial's original (the thresholds, speeds and rules of the "
+              "practical's code)"),
+    Mechanism('guidance_rules', 'original', 'slow_spin', 'radarGuidance.py 60-68, 85-94, 105-143',
               'spins at v_fwd (1.5) to avoid a wall or face a goal behind; beams 55, 143 and 199 in no sector; '
               'both bumpers: the beams 144-198 side\'s spin (its bumper is tested first)',
               'spins at v_turn (0.75); the sectors tile the scan; both bumpers back up',
-              "not the default yet: the design asks for the original's behaviour (the candidate default), measured "
-              'here first against ours'),
-    Mechanism('terminal', 'original', 'strategy_gating.py 166-195, 207-237, 278-293',
+              DefaultReason.ORIGINAL,
+              "the radar guidance behaves as the tutorial's original (the thresholds, speeds and sectors of the "
+              "practical's code)"),
+    Mechanism('terminal', 'original', 'tutorial', 'strategy_gating.py 166-195, 207-237, 278-293',
               'the +1 is learned at the goal tick itself, bootstrapping from the state of that tick (sensors from '
               'before the teleport); the next tick learns the step across the teleport (reward 0) and chooses',
               'the +1 is learned at the first tick after the reset, bootstrapping from the state seen there',
-              'the design pins it (the goal update bootstraps from the state seen after the reset, the variant '
-              "table's tutorial value), so that the goal's value is learned toward the start's, not the goal's"),
+              DefaultReason.PINNED,
+              "the goal update bootstraps from the state seen after the reset (the variant table's tutorial "
+              "value), so that the goal's value is learned toward the start's, not the goal's"),
 )
-#: The profiles: a name for a set of variant values (``none`` first: the default). ``original``: every mechanism of
-#: :data:`MECHANISMS`. A profile sets each of its variants that is left at its default.
+#: The profiles: a name for a set of variant values (``none`` first: the default). ``original``: the original's value
+#: of every mechanism of :data:`MECHANISMS` (those the default already takes included). A profile sets each of its
+#: variants that is left at its default.
 PROFILES: dict[str, dict[str, str]] = {'none': {}, 'original': {m.variant: m.value for m in MECHANISMS}}
 DEFAULT_PROFILE = 'none'

@@ -1,6 +1,6 @@
 """The two navigation strategies of the practical, as pure functions of a perception.
 
-`WallFollower` follows the nearer side wall; `RadarGuidance` heads for the goal
+`WallFollower` follows a side wall; `RadarGuidance` heads for the goal
 whatever lies in between. Both turn one `Perception` (the laser scan, the radar
 slice of the goal and the two bumpers) into wheel speeds, in world units per
 simulation step (30 Hz), as fastsim's ``speed_left`` / ``speed_right``.
@@ -108,8 +108,9 @@ WF_TOO_FAR_DISTANCE = 40.0  # at or beyond this a side wall is ignored
 WF_V_FWD = 1.0
 WF_V_TURN = 0.9
 WF_V_TURNF = 0.5
-# The original's rules (wall_rules=original, wallFollower.py 131-184) steer with these: (v_turn, v_fwd) a gentle turn
-# to correct the distance, (v_fwd, v_turnf) the curve toward the side last followed when every wall is lost.
+# The original's rules (wallFollower.py 131-184) steer with these: (v_turn, v_fwd) a gentle turn to correct the
+# distance, (v_fwd, v_turnf) the curve toward the side last followed when every wall is lost; wall_rules=nearest_side
+# turns with (v_turnf, v_turn).
 
 WALL_FOLLOWER_VARIANTS = VARIANTS["wall_follower"]
 
@@ -119,14 +120,14 @@ GUIDANCE_V_FWD = 1.5
 GUIDANCE_V_TURN = 0.75
 GUIDANCE_VEER_FACTOR = 0.95  # slower wheel when the goal is in a front slice
 GUIDANCE_OBSTACLE_DISTANCE = 13.0
-# The three sectors tile the whole scan (beam 199 included) so that no close
-# obstacle goes unseen; front is +/-44 deg around the heading.
-GUIDANCE_RIGHT_SECTOR = BeamSector(0, 55)
+# The original's sectors (radarGuidance.py 60-68): range(0, 55), range(56, 143), range(144, 199), so beams 55, 143
+# and 199 are in none; front is +/-44 deg around the heading.
+GUIDANCE_RIGHT_SECTOR = BeamSector(0, 54)
 GUIDANCE_FRONT_SECTOR = STATE_FRONT_SECTOR
-GUIDANCE_LEFT_SECTOR = BeamSector(143, 199)
-# The original's sectors (guidance_rules=original, radarGuidance.py 60-68): beams 55, 143 and 199 in none.
-GUIDANCE_ORIGINAL_RIGHT_SECTOR = BeamSector(0, 54)
-GUIDANCE_ORIGINAL_LEFT_SECTOR = BeamSector(144, 198)
+GUIDANCE_LEFT_SECTOR = BeamSector(144, 198)
+# guidance_rules=slow_spin: the three sectors tile the whole scan, so that no close obstacle goes unseen.
+GUIDANCE_TILING_RIGHT_SECTOR = BeamSector(0, 55)
+GUIDANCE_TILING_LEFT_SECTOR = BeamSector(143, 199)
 
 
 class StrategyError(ValueError):
@@ -193,7 +194,7 @@ def _normal_projection_weights(sector: BeamSector, normal_beam: int) -> np.ndarr
     return np.cos(np.radians(offsets_deg))
 
 
-def projection_weights(side_beams: str = "symmetric") -> np.ndarray:
+def projection_weights(side_beams: str = RUN_DEFAULTS.side_beams) -> np.ndarray:
     """The side projections over the whole scan (1 outside the side sectors, so the front ranges stay as they are)."""
     left_normal = WF_ORIGINAL_LEFT_NORMAL_BEAM if side_beams == "original" else WF_LEFT_NORMAL_BEAM
     weights = np.ones(LASER_BEAM_COUNT)
@@ -206,7 +207,8 @@ def projection_weights(side_beams: str = "symmetric") -> np.ndarray:
 _PROJECTION_WEIGHTS = projection_weights()
 
 
-def decisive_ranges(side_beams: str = "symmetric", wall_rules: str = "ours") -> np.ndarray:
+def decisive_ranges(side_beams: str = RUN_DEFAULTS.side_beams, wall_rules: str = RUN_DEFAULTS.wall_rules
+                    ) -> np.ndarray:
     """Per beam, the longest range a decision of these variants compares (with either wall follower front sector).
 
     The guidance's obstacle distance on every beam, the wall follower's front distance on its front sector, and
@@ -268,30 +270,39 @@ def _spin_away_from(side: Side, speed: float) -> WheelSpeeds:
 
 
 class WallFollower:
-    """Follows the nearer side wall, as the tutorial's wall follower.
+    """Follows a side wall, as the tutorial's wall follower (wallFollower.py 74, 101-184).
 
-    Priorities, first match wins (``d`` is the followed side's distance,
-    projected on its normal; ``last`` the last followed side):
+    Priorities, first match wins. A side is too close, ok or too far when one of
+    its beams is, projected on the side's normal (``p``); ``last`` is the side
+    last followed, and each row but the spin and the lost wall follows its side:
 
-    ======================================  ==================  ==================
-    situation                               following left      following right
-    ======================================  ==================  ==================
-    bumper (``fixed`` only; see below)      spin away from the bumped side
-    front obstacle (a front range < 30)     (+0.9, -0.9)        (-0.9, +0.9)
-                                            spin right          spin left
-    too close (d < 20): turn away           (0.9, 0.5)          (0.5, 0.9)
-    ok (20 <= d < 30): straight             (1, 1)              (1, 1)
-    too far (30 <= d < 40): turn toward     (0.5, 0.9)          (0.9, 0.5)
-    wall lost (both sides >= 40)            (1, 1), ``last`` kept
-    ======================================  ==================  ==================
+    =============================================  ============  ============
+    situation                                      right side    left side
+    =============================================  ============  ============
+    bumper (``fixed`` only; see below)             spin away from the bumped side
+    front obstacle (a front range < 30)            spin away from ``last``:
+                                                   (-0.9, +0.9)  (+0.9, -0.9)
+    too close (a p < 20): turn away                (0.9, 1)      (1, 0.9)
+    ok (a p in [20, 30)): straight                 (1, 1)        (1, 1)
+    too far (a p in [30, 40)): turn toward         (1, 0.9)      (0.9, 1)
+    wall lost (every p >= 40): curve toward        (1, 0.5)      (0.5, 1)
+    ``last``
+    =============================================  ============  ============
 
-    Speeds are (speed_left, speed_right): spins use +/- v_turn, moving turns
-    v_turn on the outer wheel and v_turnf on the inner one, straight v_fwd.
+    Speeds are (speed_left, speed_right): spins use +/- v_turn (0.9), the
+    distance corrections v_turn on one wheel and v_fwd (1) on the other, the
+    curve v_turnf (0.5) on the inner wheel. The right side (the original's
+    "left", beams 0-54) comes first in each row; when both sides are too close
+    (or both too far, neither ok) the one whose raw, unprojected minimum range
+    is shorter wins. The front-obstacle spin does not change ``last``, so a
+    corner is turned consistently; initially ``last`` is RIGHT (the original's
+    ``lastWallOnLeft = True``).
 
-    Side memory: the followed side is the nearer of the two side walls within
-    40 (a tie keeps ``last``); it becomes ``last``. The front-obstacle spin
-    turns away from ``last`` and does not change it, so a corner is turned
-    consistently. Initially ``last`` is LEFT (an arbitrary, documented choice).
+    Variant ``rules='nearest_side'``: the nearer projected side distance ``d``
+    (within 40; a tie keeps ``last``) decides the side and its band: too close
+    (d < 20) turns away with (0.9, 0.5) / (0.5, 0.9), ok goes straight, too far
+    (d < 40) turns toward with (0.5, 0.9) / (0.9, 0.5), and a lost wall goes
+    straight (1, 1); initially ``last`` is LEFT.
 
     Variant ``'fixed'`` (docs/topics.md): a bumper that reads true comes
     first: left bumper only -> spin right, right bumper only -> spin left (and
@@ -301,16 +312,12 @@ class WallFollower:
     the side sectors are those of the original.)
 
     Variant ``side_beams='original'``: the left side is projected on beam 189 (89 deg), as the original did.
-    Variant ``rules='original'``: after the front obstacle, the original's rules (wallFollower.py 101-184; see
-    ``_original_rules``): per-beam bands, the side chosen by the raw minimum ranges, the right (the original's
-    "left", beams 0-54) tested first and followed first, turns (0.9, 1) / (1, 0.9), and a lost wall sought with the
-    curve (1, 0.5) / (0.5, 1) toward the side last followed.
 
     After each `command`, ``last_situation`` names the row applied:
     'bumper', 'front_obstacle', 'too_close', 'ok', 'too_far' or 'wall_lost'.
     """
 
-    def __init__(self, variant: str = "original", initial_side: Side | None = None, *,
+    def __init__(self, variant: str = RUN_DEFAULTS.wall_follower, initial_side: Side | None = None, *,
                  side_beams: str = RUN_DEFAULTS.side_beams, rules: str = RUN_DEFAULTS.wall_rules) -> None:
         check_setting("wall_follower", variant, StrategyError)
         self.variant = variant
@@ -352,7 +359,10 @@ class WallFollower:
             return _spin_away_from(self.last_side, WF_V_TURN)
         if self.rules == "original":
             return self._original_rules(ranges, projected)
+        return self._nearest_side_rules(left, right)
 
+    def _nearest_side_rules(self, left: float, right: float) -> WheelSpeeds:
+        """wall_rules=nearest_side: the nearer projected side distance decides the side and its band."""
         if min(left, right) >= WF_TOO_FAR_DISTANCE:
             self.last_situation = "wall_lost"
             return WheelSpeeds(WF_V_FWD, WF_V_FWD)
@@ -408,35 +418,39 @@ class WallFollower:
         return WheelSpeeds(WF_V_FWD, WF_V_TURNF) if self.last_side is Side.RIGHT else WheelSpeeds(WF_V_TURNF, WF_V_FWD)
 
 
-_GUIDANCE_MINIMA = SectorMinima(GUIDANCE_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR, GUIDANCE_LEFT_SECTOR)
+_GUIDANCE_MINIMA = {"original": SectorMinima(GUIDANCE_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR, GUIDANCE_LEFT_SECTOR),
+                    "slow_spin": SectorMinima(GUIDANCE_TILING_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR,
+                                              GUIDANCE_TILING_LEFT_SECTOR)}
 
 
 class RadarGuidance:
-    """Heads for the goal by its radar slice, as the tutorial's guidance.
+    """Heads for the goal by its radar slice, as the tutorial's guidance (radarGuidance.py 60-143).
 
-    Priorities, first match wins (sectors: front beams 56-142, left 143-199,
-    right 0-55, which tile the scan):
+    Priorities, first match wins (sectors: front beams 56-142, left 144-198,
+    right 0-54, as the original's; beams 55, 143 and 199 are in none):
 
     ===========================================  ====================  ===========
     situation                                    (left, right)         manoeuvre
     ===========================================  ====================  ===========
-    a front range < 13, or both bumpers          (-1.5, -1.5)          back up
-    a left range < 13, or the left bumper        (+0.75, -0.75)        spin right
-    a right range < 13, or the right bumper      (-0.75, +0.75)        spin left
+    a front range < 13                           (-1.5, -1.5)          back up
+    a left range < 13, or the left bumper        (+1.5, -1.5)          spin right
+    a right range < 13, or the right bumper      (-1.5, +1.5)          spin left
     goal slice 0 (front-left)                    (0.95*1.5, 1.5)       veer left
     goal slice 7 (front-right)                   (1.5, 0.95*1.5)       veer right
     goal slice 1 or 2 (left)                     (0.75, 1.5)           turn left
     goal slice 5 or 6 (right)                    (1.5, 0.75)           turn right
-    goal slice 3 (behind-left)                   (-0.75, +0.75)        spin left
-    goal slice 4 (behind-right)                  (+0.75, -0.75)        spin right
+    goal slice 3 (behind-left)                   (-1.5, +1.5)          spin left
+    goal slice 4 (behind-right)                  (+1.5, -1.5)          spin right
     ===========================================  ====================  ===========
 
-    Backing up uses -v_fwd on both wheels; both bumpers at once mean a head-on
-    contact, handled like a front obstacle. It has no memory.
+    Backing up and every spin use v_fwd (1.5), the side turns v_turn (0.75) on
+    the inner wheel. Both bumpers at once spin right, as the left bumper alone
+    does (the original tests that bumper, its "right" one, first). It has no
+    memory.
 
-    Variant ``rules='original'`` (radarGuidance.py 60-143): every spin at v_fwd (1.5) instead of v_turn, the
-    side sectors 0-54 and 144-198 (beams 55, 143 and 199 unseen), and both bumpers spin right as the left
-    bumper alone does (the original tests that bumper, its "right" one, first).
+    Variant ``rules='slow_spin'``: every spin at v_turn (0.75), the sectors
+    tiling the scan (right 0-55, left 143-199), and both bumpers (a head-on
+    contact) back up like a front obstacle.
 
     After each `command`, ``last_situation`` names the row applied:
     'back_up', 'avoid_left', 'avoid_right', 'goal_front', 'goal_side' or
@@ -445,12 +459,9 @@ class RadarGuidance:
 
     def __init__(self, rules: str = RUN_DEFAULTS.guidance_rules) -> None:
         self.rules = check_setting("guidance_rules", rules, StrategyError)
-        if self.rules == "original":
-            self._minima = SectorMinima(GUIDANCE_ORIGINAL_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR,
-                                        GUIDANCE_ORIGINAL_LEFT_SECTOR)
-            self._spin = GUIDANCE_V_FWD  # radarGuidance.py 109-116, 136-143: every spin at v_fwd
-        else:
-            self._minima, self._spin = _GUIDANCE_MINIMA, GUIDANCE_V_TURN
+        self._minima = _GUIDANCE_MINIMA[self.rules]
+        # radarGuidance.py 109-116, 136-143: every spin at v_fwd
+        self._spin = GUIDANCE_V_FWD if self.rules == "original" else GUIDANCE_V_TURN
         self.last_situation = ""
 
     def reset(self) -> None:
@@ -463,8 +474,8 @@ class RadarGuidance:
         radar = checked_radar(p.radar)
         v_fwd, v_turn, spin = GUIDANCE_V_FWD, GUIDANCE_V_TURN, self._spin
         right, front, left = self._minima(ranges)
-        # Both bumpers (head-on) back up; the original tests its "right" bumper (our left) first and spins.
-        head_on = p.left_bumper and p.right_bumper and self.rules != "original"
+        # Both bumpers: the original tests its "right" bumper (our left) first and spins; slow_spin backs up (head-on).
+        head_on = p.left_bumper and p.right_bumper and self.rules == "slow_spin"
 
         if front < GUIDANCE_OBSTACLE_DISTANCE or head_on:
             self.last_situation = "back_up"

@@ -262,8 +262,7 @@ class HeadlessRun:
         self.applied: list | None = None  # the channel values the last tick's gating applied
         self.perception = None  # what the last tick's gating read
         self.skipped_scans = 0
-        reach = SCAN_REACH if self.wall_follower.rules == 'ours' and self.wall_follower.side_beams == 'symmetric' \
-            else scan_reach(self.wall_follower.decisive_ranges)
+        reach = scan_reach(self.wall_follower.decisive_ranges)  # SCAN_REACH with the default rules and side beams
         self._skip_distance = float(reach.max()) if self.skip_far_scans and self.bag is None else None
         self._reach = reach if self._skip_distance is not None else None
         self._sensed_step = -1

@@ -76,6 +76,9 @@ class NavstratEnv(gymnasium.Env):
         max_trial_duration: float = RUN_DEFAULTS.max_trial_duration,
         bump_reward: str = RUN_DEFAULTS.bump_reward,
         wall_follower: str = RUN_DEFAULTS.wall_follower,
+        side_beams: str = RUN_DEFAULTS.side_beams,
+        wall_rules: str = RUN_DEFAULTS.wall_rules,
+        guidance_rules: str = RUN_DEFAULTS.guidance_rules,
         start_heading: str = RUN_DEFAULTS.start_heading,
         reward: str = RUN_DEFAULTS.reward,
         render_mode: str | None = None,
@@ -95,7 +98,8 @@ class NavstratEnv(gymnasium.Env):
         self.info = RunInfo(
             ENV_RUN_ID, 'wallFollower', nb_trials=RUN_TRIALS, goal_radius=goal_radius,
             max_trial_duration=max_trial_duration, bump_reward=bump_reward, wall_follower=wall_follower,
-            start_heading=start_heading, reward=reward, world=str(self.world.source or self.world.name),
+            side_beams=side_beams, wall_rules=wall_rules, guidance_rules=guidance_rules, start_heading=start_heading,
+            reward=reward, world=str(self.world.source or self.world.name),
         )
         try:
             validate_run(self.info)

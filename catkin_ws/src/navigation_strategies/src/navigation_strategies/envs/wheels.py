@@ -59,12 +59,16 @@ class StrategyPolicy:
         self.strategy = make_strategy()
 
     @classmethod
-    def wall_follower(cls, variant: str = RUN_DEFAULTS.wall_follower) -> StrategyPolicy:
-        return cls(partial(WallFollower, variant))
+    def wall_follower(cls, variant: str = RUN_DEFAULTS.wall_follower, *, side_beams: str = RUN_DEFAULTS.side_beams,
+                      rules: str = RUN_DEFAULTS.wall_rules) -> StrategyPolicy:
+        """The wall follower an environment made with ``wall_follower=variant``, ``side_beams``, ``wall_rules=rules``
+        runs (action 0 on Gating-v0)."""
+        return cls(partial(WallFollower, variant, side_beams=side_beams, rules=rules))
 
     @classmethod
-    def guidance(cls) -> StrategyPolicy:
-        return cls(RadarGuidance)
+    def guidance(cls, rules: str = RUN_DEFAULTS.guidance_rules) -> StrategyPolicy:
+        """The radar guidance an environment made with ``guidance_rules=rules`` runs (action 1 on Gating-v0)."""
+        return cls(partial(RadarGuidance, rules))
 
     def reset(self) -> None:
         """A fresh strategy (the wall follower forgets its side)."""

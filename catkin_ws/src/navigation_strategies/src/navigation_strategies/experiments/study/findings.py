@@ -21,7 +21,7 @@ from navigation_strategies.analysis.statistics import (
     proportion_ci,
     within,
 )
-from navigation_strategies.core.contract import GUIDANCE, MECHANISMS, RUN_DEFAULTS, WALL_FOLLOWER
+from navigation_strategies.core.contract import GUIDANCE, WALL_FOLLOWER
 from navigation_strategies.experiments.study.contacts import Locator
 from navigation_strategies.experiments.study.plan import (
     ALL,
@@ -318,43 +318,42 @@ LEDGER_FIGURES = (
 
 @dataclass
 class LedgerRow:
-    """One mechanism (or the whole profile): its effect on each figure, minus the defaults on the same seeds."""
+    """One mechanism (or the whole profile): the original's value minus the other on each figure, on the same seeds."""
 
-    label: str  # variant=value, or profile=original
+    label: str  # variant=the original's value, or profile=original
+    against: str  # variant=the other value, or 'defaults' (the profile)
     where: str  # the practical's lines ('' for the profile)
-    default_why: str  # why the default is ours
-    effects: list[Interval]  # per LEDGER_FIGURES: mechanism minus defaults, paired bootstrap over seeds
-    values: list[float]  # per LEDGER_FIGURES: the mechanism's pooled figure
-    default_values: list[float]  # the defaults' pooled figure
+    default: str  # variant=the value the default takes ('' for the profile)
+    default_why: str  # why the default takes it
+    effects: list[Interval]  # per LEDGER_FIGURES: the original's value minus the other, paired bootstrap over seeds
 
 
-def mechanism_ledger(g: dict[str, Group]) -> list[LedgerRow] | None:
-    """Each mechanism of the original system alone, and the profile, against the defaults (None: runs missing)."""
-    if LEDGER_DEFAULTS not in g or any(ledger_group(label) not in g for label, _ in LEDGER):
+@dataclass
+class Ledger:
+    defaults: list[float]  # per LEDGER_FIGURES: the defaults' pooled figure
+    rows: list[LedgerRow]
+
+
+def mechanism_ledger(g: dict[str, Group]) -> Ledger | None:
+    """Each mechanism of the original system alone, and the profile, on the defaults' seeds (None: runs missing)."""
+    if LEDGER_DEFAULTS not in g or any(ledger_group(entry.label) not in g for entry in LEDGER):
         return None
     base = g[LEDGER_DEFAULTS]
-    by_label = {f'{m.variant}={m.value}': m for m in MECHANISMS}
     rows = []
-    for label, _ in LEDGER:
-        group = g[ledger_group(label)]
-        by_seed = {r.info.seed: r for r in group.runs}
-        pairs = [(by_seed[r.info.seed], r) for r in base.runs if r.info.seed in by_seed]
-        effects, values, default_values = [], [], []
-        for index, (_, per_trial, statistic, _) in enumerate(LEDGER_FIGURES):
-            mine, theirs = [per_trial(a) for a, _ in pairs], [per_trial(b) for _, b in pairs]
-            effects.append(paired_difference_over_runs(mine, theirs, statistic, seed=index))
-            values.append(float(statistic(np.concatenate(mine))))
-            default_values.append(float(statistic(np.concatenate(theirs))))
-        m = by_label.get(label)
-        rows.append(LedgerRow(label, m.where if m else '', m.default_why if m else '', effects, values,
-                              default_values))
-    return rows
-
-
-def ledger_default(label: str) -> str:
-    """variant=default for a ledger label (the profile: 'defaults')."""
-    variant = label.split('=')[0]
-    return f'{variant}={getattr(RUN_DEFAULTS, variant)}' if hasattr(RUN_DEFAULTS, variant) else 'defaults'
+    for entry in LEDGER:
+        by_seed = {r.info.seed: r for r in g[ledger_group(entry.label)].runs}
+        pairs = [(by_seed[r.info.seed], r) for r in base.runs if r.info.seed in by_seed]  # (extra, defaults)
+        if not entry.extra_runs_are_the_originals:
+            pairs = [(default, extra) for extra, default in pairs]
+        effects = [paired_difference_over_runs([per_trial(o) for o, _ in pairs], [per_trial(x) for _, x in pairs],
+                                               statistic, seed=index)
+                   for index, (_, per_trial, statistic, _) in enumerate(LEDGER_FIGURES)]
+        m = entry.mechanism
+        rows.append(LedgerRow(entry.label, entry.against, m.where if m else '',
+                              f'{m.variant}={m.default_value}' if m else '', m.default_why if m else '', effects))
+    defaults = [float(statistic(np.concatenate([per_trial(r) for r in base.runs])))
+                for _, per_trial, statistic, _ in LEDGER_FIGURES]
+    return Ledger(defaults, rows)
 
 
 # --------------------------------------------------------------------------- all of it

@@ -10,7 +10,9 @@ The runs (every one a headless run, ``ros`` timing unless said otherwise):
   (0.4, 8, 0.9), ``grid_seeds`` seeds;
 * variants: each alone, qlearning, ``grid_trials``, ``grid_seeds`` seeds (with randomPersist too where the variant
   changes the task or the strategies, not only the learning); then the greedy combination search
-  (:func:`search_combination`) and its check on held-out seeds.
+  (:func:`search_combination`) and its check on held-out seeds;
+* ledger: each of the original system's mechanisms, qlearning, ``main_trials`` trials, ``grid_seeds`` seeds, at the
+  value the defaults do not take (:data:`LEDGER`), and the original profile.
 """
 
 from __future__ import annotations
@@ -20,11 +22,12 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from navigation_strategies.analysis.statistics import mean_ci
-from navigation_strategies.core.contract import MECHANISMS, PROFILES, TRIAL_BLOCK
+from navigation_strategies.core.contract import MECHANISMS, PROFILES, TRIAL_BLOCK, Mechanism
 from navigation_strategies.engine.run import RunResult
 from navigation_strategies.experiments.specs import RunSpec
 from navigation_strategies.experiments.sweep import SweepPlan, load_record, result_spec, run_key, run_sweep
@@ -55,10 +58,41 @@ VARIANTS = (
     ('reward=distance', {'reward': 'distance'}, False),
     ('goal_radius=50', {'goal_radius': 50.0}, True),
 )
+
+
+class LedgerEntry(NamedTuple):
+    """A row of the ledger: the original's value of a mechanism (or the original profile) against the other value.
+
+    ``changes``: the settings of its extra runs, from the defaults (the defaults' runs are its other side);
+    ``mechanism``: the mechanism (None for the profile).
+    """
+
+    label: str
+    changes: dict[str, str]
+    mechanism: Mechanism | None
+
+    @property
+    def extra_runs_are_the_originals(self) -> bool:
+        """The extra runs take the original's value (the defaults the other); else the defaults take it."""
+        return self.mechanism is None or self.mechanism.default_value != self.mechanism.value
+
+    @property
+    def against(self) -> str:
+        """What the original's value is measured against: ``variant=other value``, or the defaults (the profile)."""
+        return 'defaults' if self.mechanism is None else f'{self.mechanism.variant}={self.mechanism.other}'
+
+
+def _mechanism_entry(m: Mechanism) -> LedgerEntry:
+    extra = m.other if m.default_value == m.value else m.value  # the value the defaults do not take
+    return LedgerEntry(f'{m.variant}={m.value}', {m.variant: extra}, m)
+
+
 #: The ledger of the original system's mechanisms (core.contract.MECHANISMS): each alone, then all of them (the
-#: original profile), qlearning, ``main_trials`` trials, ``grid_seeds`` seeds, against the defaults on the same seeds.
-LEDGER = (*((f'{m.variant}={m.value}', {m.variant: m.value}) for m in MECHANISMS),
-          ('profile=original', dict(PROFILES['original'])))
+#: original profile), qlearning, ``main_trials`` trials, ``grid_seeds`` seeds, on the same seeds as the defaults. Each
+#: mechanism's effect is its original value minus its other value, whichever the default takes: the extra runs are
+#: the value the defaults do not take.
+LEDGER = (*(_mechanism_entry(m) for m in MECHANISMS),
+          LedgerEntry('profile=original', dict(PROFILES['original']), None))
 LEDGER_DEFAULTS = 'ledger defaults'
 PARAMETER_GRID = (('alpha', (0.4, 0.6, 0.8)), ('beta', (0.1, 1.0, 8.0)), ('gamma', (0.1, 0.5, 0.9)))
 
@@ -148,7 +182,7 @@ def default_spec(trials: int, max_duration: float) -> RunSpec:
 
 
 def ledger_group(label: str) -> str:
-    """The label of a ledger group: ``ledger bumper_reading=latest``."""
+    """The label of a ledger group (its extra runs): ``ledger bumper_reading=latest``."""
     return f'ledger {label}'
 
 
@@ -185,8 +219,8 @@ class Plan:
         self.groups['randomPersist defaults'] = [grid.with_(gating='randomPersist', seed=s) for s in self.grid_seeds]
         # The ledger's defaults are the first seeds of the main runs (the same specs: not run again).
         self.groups[LEDGER_DEFAULTS] = [base.with_(seed=s) for s in self.grid_seeds]
-        for label, changes in LEDGER:
-            self.groups[ledger_group(label)] = [base.with_(**changes, seed=s) for s in self.grid_seeds]
+        for entry in LEDGER:
+            self.groups[ledger_group(entry.label)] = [base.with_(**entry.changes, seed=s) for s in self.grid_seeds]
         for label, changes, with_random in VARIANTS:
             self.groups[f'qlearning {label}'] = [grid.with_(**changes, seed=s) for s in self.grid_seeds]
             if with_random:

@@ -30,7 +30,6 @@ from navigation_strategies.experiments.study.findings import (
     fmt,
     fmt_ci,
     fmt_pct_ci,
-    ledger_default,
     mechanism_ledger,
     pct,
     percentile_range,
@@ -339,7 +338,9 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
         f'original bitmap\'s outlines), except in the sections that compare it with '
         f'`{resolve_world_path(WORLDS[1][1]).name}` (the earlier geometry, arms ending in flat faces). Defaults as the '
         f'tutorial: {DEFAULT_PARAMETERS_TEXT}, goal radius {DEFAULT_GOAL_RADIUS:g}, start heading '
-        f'{RUN_DEFAULTS.start_heading} in [0, 2 pi). **`max_trial_duration` is lowered to {plan.max_duration:g} s for '
+        f'{RUN_DEFAULTS.start_heading} in [0, 2 pi), the strategies\' rules `wall_rules={RUN_DEFAULTS.wall_rules}` '
+        f'and `guidance_rules={RUN_DEFAULTS.guidance_rules}` (section 10 says why each default of the original\'s '
+        f'mechanisms is what it is). **`max_trial_duration` is lowered to {plan.max_duration:g} s for '
         f'the whole study** (the default is {RUN_DEFAULTS.max_trial_duration:g} s) to bound the simulated time; a '
         'trial that reaches it counts with that duration, and the timeouts are reported. '
         f'Main comparison: {seeds} seeds x {plan.main_trials} trials per gating, and {seeds} seeds x {plan.long_trials} '
@@ -721,28 +722,32 @@ def _effect(name: str, effect) -> str:
     return f'{effect[0]:+.{2 if name.startswith("bumps") else 1}f} [{effect[1]:+.2g}, {effect[2]:+.2g}]'
 
 
+def _figure(name: str, value: float) -> str:
+    return fmt(value, 2) if name.startswith('bumps') else f'{100 * value:.0f} %' if name == 'trials without a bump' \
+        else fmt(value)
+
+
 def section_ledger(rep: Report, g: dict[str, Group], plan: Plan) -> None:
     """Section 10's ledger: each mechanism of the original system alone, its effect on each of the original's figures."""
-    rows = mechanism_ledger(g)
+    ledger = mechanism_ledger(g)
     rep.add(f'**The original system\'s mechanisms, one at a time** (docs/fidelity.md; qlearning, default world, '
-            f'{plan.main_trials} trials, {len(plan.grid_seeds)} seeds, each minus the defaults on the same seeds, 95 % '
-            'paired bootstrap over seeds):', '')
-    if rows is None:
+            f'{plan.main_trials} trials, {len(plan.grid_seeds)} seeds: each the original\'s value minus the other value '
+            'on the same seeds, whichever the default takes; the profile minus the defaults; 95 % paired bootstrap '
+            'over seeds):', '')
+    if ledger is None:
         rep.para('Not in this report: the ledger\'s runs are not all in the cache yet (`make study` computes them).')
         return
     names = [name for name, *_ in LEDGER_FIGURES]
-    rep.table(('mechanism', *names), [
-        ('defaults', *(fmt(v, 2) if n.startswith('bumps') else f'{100 * v:.0f} %' if n == 'trials without a bump'
-                       else fmt(v) for n, v in zip(names, rows[0].default_values))),
-        *((f'`{r.label}`', *(_effect(n, e) for n, e in zip(names, r.effects))) for r in rows),
-        ('the original system\'s runs', *(fmt(v, 2) if n.startswith('bumps') else f'{100 * v:.0f} %'
-                                           if n == 'trials without a bump' else fmt(v)
-                                           for n, (*_, v) in zip(names, LEDGER_FIGURES))),
+    rep.table(('mechanism', 'minus', *names), [
+        ('defaults', '', *(_figure(n, v) for n, v in zip(names, ledger.defaults))),
+        *((f'`{r.label}`', f'`{r.against}`', *(_effect(n, e) for n, e in zip(names, r.effects)))
+          for r in ledger.rows),
+        ('the original system\'s runs', '', *(_figure(n, v) for n, (*_, v) in zip(names, LEDGER_FIGURES))),
     ])
     rep.table(('mechanism', 'the practical\'s lines', 'the default', 'why'), [
-        (f'`{r.label}`', r.where, f'`{ledger_default(r.label)}`', r.default_why) for r in rows if r.where])
-    rep.para('A default follows a mechanism only where the original has it and nothing pins ours; the effects above '
-             'say what each mechanism does to the figures, they choose no default.')
+        (f'`{r.label}`', r.where, f'`{r.default}`', r.default_why) for r in ledger.rows if r.where])
+    rep.para('A default follows a mechanism where the original has it and nothing pins ours, whatever the figures do; '
+             'the effects above say what each mechanism does to the figures, they choose no default.')
 
 
 def section_dynamics(rep: Report, f: Findings, plan: Plan) -> None:
