@@ -1,6 +1,7 @@
 """The original system's mechanisms (core.contract.MECHANISMS): each variant does what the original's line does, and
-the default takes the value the mechanism's reason says. The engine and the gating node run the same code with them (test_headless's lockstep
-comparison runs the original profile too); tests that read the practical's files skip when they are absent."""
+the default takes the value the mechanism's reason says. The engine and the gating node run the same code with them
+(test_headless's lockstep comparison runs the original profile too); tests that read the practical's files skip when
+they are absent."""
 
 from __future__ import annotations
 
@@ -54,6 +55,7 @@ def test_every_mechanism_is_two_values_of_its_variant_and_the_default_takes_the_
         # the default (VARIANTS' first value) is the original's exactly where the original has it and nothing pins ours
         assert getattr(RUN_DEFAULTS, m.variant) == VARIANTS[m.variant][0] == m.default_value
         assert (m.default_value == m.value) is (m.default is DefaultReason.ORIGINAL)
+        assert {m.default_value, m.non_default_value} == {m.value, m.other}
         assert m.default_why.startswith(f'{m.default}: ')
     assert {m.variant for m in MECHANISMS if m.default is DefaultReason.ORIGINAL} == {'wall_rules', 'guidance_rules'}
     assert PROFILES['original'] == {m.variant: m.value for m in MECHANISMS}
@@ -269,4 +271,5 @@ def test_a_run_records_its_mechanisms_and_names_them_in_its_id(profile):
         assert spec.run_id == 'qlearning-start_heading_original-terminal_original-latest-grid-side_beams_original-s1'
     else:
         assert spec.run_id == 'qlearning-s1'
-    assert spec.with_(wall_rules='nearest_side', guidance_rules='slow_spin').run_id.endswith('nearest_side-slow_spin-s1')
+    other_rules = spec.with_(wall_rules='nearest_side', guidance_rules='slow_spin')
+    assert other_rules.run_id.endswith('nearest_side-slow_spin-s1')

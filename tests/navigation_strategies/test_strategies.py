@@ -87,7 +87,8 @@ def test_the_default_wall_rules_bands_are_the_originals(beam, distance, situatio
     assert (wf.last_situation, wf.last_side) == (situation, side)
 
 
-@pytest.mark.parametrize(("beam", "side", "expected"), [(190, Side.LEFT, CURVE_LEFT_WF), (10, Side.RIGHT, CURVE_RIGHT_WF)])
+@pytest.mark.parametrize(("beam", "side", "expected"),
+                         [(190, Side.LEFT, CURVE_LEFT_WF), (10, Side.RIGHT, CURVE_RIGHT_WF)])
 def test_the_default_wall_rules_seek_a_lost_wall_toward_the_last_side(beam, side, expected):
     wf = WallFollower()
     wf.command(perceive({beam: 25}))

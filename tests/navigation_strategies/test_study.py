@@ -196,3 +196,42 @@ def test_section_10_is_a_ledger_of_the_original_systems_mechanisms(tiny_study):
         why = [line for line in ledger.splitlines() if line.startswith(f'| `{m.variant}={m.value}` | {m.where} |')]
         assert why and f'`{m.variant}={getattr(RUN_DEFAULTS, m.variant)}`' in why[0] and m.default_why in why[0]
     assert '| `profile=original` |' in ledger
+
+
+def test_the_ledger_measures_the_originals_value_minus_the_other_whichever_the_default_takes():
+    from navigation_strategies.core.contract import MECHANISMS, PROFILES, RUN_DEFAULTS
+    from navigation_strategies.core.records import RunInfo, TrialRecord
+    from navigation_strategies.engine.run import RunResult
+    from navigation_strategies.experiments.study.findings import mechanism_ledger
+    from navigation_strategies.experiments.study.plan import LEDGER, LEDGER_DEFAULTS, Group, ledger_group
+
+    plan = Plan(**{k: TINY[k] for k in ('seeds', 'grid_seeds', 'main_trials', 'grid_trials', 'long_trials')},
+                max_duration=TINY['max_trial_duration'])
+    for m in MECHANISMS:  # the extra runs take the value the defaults do not take
+        (extra,) = {getattr(spec, m.variant) for spec in plan.groups[ledger_group(f'{m.variant}={m.value}')]}
+        assert extra in {m.value, m.other} and extra != getattr(RUN_DEFAULTS, m.variant)
+    assert all(spec.side_beams == PROFILES['original']['side_beams']
+               for spec in plan.groups[ledger_group('profile=original')])
+
+    def group(label, seconds):  # one seed (no bootstrap to wait for) of three trials lasting `seconds`
+        return Group(label, [RunResult(RunInfo('r', 'qlearning', nb_trials=3, seed=0), 'ros',
+                                       [TrialRecord(n, seconds, 0, False, 0) for n in (1, 2, 3)], None,
+                                       3 * seconds, 1.0, 0, 0)])
+
+    extra_seconds = {entry.label: 20.0 + index for index, entry in enumerate(LEDGER)}
+    groups = {LEDGER_DEFAULTS: group(LEDGER_DEFAULTS, 10.0)}
+    groups.update({ledger_group(label): group(ledger_group(label), s) for label, s in extra_seconds.items()})
+    ledger = mechanism_ledger(groups)
+    assert ledger.defaults[0] == 10.0
+    rows = {row.label: row for row in ledger.rows}
+    for m in MECHANISMS:
+        row = rows[f'{m.variant}={m.value}']
+        gap = extra_seconds[row.label] - 10.0
+        median = row.effects[0][0]
+        # the original's value minus the other: + when the extra runs are the original's, - when the defaults are
+        assert median == pytest.approx(-gap if getattr(RUN_DEFAULTS, m.variant) == m.value else gap)
+        assert row.against == f'{m.variant}={m.other}' and row.default == f'{m.variant}={m.default_value}'
+    assert rows['wall_rules=original'].effects[0][0] < 0 < rows['bumper_reading=latest'].effects[0][0]
+    assert rows['profile=original'].effects[0][0] == pytest.approx(extra_seconds['profile=original'] - 10.0)
+    del groups[ledger_group('wall_rules=original')]
+    assert mechanism_ledger(groups) is None  # a row's runs missing: no ledger

@@ -214,6 +214,11 @@ class Mechanism(NamedTuple):
         return self.value if self.default is DefaultReason.ORIGINAL else self.other
 
     @property
+    def non_default_value(self) -> str:
+        """The value the default does not take (the study's extra runs of this mechanism)."""
+        return self.other if self.default is DefaultReason.ORIGINAL else self.value
+
+    @property
     def default_why(self) -> str:
         """The reason and its details, in one line."""
         return f'{self.default}: {self.why}'

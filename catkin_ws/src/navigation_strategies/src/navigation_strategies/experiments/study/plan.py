@@ -74,7 +74,7 @@ class LedgerEntry(NamedTuple):
     @property
     def extra_runs_are_the_originals(self) -> bool:
         """The extra runs take the original's value (the defaults the other); else the defaults take it."""
-        return self.mechanism is None or self.mechanism.default_value != self.mechanism.value
+        return self.mechanism is None or self.mechanism.non_default_value == self.mechanism.value
 
     @property
     def against(self) -> str:
@@ -82,16 +82,11 @@ class LedgerEntry(NamedTuple):
         return 'defaults' if self.mechanism is None else f'{self.mechanism.variant}={self.mechanism.other}'
 
 
-def _mechanism_entry(m: Mechanism) -> LedgerEntry:
-    extra = m.other if m.default_value == m.value else m.value  # the value the defaults do not take
-    return LedgerEntry(f'{m.variant}={m.value}', {m.variant: extra}, m)
-
-
 #: The ledger of the original system's mechanisms (core.contract.MECHANISMS): each alone, then all of them (the
 #: original profile), qlearning, ``main_trials`` trials, ``grid_seeds`` seeds, on the same seeds as the defaults. Each
 #: mechanism's effect is its original value minus its other value, whichever the default takes: the extra runs are
 #: the value the defaults do not take.
-LEDGER = (*(_mechanism_entry(m) for m in MECHANISMS),
+LEDGER = (*(LedgerEntry(f'{m.variant}={m.value}', {m.variant: m.non_default_value}, m) for m in MECHANISMS),
           LedgerEntry('profile=original', dict(PROFILES['original']), None))
 LEDGER_DEFAULTS = 'ledger defaults'
 PARAMETER_GRID = (('alpha', (0.4, 0.6, 0.8)), ('beta', (0.1, 1.0, 8.0)), ('gamma', (0.1, 0.5, 0.9)))

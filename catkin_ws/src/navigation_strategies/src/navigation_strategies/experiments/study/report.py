@@ -731,9 +731,9 @@ def section_ledger(rep: Report, g: dict[str, Group], plan: Plan) -> None:
     """Section 10's ledger: each mechanism of the original system alone, its effect on each of the original's figures."""
     ledger = mechanism_ledger(g)
     rep.add(f'**The original system\'s mechanisms, one at a time** (docs/fidelity.md; qlearning, default world, '
-            f'{plan.main_trials} trials, {len(plan.grid_seeds)} seeds: each the original\'s value minus the other value '
-            'on the same seeds, whichever the default takes; the profile minus the defaults; 95 % paired bootstrap '
-            'over seeds):', '')
+            f'{plan.main_trials} trials, {len(plan.grid_seeds)} seeds: each the original\'s value minus the other '
+            'value on the same seeds, whichever the default takes; the profile minus the defaults; 95 % paired '
+            'bootstrap over seeds):', '')
     if ledger is None:
         rep.para('Not in this report: the ledger\'s runs are not all in the cache yet (`make study` computes them).')
         return
