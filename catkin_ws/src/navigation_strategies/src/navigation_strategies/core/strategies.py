@@ -248,6 +248,11 @@ def side_wall_distances(laser: np.ndarray) -> tuple[float, float]:
 
 
 _SIDE_MINIMA = SectorMinima(WF_RIGHT_SECTOR, WF_LEFT_SECTOR)
+# The original rules' bands of a side beam's projected range: [0, 20) too close, [20, 30) ok, [30, 40) too far.
+_WF_BAND_BOUNDS = np.array([WF_TOO_CLOSE_DISTANCE, WF_OK_DISTANCE, WF_TOO_FAR_DISTANCE])
+_WF_SIDE_BEAMS = np.r_[WF_RIGHT_SECTOR.beams, WF_LEFT_SECTOR.beams]
+_WF_SIDE_BAND_OFFSET = np.repeat([0, 4], [WF_RIGHT_SECTOR.last + 1 - WF_RIGHT_SECTOR.first,
+                                         WF_LEFT_SECTOR.last + 1 - WF_LEFT_SECTOR.first])
 
 
 def _side_distances(ranges: np.ndarray) -> tuple[float, float]:
@@ -390,14 +395,13 @@ class WallFollower:
         Each side's band flags come from its beams one by one (a beam is too close < 20, else ok < 30, else too far
         < 40), the side is chosen by the raw minimum ranges, and the checks run in the original's order.
         """
-        sides = {}
-        for side, sector in ((Side.RIGHT, WF_RIGHT_SECTOR), (Side.LEFT, WF_LEFT_SECTOR)):
-            p = projected[sector.beams]
-            sides[side] = (bool((p < WF_TOO_CLOSE_DISTANCE).any()),
-                           bool(((p >= WF_TOO_CLOSE_DISTANCE) & (p < WF_OK_DISTANCE)).any()),
-                           bool(((p >= WF_OK_DISTANCE) & (p < WF_TOO_FAR_DISTANCE)).any()),
-                           float(ranges[sector.beams].min()))
-        (close_r, ok_r, far_r, d_r), (close_l, ok_l, far_l, d_l) = sides[Side.RIGHT], sides[Side.LEFT]
+        # Each side beam's band (0 too close, 1 ok, 2 too far, 3 beyond), the left side's counted from 4: the bands
+        # that occur on each side in a few numpy calls (not a comparison per band and side: a tick's cost).
+        bands = _WF_BAND_BOUNDS.searchsorted(projected[_WF_SIDE_BEAMS], side="right") + _WF_SIDE_BAND_OFFSET
+        occurs = np.zeros(8, dtype=bool)
+        occurs[bands] = True
+        close_r, ok_r, far_r, _, close_l, ok_l, far_l, _ = occurs.tolist()
+        d_r, d_l = _SIDE_MINIMA(ranges).tolist()
         # Moving away from the right wall is a left turn: (v_turn, v_fwd); toward it, (v_fwd, v_turn).
         away_right = toward_left = WheelSpeeds(WF_V_TURN, WF_V_FWD)
         away_left = toward_right = WheelSpeeds(WF_V_FWD, WF_V_TURN)
