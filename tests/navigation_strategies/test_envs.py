@@ -167,7 +167,7 @@ def test_the_goal_terminates_and_the_time_limit_truncates():
 
 
 @pytest.mark.parametrize(('timing', 'world', 'seed', 'trials', 'kept'), [
-    ('lockstep', None, 4, 3, 0),  # the tutorial's field: bumps, updates inside intervals
+    ('lockstep', None, 6, 3, 0),  # the tutorial's field: bumps, updates inside intervals
     ('ros', None, 4, 3, 1),  # and a trial begins in the state of the last choice
     ('lockstep', 'open', 0, 4, 1),  # a trial begins in the state of the last choice: the timer carries over
     ('ros', 'open', 16, 4, 1),  # (seeds where that happens)

@@ -3,9 +3,10 @@
 ``data/headless_reference/<timing>/`` holds the TrialDetails and Q-values CSVs that
 ``experiment --trials 5 --seeds 3 --timing <timing>`` wrote before the run loop was
 split into ``start`` / ``tick`` / ``next_slot`` (the Gymnasium environments' steps),
-regenerated only where a default was changed on purpose (last: the strategies' rules
-became the original's, ``wall_rules`` / ``guidance_rules`` ``original``); any change of
-what a run gives shows up here; columns added to the files since are not compared.
+regenerated that way when a run was meant to change (the default world drawn in pixels;
+the strategies' rules made the original's, ``wall_rules`` / ``guidance_rules`` ``original``);
+any other change of what a run gives shows up here; columns added to the files since
+are not compared.
 """
 
 from __future__ import annotations
