@@ -120,17 +120,19 @@ def test_the_launch_check_names_a_misspelled_argument_and_the_closest_one():
     ({'record': 'maybe'}, 'record:=maybe is not a boolean (true or false)'),
     ({'real_time_factor': 'fast'}, 'real_time_factor:=fast is not a number'),
     ({'world': 'my.yaml'}, 'cannot read world file {cwd}/my.yaml: no such file'),
-    ({'world': 'entonoir'}, 'no built-in world of that name (built-in: entonnoir, entonnoir_flat)'),
+    ({'world': 'entonoir'}, 'no built-in world of that name (built-in: {builtin})'),
 ])
 def test_the_launch_check_refuses_a_bad_value_with_the_run_settings_message(tmp_path, monkeypatch, values, message):
     from navigation_strategies.nodes.launch_check import LaunchCheckError, check_values
+    from navstrat_sim.world import builtin_worlds
 
     monkeypatch.chdir(tmp_path)
     check_values({'alpha': '0.4', 'nb_trials': '5', 'timing': 'lockstep', 'record': 'True', 'world': 'entonnoir',
                   'output_dir': 'results', 'real_time_factor': '20', 'profile': 'original', 'bumper_reading': 'latest'})
     with pytest.raises(LaunchCheckError) as refused:
         check_values(values)
-    assert message.format(cwd=tmp_path) in str(refused.value)
+    assert message.format(cwd=tmp_path, builtin=', '.join(builtin_worlds())) in str(refused.value)
+    assert 'entonnoir_flat' in builtin_worlds()
     assert not (tmp_path / 'results').exists()  # checked, not created
 
 
