@@ -26,6 +26,10 @@
 * The default world (pixels) against ``entonnoir_smooth`` (the same field with smooth polygons, the default
   before): wall and CPU time per simulated second of the same seeds' runs, alternated (bound 1.3x); with
   ``--original-world XML`` also a fastsim world (the practical's ``entonnoir.xml``).
+* The default strategies' rules (the original's) against the other values of those mechanisms
+  (``wall_rules=nearest_side``, ``guidance_rules=slow_spin``): the same figures, on the default world (no bound: the
+  defaults follow the original whatever they cost; the original rules compare raw side ranges, so more beams are
+  cast).
 * Sweep throughput: the same small sweep with ``--jobs 1`` and ``--jobs 2``.
 
 Usage: ``bench/bench_headless.py [--trials N] [--seed S] [--sweep-runs K] [--no-sweep] [--process-trials M]
@@ -44,6 +48,7 @@ import sys
 import tempfile
 import time
 
+from navigation_strategies.core.contract import MECHANISMS, DefaultReason
 from navigation_strategies.engine.run import HeadlessRun
 from navstrat_sim.contract import LASER_BEAMS
 
@@ -54,8 +59,8 @@ SMOOTH_WORLD = 'entonnoir_smooth'  # the default world until its walls became pi
 DEFAULT_WORLD_BOUND = 1.3  # the default (pixel) world's cost per simulated second, at most this times the smooth's
 
 
-def measure_run(trials: int, seed: int, timing: str, skip: bool = True, world: str = '') -> dict:
-    spec = RunSpec(gating='qlearning', trials=trials, seed=seed, timing=timing, world=world)
+def measure_run(trials: int, seed: int, timing: str, skip: bool = True, **settings) -> dict:
+    spec = RunSpec(gating='qlearning', trials=trials, seed=seed, timing=timing, **settings)
     run = HeadlessRun(spec.run_info(), timing, skip_far_scans=skip)
     sim = run.sim
     laser = sim.laser
@@ -109,16 +114,17 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True, world: s
     }
 
 
-def measure_worlds(worlds: list[str], trials: int, seeds: int, timing: str, repeat: int) -> dict[str, dict]:
-    """Wall and CPU time per simulated second of each world's runs (seeds 0.. ``seeds``-1, scans as decisions read
-    them), the worlds alternated ``repeat`` times and the fastest round of each kept."""
-    best = {world: {'wall': math.inf, 'cpu': math.inf} for world in worlds}
+def measure_costs(cases: dict[str, dict], trials: int, seeds: int, timing: str, repeat: int) -> dict[str, dict]:
+    """Wall and CPU time per simulated second of each case's runs (case name -> RunSpec settings; seeds 0..
+    ``seeds``-1, scans as decisions read them), the cases alternated ``repeat`` times and the fastest round of each
+    kept."""
+    best = {case: {'wall': math.inf, 'cpu': math.inf} for case in cases}
     for _ in range(repeat):
-        for world in worlds:
-            runs = [measure_run(trials, seed, timing, world=world) for seed in range(seeds)]
+        for case, settings in cases.items():
+            runs = [measure_run(trials, seed, timing, **settings) for seed in range(seeds)]
             sim = sum(r['sim_time'] for r in runs)
             for key, run_key in (('wall', 'run_wall'), ('cpu', 'cpu')):
-                best[world][key] = min(best[world][key], sum(r[run_key] for r in runs) / sim)
+                best[case][key] = min(best[case][key], sum(r[run_key] for r in runs) / sim)
     return best
 
 
@@ -203,7 +209,8 @@ def main() -> int:
     print(f'  per CPU s of the process: {process["sim"]:.0f} s simulated in {process["cpu"]:.2f} s CPU = '
           f'{process["cpu_speed"]:.0f}x')
     worlds = [SMOOTH_WORLD, '', *([args.original_world] if args.original_world else [])]
-    costs = measure_worlds(worlds, args.trials, args.world_seeds, args.timing, args.repeat)
+    costs = measure_costs({world: {'world': world} for world in worlds}, args.trials, args.world_seeds, args.timing,
+                          args.repeat)
     smooth = costs[SMOOTH_WORLD]
     print(f'per simulated second, {args.world_seeds} seeds x {args.trials} trials per world, best of {args.repeat} '
           f'alternated (cost / the smooth world\'s):')
@@ -216,6 +223,16 @@ def main() -> int:
             if not world else ''
         print(f'  {label:58} {c["wall"] * 1e3:6.2f} ms wall {ratio:5.2f}x, {c["cpu"] * 1e3:6.2f} ms CPU '
               f'{c["cpu"] / smooth["cpu"]:5.2f}x{bound}')
+    # The mechanisms whose default is the original's value, each at its other value.
+    others = {m.variant: m.non_default_value for m in MECHANISMS if m.default is DefaultReason.ORIGINAL}
+    other_label = ', '.join(f'{variant}={value}' for variant, value in others.items())
+    rules = measure_costs({'default': {}, other_label: others}, args.trials, args.world_seeds, args.timing, args.repeat)
+    default = rules['default']
+    print('per simulated second, the same seeds on the default world (cost / the default rules\'):')
+    for case, c in rules.items():
+        label = 'the default (the original\'s rules)' if case == 'default' else case
+        print(f'  {label:58} {c["wall"] * 1e3:6.2f} ms wall {c["wall"] / default["wall"]:5.2f}x, {c["cpu"] * 1e3:6.2f} '
+              f'ms CPU {c["cpu"] / default["cpu"]:5.2f}x')
     if not args.no_sweep:
         rows = [measure_sweep(jobs, args.sweep_runs, args.sweep_trials) for jobs in (1, 2)]
         for r in rows:
