@@ -71,6 +71,7 @@ LAUNCH_ARGS = (
     *(LaunchArg(name, getattr(RUN_DEFAULTS, name), ' | '.join(values)) for name, values in VARIANTS.items()),
     LaunchArg('goal_radius', _number(RUN_DEFAULTS.goal_radius),
               f"reward radius around the goal (world units); {_number(WORLD_GOAL_RADIUS)}: the world file's goal.radius"),
+    LaunchArg('start', RUN_DEFAULTS.start, "X,Y: where the trials after the first start; empty: the world's"),
     LaunchArg('profile', DEFAULT_PROFILE, f'{" | ".join(PROFILES)} (original: the original system\'s value for each '
                                           'variant left at its default)'),
 )

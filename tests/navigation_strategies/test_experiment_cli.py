@@ -172,6 +172,28 @@ def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
     assert len(list(csv.DictReader((tmp_path / 'sw' / 'sweep.csv').open()))) == 8 * 6
 
 
+def test_start_sets_where_the_later_trials_start_and_a_start_in_a_wall_refuses_the_run(tmp_path):
+    from navigation_strategies.experiments.specs import RunSpec, run_spec
+
+    args = ['--gating', 'guidance', '--timing', 'lockstep', '--trials', '3', '--max-trial-duration', '60', '--quiet']
+    durations = {}
+    for start in ('', '300,400'):  # above the U, 80 units from the goal, from the second trial on
+        done = cli(*args, *(['--start', start] if start else []), '--out', start or 'world', cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        (details,) = (tmp_path / (start or 'world')).glob('*_TrialDetails_*.csv')
+        durations[start] = [float(row[1]) for row in list(csv.reader(details.open()))[1:]]
+    assert durations['300,400'][0] == durations[''][0]  # the first trial: the world's start, the same run
+    assert all(near < far for near, far in zip(durations['300,400'][1:], durations[''][1:]))
+    result = run_spec(RunSpec(gating='guidance', timing='lockstep', trials=3, max_trial_duration=60, start='300,400'))
+    assert [t.duration for t in result.trials] == pytest.approx(durations['300,400'], abs=0.05)  # the API as the CLI
+    for start, words in (('2,300', 'the robot overlaps a wall there'), ('300,700', 'outside the 600 x 600 field'),
+                         ('300', 'start must be X,Y')):
+        for command in ([], ['sweep']):
+            done = cli(*command, *args, '--start', start, '--out', 'refused', cwd=tmp_path)
+            assert done.returncode == 2 and words in done.stderr, done.stderr
+            assert len(done.stderr.strip().splitlines()) == 1 and not (tmp_path / 'refused').exists()
+
+
 def test_experiment_takes_the_world_files_goal_radius_unless_given_one(tmp_path):
     from navstrat_sim.world import DEFAULT_WORLD
 

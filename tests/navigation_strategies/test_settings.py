@@ -71,6 +71,8 @@ BAD = [
     ('terminal', 'episodic', "unknown terminal variant 'episodic'; valid variants: tutorial, textbook, original"),
     ('bump_reward', 'always', "unknown bump_reward 'always'; valid: tick, onset"),
     ('wall_follower', 'clever', "unknown wall_follower 'clever'; valid: original, fixed"),
+    ('start', '300;40', "start must be X,Y (two numbers, world units) or '' (the world's), got '300;40'"),
+    ('start', '300,nan', "start must be X,Y (two numbers, world units) or '' (the world's), got '300,nan'"),
 ]
 
 

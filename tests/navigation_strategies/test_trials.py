@@ -35,6 +35,23 @@ def test_first_trial_starts_at_the_start_with_a_drawn_heading():
     assert runner().begin(0.0) == pose  # same seed, same heading
 
 
+@pytest.mark.parametrize(('start', 'world_later', 'later'), [
+    ('', None, START),  # every trial at the world's start
+    ('', (300.0, 15.0), (300.0, 15.0)),  # a fastsim sidecar's
+    ('250,60', (300.0, 15.0), (250.0, 60.0)),  # the run's start setting overrides the world's
+])
+def test_the_first_trial_starts_at_the_worlds_start_the_later_ones_at_the_later_start(start, world_later, later):
+    info = RunInfo(run_id='t', gating_type='qlearning', nb_trials=3, start=start)
+    r = TrialRunner(info, GOAL, START, np.random.default_rng(0), world_goal_radius=30.0, world_later_start=world_later)
+    pose = r.begin(0.0)
+    assert (pose.x, pose.y) == START
+    resets = []
+    for trial in range(3):
+        out = r.tick(10.0 * trial + 5.0, 300, 460, see())  # at the goal
+        resets.append(out.reset_pose and (out.reset_pose.x, out.reset_pose.y))
+    assert resets == [later, later, None]  # the last trial's end: the run is done
+
+
 def test_goal_ends_the_trial_and_the_reward_reaches_the_gating_at_the_next_tick():
     r = runner()
     r.begin(0.0)

@@ -260,6 +260,32 @@ def test_a_start_whose_disc_touches_an_obstacle_is_refused_by_the_simulator(tmp_
         Simulator(world)
 
 
+def test_the_robot_pose_is_the_first_trials_and_a_sidecar_gives_the_later_trials_start(tmp_path):
+    write_map(tmp_path, size=16)
+    xml = write_xml(tmp_path / 'w.xml')
+    assert load_world(xml).later_start is None  # no sidecar: the later trials start at <robot> too
+    (tmp_path / 'w.yaml').write_text('start: {x: 200, y: 150}\n')
+    world = load_world(xml)
+    assert world.start == (100, 60) and world.later_start == (200, 150)
+
+
+@pytest.mark.parametrize(('text', 'expected'), [
+    ('goal: {x: 1, y: 1}\nstart: {x: 200, y: 150}\n', "unknown entry 'goal' (the sidecar of w.xml takes only start"),
+    ('start: {x: 200}\n', 'start: missing y'),
+    ('[1, 2]\n', 'expected a mapping with start'),
+    ('start: {x: 10, y: 150}\n', 'no free cell at the start pose (10, 150)'),  # on the left border's pixels
+    ('start: {x: 450, y: 150}\n', 'later start (450, 150) is outside the 400 x 400 field'),
+])
+def test_a_bad_sidecar_is_one_clear_error_naming_it(tmp_path, text, expected):
+    write_map(tmp_path, size=16)
+    xml = write_xml(tmp_path / 'w.xml')
+    (tmp_path / 'w.yaml').write_text(text)
+    with pytest.raises(WorldError) as info:
+        load_world(xml)
+    assert expected in str(info.value) and '\n' not in str(info.value)
+    assert str(info.value).startswith((str(tmp_path / 'w.yaml'), str(xml)))
+
+
 # --------------------------------------------------------------------------- bare PBM, YAML with a map
 
 

@@ -24,6 +24,7 @@
   <arg name="terminal"/>
   <arg name="reward"/>
   <arg name="goal_radius"/>
+  <arg name="start"/>
   <arg name="bumper_reading"/>
   <arg name="choice_timer"/>
   <arg name="side_beams"/>
@@ -73,6 +74,7 @@
       <param name="world" value="$(arg world)"/>
       <param name="max_trial_duration" value="$(arg max_trial_duration)"/>
       <param name="goal_radius" value="$(arg goal_radius)"/>
+      <param name="start" type="str" value="$(arg start)"/>
       <param name="bump_reward" value="$(arg bump_reward)"/>
       <param name="wall_follower" value="$(arg wall_follower)"/>
       <param name="start_heading" value="$(arg start_heading)"/>

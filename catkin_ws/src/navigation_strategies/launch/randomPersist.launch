@@ -25,6 +25,7 @@
   <arg name="wall_rules" default="ours"/>                                  <!-- ours | original -->
   <arg name="guidance_rules" default="ours"/>                              <!-- ours | original -->
   <arg name="goal_radius" default="0"/>                                    <!-- reward radius around the goal (world units); 0: the world file's goal.radius -->
+  <arg name="start" default=""/>                                           <!-- X,Y: where the trials after the first start; empty: the world's -->
   <arg name="profile" default="none"/>                                     <!-- none | original (original: the original system's value for each variant left at its default) -->
   <include file="$(find navigation_strategies)/launch/navstrat.launch.xml" pass_all_args="true">
     <arg name="gating_type" value="randomPersist"/>

@@ -13,6 +13,7 @@ string start_heading
 string terminal
 string reward
 float64 goal_radius
+string start          # X,Y: where the trials after the first started ('': the world's; bags without it: '')
 float64 max_trial_duration
 string world
 string timing         # ros | lockstep: how the ticks were timed (bags without it: ros)

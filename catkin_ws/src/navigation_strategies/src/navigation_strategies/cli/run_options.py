@@ -132,6 +132,10 @@ def add_run_arguments(parser: argparse.ArgumentParser, sweep: bool) -> None:
     parser.add_argument('--seeds', default=1, type=_count_type('--seeds', 0 if sweep else 1),
                         help='number of seeds: S .. S+K-1 (default 1)')
     parser.add_argument('--world', default='', help=f'world file or name (default {DEFAULT_WORLD.stem})')
+    parser.add_argument('--start', default=RUN_DEFAULTS.start, metavar='X,Y',
+                        type=lambda text: check_setting('start', text, argparse.ArgumentTypeError),
+                        help="where the trials after the first start, world units (default: the world's; a fastsim "
+                             "world's sidecar, else its start); the first starts at the world's start")
     parser.add_argument('--out', default=None,
                         help=f'output directory (default {SWEEP_OUTPUT_DIR if sweep else OUTPUT_DIR})')
     parser.add_argument('--jobs', default=None, type=_count_type('--jobs', 1),
@@ -152,6 +156,7 @@ def axes_and_seeds(args, sweep: bool) -> tuple[dict, list[int]]:
 
     axes = {option.field: values(option) for option in RUN_OPTIONS}
     axes['world'] = [args.world]
+    axes['start'] = [args.start]
     return axes, list(range(args.seed, args.seed + args.seeds))
 
 
@@ -167,9 +172,9 @@ def validate(specs: Sequence[RunSpec]) -> None:
             spec.validate()
         except (RunConfigError, HeadlessError) as err:
             raise UsageError(str(err)) from None
-    for world in {s.world for s in specs}:
+    for world, start in {(s.world, s.start) for s in specs}:
         try:
-            check_world(world)
+            check_world(world, start)
         except (HeadlessError, WorldError) as err:
             raise UsageError(str(err)) from None
 

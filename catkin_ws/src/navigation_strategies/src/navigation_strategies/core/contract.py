@@ -117,6 +117,9 @@ VARIANTS: dict[str, tuple[str, ...]] = {
 TIMING_MODELS = TIMINGS
 #: ``goal_radius`` 0 (the default) means: the world file's ``goal.radius``; another value overrides it.
 WORLD_GOAL_RADIUS = 0.0
+#: ``start`` '' (the default) means: the trials after the first start where the world says (a fastsim world's
+#: sidecar, else the world's start); ``X,Y`` overrides it. The first trial always starts at the world's start.
+WORLD_START = ''
 
 
 @dataclass(frozen=True)
@@ -131,6 +134,7 @@ class RunDefaults:
     seed: int = 0
     max_trial_duration: float = 600.0  # s of sim time
     goal_radius: float = WORLD_GOAL_RADIUS  # world units; 0: the world file's goal.radius
+    start: str = WORLD_START  # 'X,Y': where the trials after the first start; '': the world's
     bump_reward: str = VARIANTS['bump_reward'][0]
     wall_follower: str = VARIANTS['wall_follower'][0]
     start_heading: str = VARIANTS['start_heading'][0]

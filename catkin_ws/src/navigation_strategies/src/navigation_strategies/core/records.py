@@ -49,6 +49,7 @@ class RunInfo:
     wall_rules: str = RUN_DEFAULTS.wall_rules
     guidance_rules: str = RUN_DEFAULTS.guidance_rules
     goal_radius: float = RUN_DEFAULTS.goal_radius
+    start: str = RUN_DEFAULTS.start  # 'X,Y': the trials after the first start there ('': where the world says)
     max_trial_duration: float = RUN_DEFAULTS.max_trial_duration
     world: str = ''
     timing: str = RUN_DEFAULTS.timing  # ros | lockstep: how the run's ticks were timed

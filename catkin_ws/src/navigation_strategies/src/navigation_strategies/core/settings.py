@@ -22,6 +22,7 @@ from navigation_strategies.core.contract import (
     TIMING_MODELS,
     VARIANTS,
     WORLD_GOAL_RADIUS,
+    WORLD_START,
 )
 
 
@@ -67,6 +68,27 @@ def _one_of(name: str, valid: tuple[str, ...], what: str | None = None, valid_wo
     return check
 
 
+def parse_start(text: str) -> tuple[float, float] | None:
+    """The ``start`` setting's point: ``'X,Y'`` -> (X, Y); ``WORLD_START`` ('') -> None (the world's)."""
+    return None if text == WORLD_START else tuple(float(part) for part in text.split(','))
+
+
+def _start(value: object) -> str:
+    """``start``: '' or two finite numbers ``X,Y`` (world units), normalised to ``'X,Y'`` as Python prints them."""
+    text = value.strip() if isinstance(value, str) else None
+    if text == WORLD_START:
+        return text
+    parts = text.split(',') if text is not None else []
+    try:
+        point = [float(part) for part in parts]
+    except ValueError:
+        point = []
+    if len(point) != 2 or not all(math.isfinite(v) for v in point):
+        msg = f"start must be X,Y (two numbers, world units) or '' (the world's), got {value!r}"
+        raise RunConfigError(msg)
+    return f'{point[0]:.15g},{point[1]:.15g}'
+
+
 #: Every run setting's check: the value in, the value normalised out (floats as float, counts as int).
 CHECKS: dict[str, Callable[[object], object]] = {
     'gating_type': _one_of('gating_type', GATING_TYPES, 'gating type', 'valid types'),
@@ -81,6 +103,7 @@ CHECKS: dict[str, Callable[[object], object]] = {
                             f"a number > 0 (or {WORLD_GOAL_RADIUS:g}: the world file's)"),
     'terminal': _one_of('terminal', VARIANTS['terminal'], 'terminal variant', 'valid variants'),
     **{name: _one_of(name, values) for name, values in VARIANTS.items() if name != 'terminal'},
+    'start': _start,
     'timing': _one_of('timing', TIMING_MODELS, 'timing model'),
     'profile': _one_of('profile', tuple(PROFILES)),
 }

@@ -19,7 +19,7 @@ reward                      -1 at a tick a bumper reads true (``bump_reward``
                             distance to the goal
 goal / timeout tick         the trial ends (:class:`TrialRecord`; a timed-out
                             trial's duration is ``max_trial_duration``), the robot
-                            is sent back to the start with a new heading
+                            is sent to the later trials' start with a new heading
                             (``TickOutcome.reset_pose``); the gating is not
                             run at this tick, and the goal reward reaches it
                             at the next tick, with the state seen after the
@@ -49,7 +49,7 @@ from navstrat_sim.contract import Pose
 from navigation_strategies.core.contract import WALL_FOLLOWER, WORLD_GOAL_RADIUS
 from navigation_strategies.core.gating import Choice, GatingConfig, QUpdateRecord, make_gating, state_string
 from navigation_strategies.core.records import RunInfo, TrialRecord
-from navigation_strategies.core.settings import CHECKS, RunConfigError, check_setting  # noqa: F401 - RunConfigError: raised here
+from navigation_strategies.core.settings import CHECKS, RunConfigError, check_setting, parse_start  # noqa: F401 - RunConfigError: raised here
 from navigation_strategies.core.strategies import Perception
 
 BUMP_REWARD = -1.0
@@ -116,6 +116,8 @@ class TrialRunner:
 
     ``world_goal_radius``: the world file's ``goal.radius``, used when ``info.goal_radius`` is
     ``WORLD_GOAL_RADIUS`` (unset); ``info`` then becomes the run's settings with the radius used.
+    ``start``: the first trial's start (the world's); the later trials start at ``info.start`` if set, else at
+    ``world_later_start`` (the world's, e.g. a fastsim sidecar's), else at ``start`` too (:attr:`later_start`).
     """
 
     info: RunInfo
@@ -123,6 +125,7 @@ class TrialRunner:
     start: tuple[float, float]
     rng: np.random.Generator
     world_goal_radius: float | None = None
+    world_later_start: tuple[float, float] | None = None
     trials: list[TrialRecord] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -138,6 +141,7 @@ class TrialRunner:
         self._pending_goal = False
         self._bumping = False
         self._last_distance: float | None = None
+        self.later_start = parse_start(self.info.start) or self.world_later_start or self.start
         start_to_goal = math.dist(self.start, self.goal)
         self.distance_reward_scale = 1.0 / start_to_goal if start_to_goal > 0 else 0.0
 
@@ -168,7 +172,8 @@ class TrialRunner:
         self._counters = _TrialCounters(start_time=now)
         self._last_distance = None
         self._bumping = False
-        return Pose(*self.start, draw_start_heading(self.rng, self.info.start_heading))
+        start = self.later_start if self.trials else self.start
+        return Pose(*start, draw_start_heading(self.rng, self.info.start_heading))
 
     def _end_trial(self, now: float, timed_out: bool) -> TrialRecord:
         c = self._counters

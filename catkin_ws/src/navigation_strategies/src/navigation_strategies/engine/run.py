@@ -134,6 +134,20 @@ class HeadlessError(ValueError):
     """A headless run that cannot be set up (bad timing model, world, start pose)."""
 
 
+def check_later_start(sim, point: tuple[float, float]) -> None:
+    """HeadlessError unless the robot fits at ``point``, the later trials' start (a run refused at start, not after
+    its first trial)."""
+    x, y = point
+    world = sim.world
+    if not (0 <= x <= world.width and 0 <= y <= world.height):
+        msg = f"the trials after the first cannot start at ({x:g}, {y:g}): outside the {world.width:g} x " \
+              f"{world.height:g} field"
+        raise HeadlessError(msg)
+    if not sim.pose_is_free(x, y):
+        msg = f"the trials after the first cannot start at ({x:g}, {y:g}): the robot overlaps a wall there"
+        raise HeadlessError(msg)
+
+
 class TickTrace(NamedTuple):
     """One tick as the headless runner did it (for tests and debugging)."""
 
@@ -240,13 +254,19 @@ class HeadlessRun:
                 raise HeadlessError(str(err)) from err
         seed = int(self.info.seed)
         self.runner = TrialRunner(self.info, self.world.goal, self.world.start, np.random.default_rng(seed),
-                                  world_goal_radius=self.world.goal_radius)
+                                  world_goal_radius=self.world.goal_radius, world_later_start=self.world.later_start)
         self.model = TimingModel(self.timing, np.random.default_rng([seed, 1]) if self.timing == 'ros' else None,
                                  self.p_late, self.p_old)
         try:
             self.sim = self._sim or Simulator(self.world, laser_threads=1)
         except SimulatorError as err:
             raise HeadlessError(str(err)) from err
+        try:
+            check_later_start(self.sim, self.runner.later_start)
+        except HeadlessError:
+            if self._sim is None:
+                self.sim.close()
+            raise
         self.wall_follower = WallFollower(self.info.wall_follower, side_beams=self.info.side_beams,
                                           rules=self.info.wall_rules)
         self.guidance = RadarGuidance(self.info.guidance_rules)

@@ -129,7 +129,7 @@ class NavstratEnv(gymnasium.Env):
         self.sim.steps = 0  # the timing models count steps from the run's start
         run = HeadlessRun(self.info, self.timing, world=self.world, skip_far_scans=self.skip_far_scans, _sim=self.sim)
         runner = TrialRunner(self.info, self.world.goal, self.world.start, self.np_random,
-                             world_goal_radius=self.world.goal_radius)
+                             world_goal_radius=self.world.goal_radius, world_later_start=self.world.later_start)
         self.gating = runner.gating = AgentGating(runner.gating_config, self.np_random)
         run.runner = runner
         run.model = TimingModel(self.timing, self._timing_rng, run.p_late, run.p_old)

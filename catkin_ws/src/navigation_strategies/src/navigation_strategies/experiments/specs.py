@@ -21,9 +21,9 @@ from pathlib import Path
 
 from navigation_strategies.core.contract import RUN_DEFAULTS, VARIANTS
 from navigation_strategies.core.records import RunInfo
-from navigation_strategies.core.settings import RunConfigError, check_setting  # noqa: F401 - RunConfigError: raised
+from navigation_strategies.core.settings import RunConfigError, check_setting, parse_start  # noqa: F401 - RunConfigError: raised
 from navigation_strategies.core.trials import validate_run
-from navigation_strategies.engine.run import HeadlessError, HeadlessRun, RunResult, import_simulator
+from navigation_strategies.engine.run import HeadlessError, HeadlessRun, RunResult, check_later_start, import_simulator
 from navigation_strategies.io import results_csv as results
 
 D = RUN_DEFAULTS
@@ -57,6 +57,7 @@ class RunSpec:
     wall_rules: str = D.wall_rules
     guidance_rules: str = D.guidance_rules
     goal_radius: float = D.goal_radius
+    start: str = D.start  # 'X,Y': the later trials' start ('': the world's)
     max_trial_duration: float = D.max_trial_duration
     trials: int = D.nb_trials
     world: str = ''  # '' = the default world
@@ -160,16 +161,21 @@ def world_digest(world: str) -> str:
     return hashlib.sha256(repr(replace(loaded, source='')).encode()).hexdigest()[:16]
 
 
-def check_world(world: str) -> None:
-    """Loads the world (WorldError) and places the robot at its start once (HeadlessError if it cannot be)."""
+def check_world(world: str, start: str = D.start) -> None:
+    """Loads the world (WorldError) and places the robot at its start once, and at the later trials' start
+    (``start``, else the world's) if there is one (HeadlessError if it cannot be)."""
     from navstrat_sim.world import load_world  # noqa: PLC0415
 
     loaded = load_world(world)
     simulator = import_simulator()
     try:
-        simulator.Simulator(loaded).close()
+        sim = simulator.Simulator(loaded)
     except simulator.SimulatorError as err:
         raise HeadlessError(str(err)) from err
+    with sim:
+        later = parse_start(check_setting('start', start, HeadlessError)) or loaded.later_start
+        if later is not None:
+            check_later_start(sim, later)
 
 
 def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None,

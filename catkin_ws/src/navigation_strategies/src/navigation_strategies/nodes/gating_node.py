@@ -7,7 +7,8 @@ every 30 s of sim time. Private params: the run settings
 ~goal_radius`` and the variants ``~bump_reward ~wall_follower ~start_heading
 ~terminal ~reward ~bumper_reading ~choice_timer ~side_beams ~wall_rules
 ~guidance_rules``, defaults the run defaults; ``~goal_radius`` 0: the world
-file's; ``~profile`` ``original`` sets each variant left at its default to
+file's; ``~start`` ``X,Y``: where the trials after the first start, '': the world's;
+``~profile`` ``original`` sets each variant left at its default to
 the original system's value), ``~world`` (the default world), ``~output_dir`` (results),
 ``~sim_timeout`` (30 s of wall time to wait for the simulator),
 ``~wait_for_recorder`` (false; true: start only once a bag recorder listens)
@@ -104,7 +105,7 @@ class GatingNode:
     def __init__(self, info: RunInfo, world: World, outputs: Outputs) -> None:
         validate_run(info)  # before the generator is seeded from it
         self.runner = TrialRunner(info, world.goal, world.start, np.random.default_rng(info.seed),
-                                  world_goal_radius=world.goal_radius)
+                                  world_goal_radius=world.goal_radius, world_later_start=world.later_start)
         self.info = self.runner.info  # the settings used: the world's goal radius if unset
         self.outputs = outputs
         self.q_record = QTable()  # what the q_update / choice messages say, as the analyser replays them

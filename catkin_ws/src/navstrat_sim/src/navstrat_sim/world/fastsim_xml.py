@@ -6,6 +6,11 @@
 ``<goal x y diameter>`` (the first one; its diameter is only drawn: the reward radius stays the run's). The
 ``<laser_scanner>``, ``<laser>`` and ``<radar>`` elements are checked against our sensors; a difference is a
 warning (``World.warnings``), the simulation keeps ours.
+
+The ``<robot>`` pose is the first trial's. Where the later trials start can be given by a *sidecar*: the YAML
+beside the XML with its stem (``entonnoir.yaml`` for ``entonnoir.xml``) holding ``start: {x: 300, y: 40}``
+(``World.later_start``; the practical's gating teleported every later trial to (300, 40)); without one the later
+trials start at the ``<robot>`` pose too.
 """
 
 from __future__ import annotations
@@ -18,6 +23,10 @@ from typing import NamedTuple
 from navstrat_sim import contract
 from navstrat_sim.world.model import World, WorldError, make_world
 from navstrat_sim.world.pbm import bitmap_boxes, bitmap_pieces, check_start_pixel, pbm_bytes, rasterise, read_pbm
+from navstrat_sim.world.yaml_format import read_point, read_yaml
+
+#: The only entry of a fastsim XML's sidecar YAML: where the trials after the first start.
+SIDECAR_KEYS = ('start',)
 
 
 class SensorFacts(NamedTuple):
@@ -168,10 +177,32 @@ def load_fastsim_xml(path: str | Path) -> World:
     warnings += _sensor_warnings(root, source, facts)
     image = read_pbm(map_path)
     check_start_pixel(image, size, start, source)
+    later_start = read_sidecar(path)
     scale = size / image.width
-    return make_world(name=path.stem, width=size, height=size, walls=bitmap_boxes(image, scale),
-                      goal=goal, start=start, source=source, start_theta=theta, warnings=warnings,
-                      pieces=bitmap_pieces(image, scale))
+    world = make_world(name=path.stem, width=size, height=size, walls=bitmap_boxes(image, scale),
+                       goal=goal, start=start, source=source, start_theta=theta, warnings=warnings,
+                       pieces=bitmap_pieces(image, scale), later_start=later_start)
+    if later_start is not None:
+        check_start_pixel(image, size, later_start, str(path.with_suffix('.yaml')))
+    return world
+
+
+def read_sidecar(xml_path: Path) -> tuple[float, float] | None:
+    """The later trials' start from the sidecar YAML beside ``xml_path`` (None: no sidecar)."""
+    sidecar = xml_path.with_suffix('.yaml')
+    if not sidecar.is_file():
+        return None
+    source = str(sidecar)
+    data = read_yaml(sidecar)
+    if not isinstance(data, dict):
+        msg = f'{source}: expected a mapping with start: {{x: .., y: ..}} (the later trials\' start), got {data!r}'
+        raise WorldError(msg)
+    unknown = sorted(set(data) - set(SIDECAR_KEYS), key=str)
+    if unknown:
+        msg = (f'{source}: unknown entry {unknown[0]!r} (the sidecar of {xml_path.name} takes only start: '
+               '{x: .., y: ..}, where the trials after the first start)')
+        raise WorldError(msg)
+    return read_point(data, 'start', source)
 
 
 def fastsim_xml_text(world: World, map_name: str, facts: SensorFacts) -> str:

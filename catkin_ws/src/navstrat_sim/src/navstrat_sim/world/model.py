@@ -141,7 +141,9 @@ class World:
     from ours), for callers to print. ``pieces``: convex outlines that
     together cover every wall, far fewer than the walls where those are a
     bitmap's boxes (:func:`~.pbm.bitmap_pieces`); empty: every wall is its
-    own piece (:meth:`convex_pieces`).
+    own piece (:meth:`convex_pieces`). ``later_start``: where the trials after
+    the first start (a fastsim world's sidecar YAML; a run's ``start`` setting
+    overrides it); None: at ``start``, as the first.
     """
 
     name: str
@@ -155,6 +157,7 @@ class World:
     start_theta: float = 0.0
     warnings: tuple[str, ...] = field(default=(), compare=False)
     pieces: tuple[Outline, ...] = ()
+    later_start: tuple[float, float] | None = None
 
     def outlines(self) -> tuple[Outline, ...]:
         """Every wall's outline (:func:`wall_outline`), in the order of ``walls``."""
@@ -248,15 +251,17 @@ def convex_outline(points, where: str) -> Outline:
 
 def make_world(*, name: str, width: float, height: float, walls: Sequence[Wall], goal: tuple[float, float],
                start: tuple[float, float], source: str, goal_radius: float = DEFAULT_GOAL_RADIUS,
-               start_theta: float = 0.0, warnings: Sequence[str] = (), pieces: Sequence[Outline] = ()) -> World:
-    """A :class:`World` after the checks every format shares (sizes, goal and start in the field)."""
+               start_theta: float = 0.0, warnings: Sequence[str] = (), pieces: Sequence[Outline] = (),
+               later_start: tuple[float, float] | None = None) -> World:
+    """A :class:`World` after the checks every format shares (sizes, goal and starts in the field)."""
     if not (width > 0 and height > 0):
         msg = f'{source}: field width and height must be > 0'
         raise WorldError(msg)
     if not goal_radius > 0:
         msg = f'{source}: goal.radius must be > 0'
         raise WorldError(msg)
-    for what, (x, y) in (('goal', goal), ('start', start)):
+    points = (('goal', goal), ('start', start), *((('later start', later_start),) if later_start else ()))
+    for what, (x, y) in points:
         if not (0 <= x <= width and 0 <= y <= height):
             msg = f'{source}: {what} ({x:g}, {y:g}) is outside the {width:g} x {height:g} field'
             raise WorldError(msg)
@@ -265,4 +270,5 @@ def make_world(*, name: str, width: float, height: float, walls: Sequence[Wall],
     return World(name=name, width=float(width), height=float(height), walls=tuple(walls),
                  goal=(float(goal[0]), float(goal[1])), goal_radius=float(goal_radius),
                  start=(float(start[0]), float(start[1])), source=source, start_theta=float(start_theta),
-                 warnings=tuple(warnings), pieces=tuple(pieces))
+                 warnings=tuple(warnings), pieces=tuple(pieces),
+                 later_start=None if later_start is None else (float(later_start[0]), float(later_start[1])))

@@ -64,7 +64,8 @@ def _wall(entry, where: str) -> Wall:
     raise WorldError(msg)
 
 
-def _point(data, what: str, source: str) -> tuple[float, float]:
+def read_point(data, what: str, source: str) -> tuple[float, float]:
+    """``data[what]`` as ``{x: .., y: ..}``: the point (x, y), or a WorldError naming ``source`` and the entry."""
     entry = check_mapping(data.get(what), ('x', 'y'), f'{source}: {what}')
     return check_number(entry['x'], f'{source}: {what}.x'), check_number(entry['y'], f'{source}: {what}.y')
 
@@ -102,9 +103,9 @@ def parse_world(data, source: str = '<world>', *, bitmap: str | Path | None = No
 
 
 def _finish(data: dict, source: str, width: float, height: float, walls, warnings=(), pieces=()) -> World:
-    gx, gy = _point(data, 'goal', source)
+    gx, gy = read_point(data, 'goal', source)
     radius = check_number(data['goal'].get('radius', DEFAULT_GOAL_RADIUS), f'{source}: goal.radius')
-    sx, sy = _point(data, 'start', source)
+    sx, sy = read_point(data, 'start', source)
     theta = check_number(data['start'].get('theta', 0.0), f'{source}: start.theta')
     return make_world(name=str(data.get('name', Path(source).stem)), width=width, height=height, walls=walls,
                       goal=(gx, gy), goal_radius=radius, start=(sx, sy), source=source, start_theta=theta,
