@@ -186,7 +186,8 @@ def test_start_sets_where_the_later_trials_start_and_a_start_in_a_wall_refuses_t
     assert all(near < far for near, far in zip(durations['300,400'][1:], durations[''][1:]))
     result = run_spec(RunSpec(gating='guidance', timing='lockstep', trials=3, max_trial_duration=60, start='300,400'))
     assert [t.duration for t in result.trials] == pytest.approx(durations['300,400'], abs=0.05)  # the API as the CLI
-    for start, words in (('2,300', 'the robot overlaps a wall there'), ('300,700', 'outside the 600 x 600 field'),
+    refused = 'outside the field or the robot overlaps a wall there'
+    for start, words in (('2,300', f'cannot start at (2, 300): {refused}'), ('300,700', f'(300, 700): {refused}'),
                          ('300', 'start must be X,Y')):
         for command in ([], ['sweep']):
             done = cli(*command, *args, '--start', start, '--out', 'refused', cwd=tmp_path)

@@ -85,6 +85,19 @@ def test_out_of_range_params_stop_the_node_with_exit_2(roscore, tmp_path, param,
     assert not (tmp_path / 'r').exists()
 
 
+@pytest.mark.parametrize('start, message', [
+    ('_start:=300;40', "start must be X,Y (two numbers, world units) or '' (the world's), got '300;40'"),
+    ('_start:=2,300', 'the trials after the first cannot start at (2, 300): outside the field or the robot overlaps '
+                      'a wall there'),
+])
+def test_a_bad_later_start_stops_the_node_before_the_run_with_exit_2(roscore, tmp_path, start, message):
+    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', start, f'_output_dir:={tmp_path}/r',
+                         timeout=60)
+    assert result.returncode == 2
+    assert message in result.stderr and 'Traceback' not in result.stderr
+    assert not (tmp_path / 'r').exists()
+
+
 def test_a_bad_launch_argument_ends_the_launch_with_the_nodes_message_and_writes_nothing(roslaunch, tmp_path):
     results = tmp_path / 'results'
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'alpha:=1.5', 'record:=false',

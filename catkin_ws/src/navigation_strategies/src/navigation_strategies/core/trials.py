@@ -93,6 +93,12 @@ def with_goal_radius(info: RunInfo, world_goal_radius: float) -> RunInfo:
     return replace(info, goal_radius=check_setting('goal_radius', world_goal_radius))
 
 
+def later_start_refused(point: tuple[float, float]) -> str:
+    """What a run says when the robot does not fit at its later trials' start (refused before the first trial)."""
+    return f'the trials after the first cannot start at ({point[0]:g}, {point[1]:g}): outside the field or the robot ' \
+           'overlaps a wall there'
+
+
 def draw_start_heading(rng: np.random.Generator, variant: str) -> float:
     """``uniform`` in [0, 2 pi); ``original``: 0 or pi, what Python 2's randrange(360)/2*pi drew."""
     if variant == 'original':

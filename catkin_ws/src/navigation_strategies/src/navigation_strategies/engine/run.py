@@ -85,7 +85,7 @@ from navigation_strategies.core.gating import QTable
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import SensorLatch
 from navigation_strategies.core.strategies import DECISIVE_RANGES, RadarGuidance, WallFollower
-from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run
+from navigation_strategies.core.trials import TickOutcome, TrialRunner, later_start_refused, validate_run
 from navigation_strategies.engine.timing import P_LATE, P_OLD, TickSlot, TimingModel, check_timing
 
 STOP_CHECK_TICKS = 50  # ticks between two polls of the stop request (worker processes)
@@ -134,18 +134,17 @@ class HeadlessError(ValueError):
     """A headless run that cannot be set up (bad timing model, world, start pose)."""
 
 
-def check_later_start(sim, point: tuple[float, float]) -> None:
-    """HeadlessError unless the robot fits at ``point``, the later trials' start (a run refused at start, not after
-    its first trial)."""
-    x, y = point
-    world = sim.world
-    if not (0 <= x <= world.width and 0 <= y <= world.height):
-        msg = f"the trials after the first cannot start at ({x:g}, {y:g}): outside the {world.width:g} x " \
-              f"{world.height:g} field"
-        raise HeadlessError(msg)
-    if not sim.pose_is_free(x, y):
-        msg = f"the trials after the first cannot start at ({x:g}, {y:g}): the robot overlaps a wall there"
-        raise HeadlessError(msg)
+def check_starts(world, later_start: tuple[float, float] | None = None) -> None:
+    """HeadlessError unless a simulator of ``world`` places the robot at its start and, if given, at ``later_start``
+    (a run refused at start, not after its first trial)."""
+    simulator = import_simulator()
+    try:
+        sim = simulator.Simulator(world)
+    except simulator.SimulatorError as err:
+        raise HeadlessError(str(err)) from err
+    with sim:
+        if later_start is not None and not sim.pose_is_free(*later_start):
+            raise HeadlessError(later_start_refused(later_start))
 
 
 class TickTrace(NamedTuple):
@@ -261,12 +260,10 @@ class HeadlessRun:
             self.sim = self._sim or Simulator(self.world, laser_threads=1)
         except SimulatorError as err:
             raise HeadlessError(str(err)) from err
-        try:
-            check_later_start(self.sim, self.runner.later_start)
-        except HeadlessError:
+        if not self.sim.pose_is_free(*self.runner.later_start):
             if self._sim is None:
                 self.sim.close()
-            raise
+            raise HeadlessError(later_start_refused(self.runner.later_start))
         self.wall_follower = WallFollower(self.info.wall_follower, side_beams=self.info.side_beams,
                                           rules=self.info.wall_rules)
         self.guidance = RadarGuidance(self.info.guidance_rules)

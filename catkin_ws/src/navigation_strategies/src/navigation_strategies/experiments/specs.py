@@ -23,7 +23,7 @@ from navigation_strategies.core.contract import RUN_DEFAULTS, VARIANTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.settings import RunConfigError, check_setting, parse_start  # noqa: F401 - RunConfigError: raised
 from navigation_strategies.core.trials import validate_run
-from navigation_strategies.engine.run import HeadlessError, HeadlessRun, RunResult, check_later_start, import_simulator
+from navigation_strategies.engine.run import HeadlessError, HeadlessRun, RunResult, check_starts
 from navigation_strategies.io import results_csv as results
 
 D = RUN_DEFAULTS
@@ -167,15 +167,7 @@ def check_world(world: str, start: str = D.start) -> None:
     from navstrat_sim.world import load_world  # noqa: PLC0415
 
     loaded = load_world(world)
-    simulator = import_simulator()
-    try:
-        sim = simulator.Simulator(loaded)
-    except simulator.SimulatorError as err:
-        raise HeadlessError(str(err)) from err
-    with sim:
-        later = parse_start(check_setting('start', start, HeadlessError)) or loaded.later_start
-        if later is not None:
-            check_later_start(sim, later)
+    check_starts(loaded, parse_start(check_setting('start', start, HeadlessError)) or loaded.later_start)
 
 
 def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, should_stop=None,

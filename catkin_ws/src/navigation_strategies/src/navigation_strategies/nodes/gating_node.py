@@ -56,7 +56,7 @@ from navigation_strategies.core.contract import (
 from navigation_strategies.core.gating import Choice, QTable, QUpdateRecord
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import CHANNEL_GAP, ChannelWatch, SensorLatch
-from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
+from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, later_start_refused, validate_run
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 from navigation_strategies.nodes.conversions import (
@@ -258,10 +258,6 @@ class _RosGating:
         except RunConfigError as err:
             exit_with(f'{NODE_NAME}: {err}', 2)
         self.output_dir = Path(param('~output_dir', OUTPUT_DIR, str)).expanduser()
-        try:
-            prepare_output_dir(self.output_dir)
-        except OutputDirError as err:
-            exit_with(f'{NODE_NAME}: {err}')
         self.sim_timeout = param('~sim_timeout', 30.0, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
 
@@ -291,10 +287,26 @@ class _RosGating:
             warn=rospy.logwarn,
         )
         try:
-            self.node = GatingNode(info, load_world(info.world), outputs)
+            world = load_world(info.world)
+            self.node = GatingNode(info, world, outputs)
         except (RunConfigError, WorldError) as err:
             exit_with(f'{NODE_NAME}: {err}', 2)
+        later_start = self.node.runner.later_start
+        if later_start != self.node.runner.start:  # refused now, not after the first trial
+            from navstrat_sim.simulator import Simulator, SimulatorError  # noqa: PLC0415 - pybullet, for this only
+
+            try:
+                probe = Simulator(world)
+            except SimulatorError as err:
+                exit_with(f'{NODE_NAME}: {err}', 2)
+            with probe:
+                if not probe.pose_is_free(*later_start):
+                    exit_with(f'{NODE_NAME}: {later_start_refused(later_start)}', 2)
         node = self.node
+        try:
+            prepare_output_dir(self.output_dir)
+        except OutputDirError as err:
+            exit_with(f'{NODE_NAME}: {err}')
         self._run_info_msg = run_info_message(node.info)  # the settings used (the world's goal radius if unset)
 
         self.lockstep = node.info.timing == 'lockstep'
