@@ -85,6 +85,20 @@ def test_out_of_range_params_stop_the_node_with_exit_2(roscore, tmp_path, param,
     assert not (tmp_path / 'r').exists()
 
 
+@pytest.mark.parametrize('start, message', [
+    ('_start:=300;40', "start must be X,Y (two numbers, world units) or '' (the world's), got '300;40'"),
+    ('_start:=2,300', 'the trials after the first cannot start at (2, 300): outside the field or the robot overlaps '
+                      'a wall there'),
+])
+def test_a_bad_later_start_stops_the_node_before_the_run_with_exit_2(roscore, tmp_path, start, message):
+    # (a ~world given: the start is checked on it at once; else on the simulator's, once it answers)
+    result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', start, '_world:=entonnoir',
+                         f'_output_dir:={tmp_path}/r', timeout=60)
+    assert result.returncode == 2
+    assert message in result.stderr and 'Traceback' not in result.stderr
+    assert not (tmp_path / 'r').exists()
+
+
 def test_no_simulator_gives_up_with_a_clear_message(roscore, tmp_path):
     result = roscore.run('rosrun', 'navigation_strategies', 'strategy_gating', '_sim_timeout:=2',
                          f'_output_dir:={tmp_path}/r', timeout=60)

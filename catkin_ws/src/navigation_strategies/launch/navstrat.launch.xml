@@ -24,6 +24,7 @@
   <arg name="terminal"/>
   <arg name="reward"/>
   <arg name="goal_radius"/>
+  <arg name="start"/>
   <arg name="bumper_reading"/>
   <arg name="choice_timer"/>
   <arg name="side_beams"/>
@@ -35,7 +36,7 @@
        that cannot be used, or a run going on this ROS master stop the launch here, in one line
        (nodes/launch_check.py). -->
   <param name="launch_check" command="rosrun navigation_strategies launch_check $(arg gating_type).launch
-         'nb_trials:=$(arg nb_trials)' 'alpha:=$(arg alpha)' 'beta:=$(arg beta)' 'gamma:=$(arg gamma)' 'seed:=$(arg seed)' 'output_dir:=$(arg output_dir)' 'real_time_factor:=$(arg real_time_factor)' 'record:=$(arg record)' 'world:=$(arg world)' 'max_trial_duration:=$(arg max_trial_duration)' 'gui:=$(arg gui)' 'rviz:=$(arg rviz)' 'timing:=$(arg timing)' 'bump_reward:=$(arg bump_reward)' 'wall_follower:=$(arg wall_follower)' 'start_heading:=$(arg start_heading)' 'terminal:=$(arg terminal)' 'reward:=$(arg reward)' 'bumper_reading:=$(arg bumper_reading)' 'choice_timer:=$(arg choice_timer)' 'side_beams:=$(arg side_beams)' 'wall_rules:=$(arg wall_rules)' 'guidance_rules:=$(arg guidance_rules)' 'goal_radius:=$(arg goal_radius)' 'profile:=$(arg profile)'"/>
+         'nb_trials:=$(arg nb_trials)' 'alpha:=$(arg alpha)' 'beta:=$(arg beta)' 'gamma:=$(arg gamma)' 'seed:=$(arg seed)' 'output_dir:=$(arg output_dir)' 'real_time_factor:=$(arg real_time_factor)' 'record:=$(arg record)' 'world:=$(arg world)' 'max_trial_duration:=$(arg max_trial_duration)' 'gui:=$(arg gui)' 'rviz:=$(arg rviz)' 'timing:=$(arg timing)' 'bump_reward:=$(arg bump_reward)' 'wall_follower:=$(arg wall_follower)' 'start_heading:=$(arg start_heading)' 'terminal:=$(arg terminal)' 'reward:=$(arg reward)' 'bumper_reading:=$(arg bumper_reading)' 'choice_timer:=$(arg choice_timer)' 'side_beams:=$(arg side_beams)' 'wall_rules:=$(arg wall_rules)' 'guidance_rules:=$(arg guidance_rules)' 'goal_radius:=$(arg goal_radius)' 'start:=$(arg start)' 'profile:=$(arg profile)'"/>
 
   <param name="/use_sim_time" value="true"/>
   <include file="$(find navstrat_sim)/launch/sim.launch">
@@ -79,6 +80,7 @@
       <param name="world" value="$(arg world)"/>
       <param name="max_trial_duration" value="$(arg max_trial_duration)"/>
       <param name="goal_radius" value="$(arg goal_radius)"/>
+      <param name="start" type="str" value="$(arg start)"/>
       <param name="bump_reward" value="$(arg bump_reward)"/>
       <param name="wall_follower" value="$(arg wall_follower)"/>
       <param name="start_heading" value="$(arg start_heading)"/>

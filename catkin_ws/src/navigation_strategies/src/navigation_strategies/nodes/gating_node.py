@@ -7,7 +7,8 @@ every 30 s of sim time. Private params: the run settings
 ~goal_radius`` and the variants ``~bump_reward ~wall_follower ~start_heading
 ~terminal ~reward ~bumper_reading ~choice_timer ~side_beams ~wall_rules
 ~guidance_rules``, defaults the run defaults; ``~goal_radius`` 0: the world
-file's; ``~profile`` ``original`` sets each variant left at its default to
+file's; ``~start`` ``X,Y``: where the trials after the first start, '': the world's;
+``~profile`` ``original`` sets each variant left at its default to
 the original system's value), ``~world`` (the default world), ``~output_dir`` (results),
 ``~sim_timeout`` (30 s of wall time to wait for the simulator),
 ``~wait_for_recorder`` (false; true: start only once a bag recorder listens)
@@ -70,7 +71,7 @@ from navigation_strategies.core.contract import (
 from navigation_strategies.core.gating import Choice, QTable, QUpdateRecord
 from navigation_strategies.core.records import RunInfo, TrialRecord
 from navigation_strategies.core.sensing import CHANNEL_GAP, ChannelWatch, SensorLatch
-from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, validate_run
+from navigation_strategies.core.trials import RunConfigError, TickOutcome, TrialRunner, later_start_refused, validate_run
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.io.output_dir import OutputDirError, claim_run_id, prepare_output_dir
 from navigation_strategies.nodes.conversions import (
@@ -184,7 +185,7 @@ class GatingNode:
         self.world = world
         self._asked = replace(self._asked, world=source)
         self.runner = TrialRunner(self._asked, world.goal, world.start, np.random.default_rng(self._asked.seed),
-                                  world_goal_radius=world.goal_radius)
+                                  world_goal_radius=world.goal_radius, world_later_start=world.later_start)
         self.info = self.runner.info  # the settings used: the world's goal radius if unset
 
     def name_run(self, run_id: str) -> None:
@@ -330,10 +331,6 @@ class _RosGating:
         except RunConfigError as err:
             exit_with(f'{NODE_NAME}: {err}', 2)
         self.output_dir = user_path(param('~output_dir', OUTPUT_DIR, str))
-        try:
-            prepare_output_dir(self.output_dir)
-        except OutputDirError as err:
-            exit_with(f'{NODE_NAME}: {err}')
         self.world_given = rospy.has_param('~world')
         self.sim_timeout = param('~sim_timeout', 30.0, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
@@ -368,10 +365,17 @@ class _RosGating:
             warn=rospy.logwarn,
         )
         try:
-            self.node = GatingNode(info, load_world(info.world), outputs)
+            world = load_world(info.world)
+            self.node = GatingNode(info, world, outputs)
         except (RunConfigError, WorldError) as err:
             exit_with(f'{NODE_NAME}: {err}', 2)
+        if self.world_given:  # else the start is checked on the simulator's world, once it answers
+            self.refuse_a_blocked_later_start()
         node = self.node
+        try:
+            prepare_output_dir(self.output_dir)
+        except OutputDirError as err:
+            exit_with(f'{NODE_NAME}: {err}')
         self.run_id_claim: Path | None = None  # holds the run's id in the output directory until its files exist
 
         self.lockstep = node.info.timing == 'lockstep'
@@ -408,6 +412,8 @@ class _RosGating:
                       '(is simu_fastsim running? roslaunch navstrat_sim sim.launch)')
         self.teleport = rospy.ServiceProxy(sim.TELEPORT_SERVICE, Teleport)
         self.take_simulators_world()
+        if not self.world_given:
+            self.refuse_a_blocked_later_start()
         deadline = time.monotonic() + self.sim_timeout
         # (lockstep: the simulator publishes nothing more until the start teleport announces the first tick)
         while not self.lockstep and not (node.latch.ready() and node.pose is not None):
@@ -423,6 +429,21 @@ class _RosGating:
         self.pub_run_info.publish(run_info_message(node.info))  # latched; the recorder names the bag from it
         if self.wait_for_recorder:
             self.wait_for_rosbag()
+
+    def refuse_a_blocked_later_start(self) -> None:
+        """Ends the node (exit 2) before the run if the later trials' start is outside the field or in a wall."""
+        runner = self.node.runner
+        if runner.later_start == runner.start:  # refused now, not after the first trial
+            return
+        from navstrat_sim.simulator import Simulator, SimulatorError  # noqa: PLC0415 - pybullet, for this only
+
+        try:
+            probe = Simulator(self.node.world)
+        except SimulatorError as err:
+            exit_with(f'{NODE_NAME}: {err}', 2)
+        with probe:
+            if not probe.pose_is_free(*runner.later_start):
+                exit_with(f'{NODE_NAME}: {later_start_refused(runner.later_start)}', 2)
 
     def take_simulators_world(self) -> None:
         """The goal is judged on the simulator's world: the node takes it; a ``~world`` of its own must be the same."""
