@@ -49,7 +49,9 @@ def test_the_first_trial_starts_at_the_worlds_start_the_later_ones_at_the_later_
     for trial in range(3):
         out = r.tick(10.0 * trial + 5.0, 300, 460, see())  # at the goal
         resets.append(out.reset_pose and (out.reset_pose.x, out.reset_pose.y))
-    assert resets == [later, later, None]  # the last trial's end: the run is done
+    # The last trial's end resets too: the closing tick learns its reward on the state seen there.
+    assert resets == [later, later, later] and not out.done
+    assert r.tick(35.0, *later, see()).done
 
 
 def test_goal_ends_the_trial_and_the_reward_reaches_the_gating_at_the_next_tick():

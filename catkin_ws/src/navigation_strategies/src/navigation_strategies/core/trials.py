@@ -254,7 +254,7 @@ class TrialRunner:
                 self.gating.reset_trial()
             if self.done:  # the reset all the same: the closing tick reads the state after it
                 self._closing = True
-                reset = Pose(*self.start, draw_start_heading(self.rng, self.info.start_heading))
+                reset = Pose(*self.later_start, draw_start_heading(self.rng, self.info.start_heading))
             else:
                 reset = self._new_trial(now)
             action = self.gating.action if self.gating.action is not None else WALL_FOLLOWER
