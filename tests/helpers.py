@@ -17,7 +17,10 @@ REPO = Path(__file__).resolve().parents[1]
 VENV_PYTHON = REPO / '.venv' / 'bin' / 'python'
 # The original practical's own files (its world, its nodes), for the tests that measure against them; they skip
 # when the folder is absent (not part of the project: their licence is unknown).
-ORIGINAL_PRACTICAL = Path(os.environ.get('NAVSTRAT_ORIGINAL_PRACTICAL', '/work/shared/original-practical'))
+# Looked for as $NAVSTRAT_ORIGINAL_PRACTICAL, then in shared/ beside the repository, then in the developers' copy.
+ORIGINAL_PRACTICAL = next((p for p in (Path(os.environ.get('NAVSTRAT_ORIGINAL_PRACTICAL', '/nonexistent')),
+                                       REPO.parent / 'shared' / 'original-practical',
+                                       Path('/work/shared/original-practical')) if p.is_dir()), Path('/nonexistent'))
 
 
 def default_sigint() -> None:

@@ -26,11 +26,10 @@ from navigation_strategies.core.strategies import Perception, RadarGuidance, Sid
 from navigation_strategies.core.trials import GOAL_REWARD, TrialRunner
 from navigation_strategies.engine.run import SCAN_REACH, SCAN_SKIP_MARGIN, HeadlessRun, scan_reach
 from navigation_strategies.experiments.specs import RunSpec
+from tests.helpers import ORIGINAL_PRACTICAL
 
 REPO = Path(__file__).resolve().parents[2]
-#: The practical's own files: shared/ beside the repository (CI's copy), or the developers' one.
-ORIGINAL = next((p for p in (REPO.parent / 'shared' / 'original-practical', Path('/work/shared/original-practical'))
-                 if p.is_dir()), Path('/nonexistent'))
+ORIGINAL = ORIGINAL_PRACTICAL
 FAR = 3000.0
 
 
