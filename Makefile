@@ -40,9 +40,12 @@ run: setup
 	@$(ROS) && status=$$(mktemp) && rc=0 && { NAVSTRAT_RUN_STATUS=$$status roslaunch navigation_strategies qlearning.launch $(ARGS) || rc=$$?; } \
 	  && code=$$(cat $$status) && rm -f $$status && exit $$(( rc ? rc : $${code:-1} ))
 
-# The README's test command (also what .ci/run calls).
+# The README's test command (also what .ci/run calls). Two pytest-xdist workers, one test file at a time each (a
+# file's module and session fixtures, e.g. the wheel's venv, are built once, in one worker); PYTEST_ARGS come after,
+# so `make test PYTEST_ARGS='-n 0 tests/...'` runs one file in this process.
+PYTEST_WORKERS := -n 2 --dist loadfile
 test: setup
-	@$(ROS) && cd $(ROOT) && $(PY) -m pytest $(PYTEST_ARGS)
+	@$(ROS) && cd $(ROOT) && $(PY) -m pytest $(PYTEST_WORKERS) $(PYTEST_ARGS)
 
 # The quick benchmarks (a few minutes): simulator step, headless runner (in-process with and without the scan skip,
 # and the whole experiment process), bag analysis, worlds, local pool vs Dask, Gymnasium envs, the pip install (wheel,

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import select
 import shutil
 import subprocess
 import time
@@ -110,25 +111,27 @@ def test_view_of_a_missing_bag_is_a_clear_error(roslaunch, tmp_path, monkeypatch
 
 @pytest.fixture
 def xvfb(monkeypatch):
-    """A virtual X display (Xvfb) on a free display number, as $DISPLAY; ended at teardown."""
-    number = next(n for n in range(90, 200)
-                  if not Path(f'/tmp/.X11-unix/X{n}').exists() and not Path(f'/tmp/.X{n}-lock').exists())
-    server = subprocess.Popen(['Xvfb', f':{number}', '-screen', '0', '1280x1024x24', '-nolisten', 'tcp'],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.monotonic() + 20
-    while not Path(f'/tmp/.X11-unix/X{number}').exists():
-        if server.poll() is not None or time.monotonic() > deadline:
-            server.kill()
-            pytest.fail(f'Xvfb :{number} did not start')
-        time.sleep(0.1)
-    monkeypatch.setenv('DISPLAY', f':{number}')
-    yield f':{number}'
-    server.terminate()
+    """A virtual X display (Xvfb) as $DISPLAY, ended at teardown. Xvfb picks a free display number itself and
+    writes it on a pipe (-displayfd): two suites or xdist workers starting one at once cannot pick the same."""
+    read_end, write_end = os.pipe()
+    server = subprocess.Popen(['Xvfb', '-displayfd', str(write_end), '-screen', '0', '1280x1024x24', '-nolisten',
+                               'tcp'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+                              pass_fds=(write_end,))
+    os.close(write_end)
     try:
-        server.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        server.kill()
-        server.wait()
+        with os.fdopen(read_end) as numbers:  # one line once the display is ready; EOF if Xvfb ended first
+            number = numbers.readline().strip() if select.select([numbers], [], [], 60)[0] else ''
+        if not number.isdigit():
+            pytest.fail(f'Xvfb did not start (exit status {server.poll()})')
+        monkeypatch.setenv('DISPLAY', f':{number}')
+        yield f':{number}'
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
 
 
 def screenshot(display: str, path: Path) -> np.ndarray:
