@@ -300,25 +300,42 @@ def test_the_ros_programs_say_they_need_ros_in_one_line(venv, tmp_path):
         assert ': needs ROS 1 (' in line and 'Traceback' not in done.stdout, line
 
 
+# The notebook's sizes for the suite, injected after its "parameters" cell as papermill does (-p NAME VALUE): every
+# cell runs, on fewer trials; the tutorial's sizes run in bench/bench_pip.py.
+QUICK_NOTEBOOK = {'TRIALS': 20, 'SWEEP_SEEDS': 1, 'SWEEP_TRIALS': 5}
+
+
 @pytest.mark.timeout(3600)
 def test_the_notebook_runs_top_to_bottom_without_an_error(venv, tmp_path):
     notebook = REPO / 'examples' / 'practical.ipynb'
     script = ('import sys, nbformat\n'
               'from nbclient import NotebookClient\n'
               'nb = nbformat.read(sys.argv[1], as_version=4)\n'
+              "at = next(i for i, c in enumerate(nb.cells) if 'parameters' in c.metadata.get('tags', []))\n"
+              "injected = nbformat.v4.new_code_cell(sys.argv[2], metadata={'tags': ['injected-parameters']})\n"
+              'nb.cells.insert(at + 1, injected)\n'
               "NotebookClient(nb, timeout=1800, kernel_name='python3').execute()\n"
               "nbformat.write(nb, 'executed.ipynb')\n")
-    # ~2 minutes on an idle 2-core machine (bench/bench_pip.py measures it); the bounds are for a shared one
-    done = venv.run('python', '-c', script, notebook, cwd=tmp_path, timeout=3000)
+    parameters = '\n'.join(f'{name} = {value!r}' for name, value in QUICK_NOTEBOOK.items())
+    # ~40 s on an idle 2-core machine; the bounds are for a shared one
+    done = venv.run('python', '-c', script, notebook, parameters, cwd=tmp_path, timeout=3000)
     assert done.returncode == 0, done.stderr[-3000:]
     import nbformat  # noqa: PLC0415
 
     executed = nbformat.read(tmp_path / 'executed.ipynb', as_version=4)
-    outputs = [o for c in executed.cells if c.cell_type == 'code' for o in c.outputs]
+    code = [c for c in executed.cells if c.cell_type == 'code']
+    assert len(code) == len([c for c in nbformat.read(notebook, as_version=4).cells if c.cell_type == 'code']) + 1
+    assert all(c.execution_count is not None for c in code)  # every cell ran, the injected one too
+    outputs = [o for c in code for o in c.outputs]
     assert not [o for o in outputs if o.output_type == 'error']
     assert sum(o.output_type == 'display_data' and 'image/png' in o.get('data', {}) for o in outputs) >= 4
     assert sum('image/gif' in o.get('data', {}) for o in outputs) == 1  # the animation
-    assert (tmp_path / 'practical-results' / 'qlearning-s0_Q-values_nbTrials_50_a_0.4_b_8.0_g_0.9.csv').exists()
+    trials = QUICK_NOTEBOOK['TRIALS']
+    assert (tmp_path / 'practical-results' / f'qlearning-s0_Q-values_nbTrials_{trials}_a_0.4_b_8.0_g_0.9.csv').exists()
+    runs = tmp_path / 'practical-results' / 'sweep' / 'runs'
+    sweep_runs = runs.glob(f'qlearning-s*-n{QUICK_NOTEBOOK["SWEEP_TRIALS"]}-*')
+    # 3 parameters at 2 values, one of each the default: 4 combinations (the default one run once) per seed
+    assert len(list(sweep_runs)) == 4 * QUICK_NOTEBOOK['SWEEP_SEEDS']
 
 
 def test_the_notebook_is_stored_without_outputs():
@@ -329,3 +346,8 @@ def test_the_notebook_is_stored_without_outputs():
     code = [c for c in notebook.cells if c.cell_type == 'code']
     assert len(code) >= 9
     assert all(c.outputs == [] and c.execution_count is None for c in code)
+    # one "parameters" cell (papermill's tag), and it assigns every name the quick run overrides
+    (parameters,) = [c for c in code if 'parameters' in c.metadata.get('tags', [])]
+    assigned = {target.id for statement in ast.parse(parameters.source).body if isinstance(statement, ast.Assign)
+                for target in statement.targets}
+    assert set(QUICK_NOTEBOOK) <= assigned
