@@ -108,3 +108,9 @@ def test_the_study_report_derives_the_numbers_it_quotes():
                                 '4.2 -> 0.4', '5.4 -> 0.5', '47.26', '56.28', '0.4 / 8 / 0.9', 'p 0.4', '50 trials')
               if text in report]
     assert quoted == []
+
+
+def test_the_study_plans_description_names_its_sizes_and_values_without_restating_them():
+    """plan.py's module docstring points at MAIN_TRIALS, PARAMETER_GRID, ... : no number of the plan is typed in it."""
+    plan = PARSED[f'{SRC.relative_to(ROOT)}/navigation_strategies/src/navigation_strategies/experiments/study/plan.py']
+    assert re.findall(r'\d+(?:\.\d+)?', ast.get_docstring(plan)) == []

@@ -2,12 +2,12 @@
 
 The runs (every one a headless run, ``ros`` timing unless said otherwise):
 
-* main: qlearning and randomPersist, ``main_trials`` (50) and ``long_trials`` (100) trials, ``seeds`` seeds, on
-  each world of :data:`WORLDS` (the default one and the flat-ended one); a run's first k trials do not depend on
-  how many follow, so the 50-trial runs are the first 50 trials of the 100-trial ones;
-* timing: the same two with ``lockstep`` timing, 50 trials, ``grid_seeds`` seeds;
-* alpha / beta / gamma: qlearning, ``grid_trials`` (30, the tutorial's), one parameter varied at a time from
-  (0.4, 8, 0.9), ``grid_seeds`` seeds;
+* main: qlearning and randomPersist, ``main_trials`` (:data:`MAIN_TRIALS`) and ``long_trials`` (:data:`LONG_TRIALS`)
+  trials, ``seeds`` seeds, on each world of :data:`WORLDS` (the default one and the flat-ended one); a run's first k
+  trials do not depend on how many follow, so the shorter runs are the first trials of the longer ones;
+* timing: the same two with ``lockstep`` timing, ``main_trials`` trials, ``grid_seeds`` seeds;
+* alpha / beta / gamma: qlearning, ``grid_trials`` (:data:`GRID_TRIALS`, the tutorial's), one parameter varied at a
+  time (:data:`PARAMETER_GRID`) from the run defaults' values, ``grid_seeds`` seeds;
 * variants: each alone, qlearning, ``grid_trials``, ``grid_seeds`` seeds (with randomPersist too where the variant
   changes the task or the strategies, not only the learning); then the greedy combination search
   (:func:`search_combination`) and its check on held-out seeds;
