@@ -7,6 +7,7 @@ own outline or mesh code.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -23,21 +24,25 @@ def edges(wall) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     return [(points[i], points[(i + 1) % len(points)]) for i in range(len(points))]
 
 
-def ray_range(world, x: float, y: float, angle: float, max_range: float = 3000.0) -> float:
-    """Distance along the ray to the first wall edge, by ray/segment intersection."""
-    dx, dy = math.cos(angle), math.sin(angle)
-    best = max_range
-    for wall in world.walls:
-        for (ax, ay), (bx, by) in edges(wall):
-            ex, ey = bx - ax, by - ay
-            denom = dx * ey - dy * ex
-            if abs(denom) < 1e-12:
-                continue
-            t = ((ax - x) * ey - (ay - y) * ex) / denom
-            u = ((ax - x) * dy - (ay - y) * dx) / denom
-            if 0 <= u <= 1 and 0 <= t < best:
-                best = t
-    return best
+def edge_arrays(world) -> tuple[np.ndarray, np.ndarray]:
+    """Every wall edge of the world as [n, 2] start points and [n, 2] end points."""
+    pairs = [edge for wall in world.walls for edge in edges(wall)]
+    return np.array([a for a, _ in pairs], float), np.array([b for _, b in pairs], float)
+
+
+def ray_ranges(world, x: float, y: float, angles: np.ndarray, max_range: float = 3000.0) -> np.ndarray:
+    """Distance along each ray to the first wall edge, by ray/segment intersection (every ray x every edge at once)."""
+    starts, ends = edge_arrays(world)
+    ax, ay = starts[:, 0] - x, starts[:, 1] - y
+    ex, ey = ends[:, 0] - starts[:, 0], ends[:, 1] - starts[:, 1]
+    dx, dy = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    denom = dx * ey - dy * ex
+    parallel = np.abs(denom) < 1e-12
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = (ax * ey - ay * ex) / denom
+        u = (ax * dy - ay * dx) / denom
+    hit = ~parallel & (0 <= u) & (u <= 1) & (0 <= t) & (t < max_range)
+    return np.where(hit, t, max_range).min(axis=1)
 
 
 def _segment_distance(x, y, a, b) -> float:
@@ -57,13 +62,27 @@ def signed_distance(wall, x: float, y: float) -> float:
     return -nearest if inside else nearest
 
 
+@functools.cache
+def bounds(wall) -> tuple[float, float, float, float]:
+    """xmin, ymin, xmax, ymax of the wall's outline (walls are frozen dataclasses: computed once per wall)."""
+    xs, ys = zip(*corners(wall))
+    return min(xs), min(ys), max(xs), max(ys)
+
+
 def disc_penetration(world, x: float, y: float, radius: float) -> float:
-    """How deep the disc at (x, y) overlaps the walls (0 if it does not)."""
-    return max([0.0] + [radius - signed_distance(wall, x, y) for wall in world.walls])
+    """How deep the disc at (x, y) overlaps the walls (0 if it does not). A wall whose bounding box is farther than
+    ``radius`` from (x, y) is farther than that itself, so it cannot overlap the disc: only the others are measured."""
+    near = [wall for wall in world.walls if _box_distance(bounds(wall), x, y) <= radius]
+    return max([0.0] + [radius - signed_distance(wall, x, y) for wall in near])
+
+
+def _box_distance(box: tuple[float, float, float, float], x: float, y: float) -> float:
+    xmin, ymin, xmax, ymax = box
+    return math.hypot(max(xmin - x, 0.0, x - xmax), max(ymin - y, 0.0, y - ymax))
 
 
 def laser_by_hand(world, x: float, y: float, theta: float) -> np.ndarray:
-    return np.array([ray_range(world, x, y, theta + math.radians(i - 100)) for i in range(200)])
+    return ray_ranges(world, x, y, theta + np.radians(np.arange(200) - 100))
 
 
 def inside_any(walls, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
