@@ -83,7 +83,9 @@ def main():
 
     left = rospy.Publisher('/simu_fastsim/speed_left', Float32, queue_size=10)
     right = rospy.Publisher('/simu_fastsim/speed_right', Float32, queue_size=10)
-    time.sleep(1.0)  # let the connections form
+    deadline = time.monotonic() + 60
+    while not (left.get_num_connections() and right.get_num_connections()) and time.monotonic() < deadline:
+        time.sleep(0.01)  # until the simulator is connected to both: a command published before would be lost
     global recording
     recording = True
     for _ in range(30):  # 1 unit per step, repeated well within the watchdog (unless this probe is held back)

@@ -126,9 +126,12 @@ for i in range(25):
         pub.publish(Float32(speed))
     ticks.append((woke, clock[0], speed, scan))
     rate.sleep()
-# Now hang past the tick that is due: the simulator gives up on this node and runs on.
+# Now hang past the tick that is due: the simulator gives up on this node and runs on (waited for until /clock is
+# 3 s of sim time on, or 60 s of wall time: a simulator still waiting for this node would stop within one tick).
 hang_start = clock[0]
-time.sleep(2.0)
+deadline = time.monotonic() + 60
+while clock[0] - hang_start <= 3e9 and time.monotonic() < deadline:
+    time.sleep(0.01)
 print(json.dumps({'ticks': ticks, 'odom': sorted(odom.items()), 'hang': [hang_start, clock[0]]}))
 '''
 
@@ -154,9 +157,8 @@ def test_sim_time_waits_for_the_ticks_of_slow_nodes(roslaunch, python):
         following = min(s for s in stamps if s > woke)
         assert following - woke == pytest.approx(step_ns, abs=1e3)
         assert odom[following] == pytest.approx(speed * 30, rel=1e-3), (woke, speed)
-    # A node that hangs is waited for tick_wait_limit (0.5 s), then forgotten: in 2 s of wall time at factor 50 sim
-    # time runs on for many ticks (a simulator still waiting for it would stop within one tick, 0.1 s; a loaded
-    # machine achieves less than 50, so the bound is far below 1.5 s x 50).
+    # A node that hangs is waited for tick_wait_limit (0.5 s), then forgotten: sim time runs on for many ticks (a
+    # simulator still waiting for it would stop within one tick, 0.1 s).
     hang_start, hang_end = out['hang']
     assert (hang_end - hang_start) / 1e9 > 3
     assert 'did not finish its tick' in launch.log()
