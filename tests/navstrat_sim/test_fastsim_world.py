@@ -322,6 +322,17 @@ def test_a_bare_pbm_takes_goal_and_start_from_the_yaml_beside_it(tmp_path):
     assert own.walls == (*world.walls, Box(100, 20, 110, 30))
 
 
+def test_every_world_format_reloads_from_its_source(tmp_path):
+    """The gating node loads the world the simulator says it runs (its ``source``): a bare PBM's is the bitmap, not
+    the YAML beside it, which names no map."""
+    write_map(tmp_path, size=16)
+    (tmp_path / 'map.yaml').write_text('map: {size: 160}\ngoal: {x: 120, y: 120}\nstart: {x: 30, y: 40}\n')
+    (tmp_path / 'own.yaml').write_text('map: {name: map.pbm, size: 160}\ngoal: {x: 120, y: 120}\nstart: {x: 30, y: 40}\n')
+    for given in (tmp_path / 'map.pbm', tmp_path / 'own.yaml', write_xml(tmp_path / 'w.xml'), None):
+        world = load_world(given)
+        assert load_world(world.source) == world, given
+
+
 def test_a_bare_pbm_without_its_yaml_says_what_to_write(tmp_path):
     path = write_map(tmp_path)
     with pytest.raises(WorldError, match='a bare PBM needs its goal and start: write map.yaml beside it'):

@@ -24,6 +24,7 @@ A malformed file raises :class:`~.model.WorldError` naming the file and the offe
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 from navstrat_sim.world.model import (
@@ -167,7 +168,9 @@ def load_pbm_world(path: str | Path, *, goal: tuple[float, float] | None = None,
         entry = data.get('map') or {}
         if size is not None and isinstance(entry, dict):  # (a malformed map entry is the parser's to name)
             data['map'] = dict(entry, size=size)
-    return parse_world(data, str(beside), bitmap=path)
+    # Its entries' errors name the YAML, but the world is the bitmap's: loading its source again (the gating node
+    # loads the simulator's) must find the bitmap, and a sidecar alone names none.
+    return replace(parse_world(data, str(beside), bitmap=path), source=str(path))
 
 
 def read_yaml(path: Path):
