@@ -189,11 +189,12 @@ def test_a_marked_trial_is_the_one_in_progress():
 @pytest.mark.ros
 def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslaunch, tmp_path, python):
     results = tmp_path / 'results'
-    # At factor 5 a trial of up to 20 s takes up to 4 s: the trials after the kill outlast the respawn
-    # (1 s delay, then rospy and rosbag starting), which at factor 20 a busy machine did not.
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=4', 'real_time_factor:=5',
+    # A race stated as such: the gating does not wait for the respawned recorder (1 s delay, then rospy and rosbag
+    # starting), so the trials after the kill must outlast its start. At factor 5 a trial of up to 20 s takes up to
+    # 4 s: 4 trials and more follow the kill (2 had not been enough at load 10, nor 20x factors on a busy machine).
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=6', 'real_time_factor:=5',
                        'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1', own_master=True)
-    assert launch.wait_for(r'trial 2/4', 240), launch.log()
+    assert launch.wait_for(r'trial 2/6', 240), launch.log()
     os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)
     assert launch.wait(300) == 0, launch.log()
     (first,) = results.glob('*_qlearning.bag')
@@ -204,4 +205,4 @@ def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslau
     assert analysis.returncode == 0, analysis.stderr
     (trials_csv,) = (tmp_path / 'analysis').glob('*_Trials_*.csv')
     recorded = [row.split(',')[0] for row in trials_csv.read_text().splitlines()[1:]]
-    assert recorded[0] == '1' and recorded[-1] == '4'  # both parts: the start of the run and its end
+    assert recorded[0] == '1' and recorded[-1] == '6'  # both parts: the start of the run and its end
