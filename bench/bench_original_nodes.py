@@ -416,9 +416,11 @@ def main() -> int:
                 for k, v in counts.items():
                     merged.setdefault(key, {})[k] = merged.setdefault(key, {}).get(k, 0) + v
         timing = merged
-    notes = [f'{args.graphs} graphs of the original nodes and {args.ours} of ours ran side by side on this 2-core '
-             f'machine, each with its own master, for {time.monotonic() - started:.0f} s of wall time'
-             + (' (interrupted)' if interrupted else ''),
+    ran = (f'{args.graphs} graphs of the original nodes and {args.ours} of ours ran side by side on this 2-core '
+           'machine, each with its own master')
+    notes = [f'{ran}; their trials read back from the logs they left in --keep (--reuse), the headless rows '
+             'computed now' if args.reuse else
+             f'{ran}, for {time.monotonic() - started:.0f} s of wall time' + (' (interrupted)' if interrupted else ''),
              'the original nodes: first trial from the XML pose (300, 15), later ones teleported to (300, 40) with '
              'heading 0 or pi by their gating; ours: every trial from (300, 40), heading uniform (the defaults)',
              'median intervals: 95 % bootstrap over runs (graphs / seeds); the recorded runs\' as published']
