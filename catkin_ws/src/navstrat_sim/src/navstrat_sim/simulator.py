@@ -402,6 +402,48 @@ def _faces_mesh(faces, vertices: list[list[float]], indices: list[int]) -> None:
         indices += [base, base + 1, base + 2, base, base + 2, base + 3]
 
 
+#: The most rays one rayTestBatch takes (pybullet casts none of a larger batch).
+RAY_BATCH_LIMIT = 16383
+
+
+class AimedScan(NamedTuple):
+    """A laser scan's rays, aimed by :meth:`Simulator.aim_laser` and cast by :func:`cast_scans`."""
+
+    sim: Simulator
+    beams: np.ndarray | None  # the beams of the rays (None: all 200, to the max range)
+    starts: np.ndarray  # n x 3
+    ends: np.ndarray  # n x 3
+
+
+def cast_scans(scans: list[AimedScan]) -> list[np.ndarray]:
+    """Every scan's 200 ranges, their rays cast together: one ``rayTestBatch`` (per ``RAY_BATCH_LIMIT`` rays) for
+    robots sharing one pybullet client (:class:`Simulator`'s ``shares``). A ray's hit does not depend on the other
+    rays of its batch: each scan's ranges are those its simulator's :meth:`~Simulator.laser` gives."""
+    if not scans:
+        return []
+    first = scans[0].sim
+    if any(scan.sim._client != first._client for scan in scans):
+        msg = 'the scans of one cast share one pybullet client'
+        raise SimulatorError(msg)
+    if len(scans) == 1:
+        starts, ends = scans[0].starts, scans[0].ends
+    else:
+        starts = np.concatenate([scan.starts for scan in scans])
+        ends = np.concatenate([scan.ends for scan in scans])
+    fractions = np.empty(len(starts))
+    for low in range(0, len(starts), RAY_BATCH_LIMIT):
+        high = min(low + RAY_BATCH_LIMIT, len(starts))
+        hits = pybullet.rayTestBatch(starts[low:high], ends[low:high], numThreads=first.laser_threads,
+                                     collisionFilterMask=_RAYS_GROUP, physicsClientId=first._client)
+        fractions[low:high] = np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
+    ranges, low = [], 0
+    for scan in scans:
+        high = low + len(scan.starts)
+        ranges.append(scan.sim._ranges(scan, fractions[low:high]))
+        low = high
+    return ranges
+
+
 class Simulator:
     """A world, a robot pose, and the pybullet client that answers geometry queries.
 
@@ -409,25 +451,47 @@ class Simulator:
     sweeps; 0 lets pybullet use every core).
     """
 
-    def __init__(self, world: World, pose: Pose | None = None, *, gui: bool = False, laser_threads: int = 1):
+    def __init__(self, world: World, pose: Pose | None = None, *, gui: bool = False, laser_threads: int = 1,
+                 shares: Simulator | None = None):
         self.world = world
         self.laser_threads = laser_threads
-        self._client = self._connect(gui)
         self._view: GuiView | None = None
+        self._shares = shares
+        if shares is not None:
+            self._share(shares)
+        else:
+            self._client = self._connect(gui)
         try:
             self._set_up(pose)
         except BaseException:
             self.close()  # a simulator that could not start leaves no pybullet client behind
             raise
 
+    def _share(self, other: Simulator) -> None:
+        """Uses ``other``'s pybullet client, walls and mesh: one client, many robots (a batch of runs)."""
+        if not self.world.same_geometry(other.world):
+            msg = (f'world {self.world.source or self.world.name} has other walls than '
+                   f'{other.world.source or other.world.name}: the robots of one client share one geometry')
+            raise SimulatorError(msg)
+        if other._client is None:
+            msg = 'the simulator to share has been closed'
+            raise SimulatorError(msg)
+        self.gui = False
+        self._client = other._client
+        self._wall_links, self._piece_links, self._robot = other._wall_links, other._piece_links, other._robot
+
     def _set_up(self, pose: Pose | None) -> None:
         world = self.world
-        self._build_walls()
-        self._build_ray_mesh()
-        self._view = GuiView(world) if self.gui else None
-        shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=ROBOT_RADIUS, physicsClientId=self._client)
-        self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
-        pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP, physicsClientId=self._client)
+        if self._shares is None:
+            self._build_walls()
+            self._build_ray_mesh()
+            self._view = GuiView(world) if self.gui else None
+            # The disc the closest-points queries place (every query moves it first: robots sharing it don't meet).
+            shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=ROBOT_RADIUS,
+                                                  physicsClientId=self._client)
+            self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
+            pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP,
+                                                 physicsClientId=self._client)
         self._ray_from = np.zeros((LASER_BEAMS, 3))
         self._ray_to = np.zeros((LASER_BEAMS, 3))
         self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
@@ -534,9 +598,10 @@ class Simulator:
         pybullet.setCollisionFilterGroupMask(mesh_body, -1, _RAYS_GROUP, _RAY_CALLBACK_GROUP, physicsClientId=cid)
 
     def close(self) -> None:
-        if self._client is not None:
+        """Ends the pybullet client (one that shares another's client only lets go of it)."""
+        if self._client is not None and self._shares is None:
             pybullet.disconnect(physicsClientId=self._client)
-            self._client = None
+        self._client = None
         if self._view is not None:
             self._view.close()
             self._view = None
@@ -698,6 +763,11 @@ class Simulator:
         some distance gets the same answers from beams as long as those distances. Short beams cost less: only the
         beams that can meet a wall within their reach are cast (:meth:`_beams_to_cast`).
         """
+        return cast_scans([self.aim_laser(reach)])[0]
+
+    def aim_laser(self, reach: np.ndarray | None = None) -> AimedScan:
+        """The rays of :meth:`laser`'s scan at the current pose, not cast yet: :func:`cast_scans` casts them, with
+        other robots' of the same client in one batch. Valid until this simulator's next ``aim_laser``."""
         if reach is not self._reach:
             self._set_reach(reach)
         x, y, theta = self.pose
@@ -709,34 +779,28 @@ class Simulator:
             np.matmul(_BEAM_REACH, rotation, out=self._ray_to[:, :2])
             self._ray_to[:, 0] += x
             self._ray_to[:, 1] += y
-            return self._cast(self._ray_from, self._ray_to) * LASER_MAX_RANGE
-        ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
+            return AimedScan(self, None, self._ray_from, self._ray_to)
         beam_vectors = self._beam_reach @ rotation  # each beam to its reach, in the field's frame
         beams = self._beams_to_cast(x, y, beam_vectors)
         count = beams.size
-        if count == 0:
-            return ranges
         starts, ends = self._ray_from[:count], self._ray_to[:count]  # (z stays 0)
-        starts[:, 0] = x
-        starts[:, 1] = y
-        np.add(beam_vectors[beams], (x, y), out=ends[:, :2])
-        fractions = self._cast(starts, ends)
-        hit = fractions < 1.0
-        hit_beams = beams[hit]
-        ranges[hit_beams] = fractions[hit] * reach[hit_beams]
-        return ranges
+        if count:
+            starts[:, 0] = x
+            starts[:, 1] = y
+            np.add(beam_vectors[beams], (x, y), out=ends[:, :2])
+        return AimedScan(self, beams, starts, ends)
 
-    def _cast(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
-        """The hit fractions of a ray batch (1.0: a miss)."""
-        self.rays_cast += len(ray_from)
-        hits = pybullet.rayTestBatch(
-            ray_from,
-            ray_to,
-            numThreads=self.laser_threads,
-            collisionFilterMask=_RAYS_GROUP,
-            physicsClientId=self._client,
-        )
-        return np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
+    def _ranges(self, scan: AimedScan, fractions: np.ndarray) -> np.ndarray:
+        """The 200 ranges of ``scan`` (aimed here) from its rays' hit fractions (1.0: a miss)."""
+        self.rays_cast += len(fractions)
+        if scan.beams is None:
+            return fractions * LASER_MAX_RANGE
+        ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
+        if len(fractions):
+            hit = fractions < 1.0
+            hit_beams = scan.beams[hit]
+            ranges[hit_beams] = fractions[hit] * self._reach[hit_beams]
+        return ranges
 
     def _beams_to_cast(self, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray:
         """The beams that may meet a wall within their reach (:func:`_beams_that_may_hit` on the wall-proximity query's

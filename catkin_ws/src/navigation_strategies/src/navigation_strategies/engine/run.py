@@ -69,10 +69,11 @@ Usage::
 
 from __future__ import annotations
 
+import functools
 import math
 import struct
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
@@ -280,10 +281,12 @@ class HeadlessRun:
         self.applied: list | None = None  # the channel values the last tick's gating applied
         self.perception = None  # what the last tick's gating read
         self.skipped_scans = 0
+        self.busy_time = 0.0  # s of wall time spent on this run's ticks (its share of a batch's)
         reach = scan_reach(self.wall_follower.decisive_ranges)  # SCAN_REACH with the default rules and side beams
         self._skip_distance = float(reach.max()) if self.skip_far_scans and self.bag is None else None
         self._reach = reach if self._skip_distance is not None else None
         self._sensed_step = -1
+        self._pending: tuple[int, list[int]] | None = None  # the step and radar of the scan aimed, not delivered
         self._sensed_pose = (math.nan, math.nan)
         self._sensed_theta = 0.0
         self.contact_episodes: list[ContactEpisode] = []
@@ -320,24 +323,35 @@ class HeadlessRun:
         if result is not None:
             self._step_bumpers = (bool(result[1]), bool(result[2]))
 
-    def _sense(self, step: int) -> None:
-        """The sensor messages published after ``step`` (the simulator is there), into both latches."""
+    def _aim(self, step: int):
+        """The scan of the sensor messages published after ``step`` (the simulator is there): its rays aimed, to be
+        cast with the batch's (None: no rays to cast); :meth:`_sense` delivers it."""
         if step == self._sensed_step:
-            return
+            self._pending = None
+            return None
         sim = self.sim
+        aimed = None
         if self._skip_distance is not None and sim.clear_of_walls(self._skip_distance):
-            laser = FAR_SCAN
             self.skipped_scans += 1
-        else:  # LaserScan.ranges is float32[]; the latch holds float
-            laser = sim.laser(self._reach).astype(np.float32).astype(float)
+        else:
+            aimed = sim.aim_laser(self._reach)
             self.scans += 1
-        radar = sim.radar()
+        x, y, theta = sim.pose
+        self._pending = (step, sim.radar())
+        self._sensed_step, self._sensed_pose, self._sensed_theta = step, (x, y), theta
+        return aimed
+
+    def _sense(self, ranges: np.ndarray | None) -> None:
+        """The aimed scan's messages into both latches (``ranges``: its cast ranges; None: the far scan)."""
+        if self._pending is None:
+            return
+        step, radar = self._pending
+        # LaserScan.ranges is float32[]; the latch holds float
+        laser = FAR_SCAN if ranges is None else ranges.astype(np.float32).astype(float)
         stamp = step * STEP_DT
         for latch in (self.gating_latch, self.strategy_latch):
             latch.on_laser(laser, stamp)
             latch.on_radar(radar)
-        x, y, theta = sim.pose
-        self._sensed_step, self._sensed_pose, self._sensed_theta = step, (x, y), theta
         if self.bag is not None:
             self.bag.laser(stamp, laser)
             self.bag.radars(stamp, radar)
@@ -395,10 +409,16 @@ class HeadlessRun:
             self.contact_episodes.append(ContactEpisode(trial, start, ticks, x, y, strategy))
         stuck[0] = 0
 
-    def _tick(self, slot: TickSlot) -> TickOutcome:
+    def _begin_tick(self, slot: TickSlot):
+        """A tick's first half: the simulator up to the step it reads, that step's scan aimed (see :meth:`_aim`)."""
+        self._advance(slot.read_step)
+        return self._aim(slot.read_step)
+
+    def _end_tick(self, slot: TickSlot, ranges: np.ndarray | None) -> TickOutcome:
+        """A tick's second half, with its scan's ranges: the sensors, the simulator up to the boundary, the
+        strategies and the gating."""
         boundary, read_step, kind = slot
-        self._advance(read_step)
-        self._sense(read_step)
+        self._sense(ranges)
         read_bumpers = self._step_bumpers  # bumper_reading latest: the messages of the step the nodes read
         x, y = self._sensed_pose
         self._advance(boundary)
@@ -464,8 +484,9 @@ class HeadlessRun:
         return self.model.first()
 
     def tick(self, slot: TickSlot) -> TickOutcome:
-        """Runs the tick of ``slot``: the simulator up to it, the sensors, the strategies and the gating."""
-        return self._tick(slot)
+        """Runs the tick of ``slot``: the simulator up to it, the sensors, the strategies and the gating (a batch
+        of one: :func:`tick_together`)."""
+        return tick_together([self], [slot])[0]
 
     def next_slot(self, outcome: TickOutcome) -> TickSlot | None:
         """The slot of the tick after the one that gave ``outcome`` (None: the run is done).
@@ -484,28 +505,177 @@ class HeadlessRun:
         """Makes strategy ``action`` drive from the last tick on, instead of the one its gating chose."""
         self.speeds = self._channel(self.applied, action)
 
-    def run(self) -> RunResult:
-        """Runs the trials; Ctrl-C (KeyboardInterrupt) or ``should_stop`` end it early, trials so far kept."""
-        wall_start = time.perf_counter()
-        interrupted = False
+    def _prepare(self) -> None:
+        """Before the first tick of :meth:`run`: a bag records real scans at every step (it may be set after
+        __init__), and its run info first."""
         if self.bag is not None:
-            # A bag records real scans at every step (the bag may be set after __init__).
             self._skip_distance = self._reach = None
             self.bag.run_info(0.0, self.runner.info)  # the settings used (the world's goal radius if unset)
-        try:
-            slot = self.start()
-            while True:
-                outcome = self._tick(slot)
-                slot = self.next_slot(outcome)
-                if slot is None:
-                    break
-                if self.should_stop is not None and self.ticks % STOP_CHECK_TICKS == 0 and self.should_stop():
-                    interrupted = True
-                    break
-        except KeyboardInterrupt:
-            interrupted = True
+
+    def result(self, interrupted: bool = False) -> RunResult:
+        """What the run produced so far."""
         q_values = self.q_record.q_values() if self.info.gating_type == 'qlearning' else None
-        return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time,
-                         time.perf_counter() - wall_start, self.ticks, self.scans, interrupted, self.runner.info,
-                         self.skipped_scans,
+        return RunResult(self.info, self.timing, list(self.runner.trials), q_values, self.sim.time, self.busy_time,
+                         self.ticks, self.scans, interrupted, self.runner.info, self.skipped_scans,
                          list(self.contact_episodes))
+
+    def run(self) -> RunResult:
+        """Runs the trials; Ctrl-C (KeyboardInterrupt) or ``should_stop`` end it early, trials so far kept (a batch
+        of one: :class:`HeadlessBatch`)."""
+        return HeadlessBatch([self]).run()[0]
+
+
+def tick_together(runs: Sequence[HeadlessRun], slots: Sequence[TickSlot]) -> list[TickOutcome]:
+    """One tick of each run at its slot (runs sharing one pybullet client); their outcomes.
+
+    Each run first steps its simulator up to the step its tick reads and aims that step's scan; every aimed scan
+    is then cast in one ray batch (:func:`~navstrat_sim.simulator.cast_scans`); then each run finishes its tick.
+    A run's tick does exactly what it does alone: the runs share the geometry only, and a ray's hit does not
+    depend on the other rays of its batch. Each run's ``busy_time`` grows by its own halves and its rays' share
+    of the cast.
+    """
+    clock = time.perf_counter
+    aimed, scans = [], []
+    for run, slot in zip(runs, slots):
+        start = clock()
+        scan = run._begin_tick(slot)
+        aimed.append(scan)
+        if scan is not None:
+            scans.append(scan)
+        run.busy_time += clock() - start
+    start = clock()
+    cast = iter(import_simulator().cast_scans(scans)) if scans else iter(())
+    share = 0.0
+    if scans:
+        share = (clock() - start) / max(1, sum(len(scan.starts) for scan in scans))
+    outcomes = []
+    for run, slot, scan in zip(runs, slots, aimed):
+        start = clock()
+        ranges = None
+        if scan is not None:
+            ranges = next(cast)
+            run.busy_time += share * len(scan.starts)
+        outcomes.append(run._end_tick(slot, ranges))
+        run.busy_time += clock() - start
+    return outcomes
+
+
+class HeadlessBatch:
+    """K runs advancing tick by tick together in one process: one ray batch per tick for every run's scans.
+
+    The runs (:class:`HeadlessRun`) must share one simulator client: build them with :meth:`of`, or each with
+    ``_sim=Simulator(world, shares=...)``. Each keeps its own generators, timing model, trial bookkeeping and
+    outputs (its ``on_trial``, ``should_stop``, ``bag``); a run that ends (or is stopped) leaves the batch, and
+    :meth:`run` returns every run's :class:`RunResult`, in order, as each alone would have (a batch of one is
+    :meth:`HeadlessRun.run`). Closing the batch closes every run's simulator.
+    """
+
+    def __init__(self, runs: Sequence[HeadlessRun]) -> None:
+        if not runs:
+            msg = 'a batch needs at least one run'
+            raise HeadlessError(msg)
+        client = runs[0].sim._client
+        for run in runs[1:]:
+            if run.sim._client != client:
+                msg = f'run {run.info.run_id} does not share the simulator of {runs[0].info.run_id} (build the batch with HeadlessBatch.of)'
+                raise HeadlessError(msg)
+        self.runs = list(runs)
+
+    @classmethod
+    def of(cls, infos: Sequence[RunInfo], timing: str | Sequence[str] = 'ros', *, worlds=None,
+           on_trial: Callable[[int, TrialRecord], None] | None = None,
+           should_stop: Callable[[], bool] | None = None, **options) -> HeadlessBatch:
+        """A batch of runs of ``infos`` (one timing model, or one per run), their worlds loaded from the infos
+        unless given (``worlds``: one per run), on one simulator client. ``on_trial(index, trial)``: each run's
+        finished trials. HeadlessError if a run cannot be set up, or if the worlds differ in geometry (walls,
+        pieces, field size; goals and starts may differ)."""
+        from navstrat_sim.world import WorldError, load_world  # noqa: PLC0415
+
+        simulator = import_simulator()
+        timings = [timing] * len(infos) if isinstance(timing, str) else list(timing)
+        worlds = list(worlds) if worlds is not None else [None] * len(infos)
+        if not (len(timings) == len(worlds) == len(infos)):
+            msg = 'a batch needs one timing model and one world per run'
+            raise HeadlessError(msg)
+        runs: list[HeadlessRun] = []
+        try:
+            for index, (info, run_timing, world) in enumerate(zip(infos, timings, worlds)):
+                check_timing(run_timing, HeadlessError)
+                if world is None:
+                    try:
+                        world = load_world(info.world)
+                    except WorldError as err:
+                        raise HeadlessError(str(err)) from err
+                sim = None
+                if runs:
+                    first = runs[0]
+                    if not world.same_geometry(first.world):
+                        msg = (f'the runs of one batch share one world geometry: {info.run_id}\'s world '
+                               f'{world.source or world.name} has other walls than {first.info.run_id}\'s '
+                               f'{first.world.source or first.world.name}')
+                        raise HeadlessError(msg)
+                    try:
+                        sim = simulator.Simulator(world, laser_threads=1, shares=first.sim)
+                    except simulator.SimulatorError as err:
+                        raise HeadlessError(str(err)) from err
+                trial_hook = None if on_trial is None else functools.partial(on_trial, index)
+                try:
+                    run = HeadlessRun(info, run_timing, world=world, on_trial=trial_hook, should_stop=should_stop,
+                                      _sim=sim, **options)
+                except BaseException:
+                    if sim is not None:
+                        sim.close()
+                    raise
+                runs.append(run)
+        except BaseException:
+            for run in runs[::-1]:
+                run.close()
+            raise
+        return cls(runs)
+
+    def close(self) -> None:
+        for run in self.runs[::-1]:  # the runs sharing the first one's client first
+            run.close()
+
+    def __enter__(self) -> HeadlessBatch:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def run(self) -> list[RunResult]:
+        """Runs every run to its end; Ctrl-C (KeyboardInterrupt) ends all, a run's ``should_stop`` that run, each
+        with its trials so far."""
+        runs = self.runs
+        results: list[RunResult | None] = [None] * len(runs)
+        active = list(range(len(runs)))
+        slots: dict[int, TickSlot] = {}
+        try:
+            for index in active:
+                run = runs[index]
+                start = time.perf_counter()
+                run._prepare()
+                slots[index] = run.start()
+                run.busy_time += time.perf_counter() - start
+            while active:
+                outcomes = tick_together([runs[i] for i in active], [slots[i] for i in active])
+                still = []
+                for index, outcome in zip(active, outcomes):
+                    run = runs[index]
+                    start = time.perf_counter()
+                    slot = run.next_slot(outcome)
+                    run.busy_time += time.perf_counter() - start
+                    if slot is None:
+                        results[index] = run.result()
+                    elif (run.should_stop is not None and run.ticks % STOP_CHECK_TICKS == 0
+                          and run.should_stop()):
+                        results[index] = run.result(interrupted=True)
+                    else:
+                        slots[index] = slot
+                        still.append(index)
+                active = still
+        except KeyboardInterrupt:
+            for index in active:
+                if results[index] is None:
+                    results[index] = runs[index].result(interrupted=True)
+        return results

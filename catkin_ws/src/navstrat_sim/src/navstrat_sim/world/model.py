@@ -168,6 +168,14 @@ class World:
         """Convex outlines covering every wall: ``pieces``, or else every wall's outline."""
         return self.pieces or self.outlines()
 
+    def geometry(self) -> tuple:
+        """What a simulator builds from the world (field size, walls, pieces): not its goal, start or name."""
+        return self.width, self.height, self.walls, self.pieces
+
+    def same_geometry(self, other: World) -> bool:
+        """True if a simulator of ``other`` is one of this world (robots of both can share one)."""
+        return self is other or self.geometry() == other.geometry()
+
 
 # --------------------------------------------------------------------------- validation
 
