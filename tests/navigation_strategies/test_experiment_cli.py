@@ -46,6 +46,19 @@ def test_experiment_writes_the_csvs_of_every_seed(tmp_path):
     assert len(details) == 3 and [row[-1] for row in details[1:]] == ['0', '0']  # headless channels never fall silent
 
 
+def test_seeds_in_batches_write_the_csvs_each_seed_writes_alone(tmp_path):
+    """``--seeds 5 --batch 3``: two batches (3 and 2 runs, in one process), each run's files as ``--seed k`` alone."""
+    args = ('--trials', '3', '--max-trial-duration', '12', '--gating', 'qlearning')
+    done = cli(*args, '--seed', '3', '--seeds', '5', '--batch', '3', '--out', 'batched', '--quiet', cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    for seed in range(3, 8):
+        alone = cli(*args, '--seed', str(seed), '--batch', '1', '--out', f'alone{seed}', '--quiet', cwd=tmp_path)
+        assert alone.returncode == 0, alone.stderr
+        files = sorted((tmp_path / f'alone{seed}').iterdir())
+        assert len(files) == 5
+        assert all(f.read_bytes() == (tmp_path / 'batched' / f.name).read_bytes() for f in files), seed
+
+
 @pytest.mark.parametrize(('args', 'words'), [
     (['--gating', 'qlearnin'], 'unknown gating type'),
     (['--alpha', '0'], 'alpha must be in (0, 1]'),
@@ -61,6 +74,8 @@ def test_experiment_writes_the_csvs_of_every_seed(tmp_path):
     (['sweep', '--alpha', ','], 'the grid yields no runs'),
     (['sweep', '--seeds', '0'], 'the grid yields no runs'),
     (['sweep', '--beta', '1,-2'], 'beta must be >= 0'),
+    (['--batch', '0'], '--batch must be >= 1'),
+    (['sweep', '--batch', '0'], '--batch must be >= 1'),
 ])
 def test_bad_input_is_one_clear_line_and_a_non_zero_exit(tmp_path, args, words):
     argv = ['sweep', *TINY, *args[1:]] if args[0] == 'sweep' else [*TINY, *args]

@@ -23,24 +23,25 @@ PYTHON = str(REPO / '.venv' / 'bin' / 'python') if (REPO / '.venv' / 'bin' / 'py
 ENDLESS = RunSpec(trials=2000, max_trial_duration=600.0)
 
 
-@pytest.mark.parametrize('jobs', [1, 2])
-def test_a_failing_run_surfaces_its_own_error_and_stops_the_other_workers(tmp_path, jobs):
+@pytest.mark.parametrize(('jobs', 'batch'), [(1, 1), (2, 1), (2, 2)])
+def test_a_failing_run_surfaces_its_own_error_and_stops_the_other_workers(tmp_path, jobs, batch):
     broken = RunSpec(alpha=5.0, trials=1, seed=7)  # not validated before the pool: it fails inside the worker
     tasks = [Task(0, ENDLESS, out_dir=tmp_path), Task(1, broken, out_dir=tmp_path),
              Task(2, ENDLESS.with_(seed=2), out_dir=tmp_path), Task(3, ENDLESS.with_(seed=3), out_dir=tmp_path)]
     if jobs == 1:
         tasks = [tasks[1], *tasks[2:]]
     with pytest.raises(RunFailed) as failed:
-        run_many(tasks, jobs=jobs)  # (were the endless runs waited for, the suite's timeout would end this test)
+        run_many(tasks, jobs=jobs, batch=batch)  # (were the endless runs waited for, the suite's timeout would end this test)
     message = str(failed.value)
     assert message.startswith(f'run {broken.run_id} failed: RunConfigError: ') and 'alpha must be in (0, 1]' in message
     assert 'Pool is still running' not in message
     assert isinstance(failed.value.__cause__, RunConfigError) and failed.value.spec == broken
     partial = failed.value.results
     assert all(r.interrupted and len(r.trials) < r.info.nb_trials for r in partial)
-    if jobs == 2:  # the run that was going when the other failed: stopped, and its trials so far written
-        assert partial and partial[0].info.run_id == ENDLESS.run_id
-        assert list(tmp_path.glob(f'{ENDLESS.run_id}_Trials_*.csv'))
+    if jobs == 2:  # the runs that were going when the other failed: stopped, and their trials so far written
+        going = ENDLESS if batch == 1 else tasks[2].spec  # (batch 2: s0 was in the broken one's batch, s2 and s3 ran)
+        assert partial and partial[0].info.run_id == going.run_id
+        assert all(list(tmp_path.glob(f'{r.info.run_id}_Trials_*.csv')) for r in partial)
     assert not list(tmp_path.glob(f'{broken.run_id}_*'))
 
 

@@ -78,7 +78,7 @@ def run(args, prog: str = PROG) -> int:
         progress = Progress(sum(s.trials for s in specs), len(specs), enabled=not args.quiet, label=f'{prog}: ')
         status, failed = 0, None
         try:
-            done = run_many(tasks, jobs, progress, cluster=cluster)
+            done = run_many(tasks, jobs, progress, cluster=cluster, batch=args.batch)
         except Interrupted as stop:
             done, status = stop.results, 130
         except RunFailed as failure:

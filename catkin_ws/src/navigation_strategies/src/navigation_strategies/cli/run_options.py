@@ -29,6 +29,7 @@ from navigation_strategies.core.contract import (
 from navigation_strategies.core.settings import RunConfigError, check_setting
 from navigation_strategies.engine.run import HeadlessError
 from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
+from navigation_strategies.experiments.pool import BATCH_HELP, DEFAULT_BATCH
 from navigation_strategies.experiments.specs import SPEC_DEFAULTS, RunSpec, check_world
 from navigation_strategies.io.output_dir import prepare_output_dir
 from navstrat_sim.world import DEFAULT_WORLD, WorldError
@@ -140,6 +141,7 @@ def add_run_arguments(parser: argparse.ArgumentParser, sweep: bool) -> None:
                         help=f'output directory (default {SWEEP_OUTPUT_DIR if sweep else OUTPUT_DIR})')
     parser.add_argument('--jobs', default=None, type=_count_type('--jobs', 1),
                         help=f'parallel processes (default {"the number of cores" if sweep else 1})')
+    parser.add_argument('--batch', default=DEFAULT_BATCH, metavar='K', type=_count_type('--batch', 1), help=BATCH_HELP)
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
                         help=f'run on the Dask scheduler at ADDRESS (tcp://HOST:PORT; default ${SCHEDULER_ENV} if set) '
                              'instead of local processes')

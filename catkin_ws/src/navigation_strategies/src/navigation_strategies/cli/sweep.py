@@ -60,7 +60,8 @@ def run(args, prog: str = PROG) -> int:
             if cluster is not None:
                 print(f'{prog}: {cluster.describe()}', file=sys.stderr, flush=True)
         try:
-            done = run_sweep(plan, out, jobs=jobs, progress=not args.quiet, run_csvs=args.run_csvs, scheduler=cluster)
+            done = run_sweep(plan, out, jobs=jobs, progress=not args.quiet, run_csvs=args.run_csvs, scheduler=cluster,
+                             batch=args.batch)
         except (Interrupted, KeyboardInterrupt):
             print(f'{prog}: interrupted; the finished runs are kept in {out / "runs"} (run the same command to resume)',
                   file=sys.stderr)

@@ -136,6 +136,17 @@ class HeadlessError(ValueError):
     """A headless run that cannot be set up (bad timing model, world, start pose)."""
 
 
+class BatchSetupError(HeadlessError):
+    """Run ``index`` of a batch cannot be set up: ``error`` (also the ``__cause__``) says why."""
+
+    def __init__(self, index: int, run_id: str, error: BaseException) -> None:
+        super().__init__(f'run {run_id}: {error}')
+        self.index, self.run_id, self.error = index, run_id, error
+
+    def __reduce__(self):  # (from a worker process: an exception pickles its arguments)
+        return type(self), (self.index, self.run_id, self.error)
+
+
 def check_starts(world, later_start: tuple[float, float] | None = None) -> None:
     """HeadlessError unless a simulator of ``world`` places the robot at its start and, if given, at ``later_start``
     (a run refused at start, not after its first trial)."""
@@ -587,8 +598,9 @@ class HeadlessBatch:
            should_stop: Callable[[], bool] | None = None, **options) -> HeadlessBatch:
         """A batch of runs of ``infos`` (one timing model, or one per run), their worlds loaded from the infos
         unless given (``worlds``: one per run), on one simulator client. ``on_trial(index, trial)``: each run's
-        finished trials. HeadlessError if a run cannot be set up, or if the worlds differ in geometry (walls,
-        pieces, field size; goals and starts may differ)."""
+        finished trials. :class:`BatchSetupError` (a HeadlessError naming the run, with the run's own error) if a
+        run cannot be set up, or if its world differs from the first run's in geometry (walls, pieces, field size;
+        goals and starts may differ)."""
         from navstrat_sim.world import WorldError, load_world  # noqa: PLC0415
 
         simulator = import_simulator()
@@ -598,8 +610,9 @@ class HeadlessBatch:
             msg = 'a batch needs one timing model and one world per run'
             raise HeadlessError(msg)
         runs: list[HeadlessRun] = []
+        index = 0
         try:
-            for index, (info, run_timing, world) in enumerate(zip(infos, timings, worlds)):
+            for index, (info, run_timing, world) in enumerate(zip(infos, timings, worlds)):  # noqa: B007 - the except's
                 check_timing(run_timing, HeadlessError)
                 if world is None:
                     try:
@@ -627,6 +640,10 @@ class HeadlessBatch:
                         sim.close()
                     raise
                 runs.append(run)
+        except Exception as err:
+            for run in runs[::-1]:
+                run.close()
+            raise BatchSetupError(index, infos[index].run_id, err) from err
         except BaseException:
             for run in runs[::-1]:
                 run.close()

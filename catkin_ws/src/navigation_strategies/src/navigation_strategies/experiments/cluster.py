@@ -1,9 +1,9 @@
 """Runs on a Dask distributed cluster: connect to a scheduler, check its workers, run jobs as tasks.
 
-Pure core (dask.distributed, imported only here). Every run is one task
-(:func:`~navigation_strategies.experiments.pool.run_job` of a
-:class:`~navigation_strategies.experiments.pool.Job`: the spec and its loaded
-world); a task returns its :class:`~navigation_strategies.engine.run.RunResult`
+Pure core (dask.distributed, imported only here). Every batch of runs is one task
+(:func:`~navigation_strategies.experiments.pool.run_jobs` of
+:class:`~navigation_strategies.experiments.pool.Job` s: the specs and their loaded
+world); a task returns its :class:`~navigation_strategies.engine.run.RunResult` s
 and this process writes every file, so the workers need no shared
 filesystem, no world file and no ROS: a checkout after ``make setup``
 (``.venv/bin/dask worker ADDRESS``). A worker that dies mid-run loses nothing:
@@ -26,7 +26,7 @@ from collections.abc import Callable, Sequence
 
 from navigation_strategies.core.contract import install_hint
 from navigation_strategies.engine.run import RunResult
-from navigation_strategies.experiments.pool import Job, Progress, Task, TaskError, run_job
+from navigation_strategies.experiments.pool import Job, Progress, Task, TaskError, batch_failure, run_jobs
 from navigation_strategies.experiments.specs import sources_digest
 
 #: The environment variable that gives the scheduler when ``--scheduler`` is not given (Dask's own name for it).
@@ -73,7 +73,7 @@ def _host_port(address: str) -> tuple[str, int]:
 
 
 class Cluster:
-    """A connected Dask client (a context manager); :meth:`run_jobs` is what :func:`~.pool.run_many` calls."""
+    """A connected Dask client (a context manager); :meth:`run_batches` is what :func:`~.pool.run_many` calls."""
 
     def __init__(self, client, address: str):
         self.client = client
@@ -93,6 +93,10 @@ class Cluster:
     def workers(self) -> dict:
         return self.client.scheduler_info(n_workers=-1).get('workers', {})
 
+    def threads(self) -> int:
+        """The workers' threads (what runs tasks at once; 0: no worker yet)."""
+        return sum(w.get('nthreads', 0) for w in self.workers.values())
+
     @property
     def dashboard_link(self) -> str | None:
         if 'dashboard' not in self.client.scheduler_info().get('services', {}):
@@ -110,7 +114,7 @@ class Cluster:
 
     def _describe(self) -> str:
         workers = self.workers
-        threads = sum(w.get('nthreads', 0) for w in workers.values())
+        threads = self.threads()
         text = f'Dask scheduler {self.address}: {len(workers)} workers, {threads} threads'
         if not workers:
             text += ' (the runs wait for workers to join)'
@@ -137,36 +141,38 @@ class Cluster:
                        f'update its checkout (same commit, `make setup`) and restart it')
                 raise ClusterError(msg)
 
-    def run_jobs(self, work: Sequence[tuple[Task, Job]], finish: Callable[[Task, RunResult], None],
-                 progress: Progress | None) -> bool:
-        """One task per job; ``finish`` each result as it arrives; True if interrupted (Ctrl-C).
+    def run_batches(self, work: Sequence[list[tuple[Task, Job]]], finish: Callable[[Task, RunResult], None],
+                    progress: Progress | None) -> bool:
+        """One task per batch of jobs; ``finish`` each result as its batch arrives; True if interrupted (Ctrl-C).
 
         A failed task cancels the others and raises :class:`~.pool.TaskError`.
         """
         from distributed import as_completed  # noqa: PLC0415
 
         tag = uuid.uuid4().hex[:8]
-        futures = {self.client.submit(run_job, job, key=f'navstrat-{task.spec.run_id}-{task.index}-{tag}',
-                                      pure=False): task
-                   for task, job in work}
+        futures = {self.client.submit(run_jobs, [job for _, job in batch], pure=False,
+                                      key=f'navstrat-{batch[0][0].spec.run_id}-{batch[0][0].index}-{len(batch)}-{tag}'):
+                   [task for task, _ in batch]
+                   for batch in work}
         pending = set(futures)
 
         def take(future) -> None:
             pending.discard(future)
-            task = futures[future]
+            tasks = futures[future]
+            task = tasks[0]
             if future.status == 'error':
-                raise TaskError(task, future.exception())
+                raise batch_failure(tasks, future.exception())
             if future.status != 'finished':
                 lost = self.client.status != 'running'
                 error = ClusterError(f'lost the connection to the Dask scheduler at {self.address}' if lost
                                      else f'its task was {future.status} on the cluster')
                 raise TaskError(task, error)
             try:
-                result = future.result()
-                if progress is not None:
-                    for trial in result.trials:
-                        progress.trial(trial.duration)
-                finish(task, result)
+                for task, result in zip(tasks, future.result()):
+                    if progress is not None:
+                        for trial in result.trials:
+                            progress.trial(trial.duration)
+                    finish(task, result)
             except Exception as err:
                 raise TaskError(task, err) from err
 

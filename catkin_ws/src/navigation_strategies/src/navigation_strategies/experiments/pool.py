@@ -4,7 +4,7 @@ Pure core (concurrent.futures, multiprocessing; dask only inside :mod:`.cluster`
 
 * :func:`run_many` runs :class:`Task` s in the calling process (``jobs=1``),
   in ``jobs`` worker processes (:class:`concurrent.futures.ProcessPoolExecutor`,
-  fork; each worker builds its own Simulator per run), or as Dask tasks
+  fork; each worker runs a batch of runs on one Simulator client), or as Dask tasks (one per batch)
   (``cluster``: a :class:`~navigation_strategies.experiments.cluster.Cluster`).
   Results do not depend on where they ran: a run depends on its spec only.
 * Workers only run: a worker gets a :class:`Job` (the spec, its loaded world,
@@ -34,11 +34,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from navigation_strategies.core.records import TrialRecord
-from navigation_strategies.engine.run import RunResult
-from navigation_strategies.experiments.specs import RunSpec, run_spec, write_outputs
+from navigation_strategies.engine.run import BatchSetupError, RunResult
+from navigation_strategies.experiments.specs import RunSpec, run_specs, write_outputs
 
 #: Seconds between two looks at the workers' progress messages.
 POLL_INTERVAL = 0.1
+#: Runs advancing together in one batch (``--batch``), by default: bench/bench_batch.py's cost per simulated second
+#: of a run falls from K = 1 to K = 8 and little beyond (and a batch's runs wait for its last to report).
+DEFAULT_BATCH = 8
+BATCH_HELP = (f'runs advancing together, tick by tick, in each process or Dask task (default {DEFAULT_BATCH}: '
+              'the cost per simulated second of a run measured at batch sizes 1, 8 and 32, bench/bench_batch.py)')
 
 
 class PoolError(Exception):
@@ -153,10 +158,28 @@ class Task:
         return Job(self.spec, load_world(self.spec.world), self.bag_path)
 
 
-def run_job(job: Job, should_stop: Callable[[], bool] | None = None,
-            on_trial: Callable[[TrialRecord], None] | None = None) -> RunResult:
-    """Does one run where it is called (this process, a pool worker, a Dask worker)."""
-    return run_spec(job.spec, bag_path=job.bag_path, on_trial=on_trial, should_stop=should_stop, world=job.world)
+def run_jobs(jobs: Sequence[Job], should_stop: Callable[[], bool] | None = None,
+             on_trial: Callable[[int, TrialRecord], None] | None = None) -> list[RunResult]:
+    """Does a batch of runs together where it is called (this process, a pool worker, a Dask worker); their worlds
+    have one geometry (:func:`batches`). ``on_trial(i, trial)``: the batch's run i finished a trial."""
+    return run_specs([job.spec for job in jobs], worlds=[job.world for job in jobs],
+                     bag_paths=[job.bag_path for job in jobs], on_trial=on_trial, should_stop=should_stop)
+
+
+def batches(work: Sequence[tuple[Task, Job]], size: int) -> list[list[tuple[Task, Job]]]:
+    """The work in batches of at most ``size`` runs, each of one world geometry, in the order of the work."""
+    groups: dict[tuple, list[tuple[Task, Job]]] = {}
+    for item in work:
+        groups.setdefault(item[1].world.geometry(), []).append(item)
+    return [group[first:first + size] for group in groups.values() for first in range(0, len(group), size)]
+
+
+def check_batch(size: int) -> int:
+    """``size`` if it is a batch size (an int >= 1), else ValueError."""
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        msg = f'a batch holds at least one run, got {size!r}'
+        raise ValueError(msg)
+    return size
 
 
 _STOP = None
@@ -169,14 +192,14 @@ def _worker_init(stop_event, progress_queue) -> None:
     _STOP, _PROGRESS = stop_event, progress_queue
 
 
-def _worker_run(index: int, job: Job) -> RunResult | None:
+def _worker_run(jobs: Sequence[Job]) -> list[RunResult] | None:
     if _STOP.is_set():
         return None
 
-    def on_trial(trial: TrialRecord) -> None:
-        _PROGRESS.put((index, trial.duration))
+    def on_trial(_: int, trial: TrialRecord) -> None:
+        _PROGRESS.put(trial.duration)
 
-    return run_job(job, _STOP.is_set, on_trial)
+    return run_jobs(jobs, _STOP.is_set, on_trial)
 
 
 # --------------------------------------------------------------------------- run_many
@@ -190,9 +213,20 @@ class TaskError(Exception):
         self.task, self.error = task, error
 
 
+def batch_failure(tasks: Sequence[Task], error: BaseException) -> TaskError:
+    """The TaskError of a batch of ``tasks`` that raised ``error``: the run it names (a run that could not be set up),
+    else the batch's first."""
+    if isinstance(error, BatchSetupError):
+        return TaskError(tasks[error.index], error.error)
+    return TaskError(tasks[0], error)
+
+
 def run_many(tasks: Sequence[Task], jobs: int = 1, progress: Progress | None = None,
-             on_result: Callable[[Task, RunResult], None] | None = None, cluster=None) -> list[RunResult]:
-    """Runs the tasks (here, in ``jobs`` processes, or on ``cluster``); results in task order.
+             on_result: Callable[[Task, RunResult], None] | None = None, cluster=None,
+             batch: int = DEFAULT_BATCH) -> list[RunResult]:
+    """Runs the tasks (here, in ``jobs`` processes, or on ``cluster``) in batches of at most ``batch`` runs of one
+    world geometry, advancing together (each process or Dask task runs a batch; there are never fewer batches than
+    processes while there are runs enough); results in task order.
 
     Each result, as it arrives: its CSVs into ``task.out_dir`` (also for a partial run), the progress bar, then
     ``on_result(task, result)``. Ctrl-C: :class:`Interrupted`; a failed run: :class:`RunFailed`.
@@ -213,16 +247,21 @@ def run_many(tasks: Sequence[Task], jobs: int = 1, progress: Progress | None = N
     def so_far() -> list[RunResult]:
         return [done[i] for i in sorted(done)]
 
+    check_batch(batch)
     try:
         work = [(task, _job_of(task)) for task in tasks]
+        processes = max(1, min(int(jobs), len(work)))
+        if cluster is not None:
+            processes = max(1, cluster.threads())
+        size = min(batch, max(1, math.ceil(len(work) / processes)))  # every process gets work
         if not work:
             interrupted = False
         elif cluster is not None:
-            interrupted = cluster.run_jobs(work, finish, progress)
-        elif max(1, min(int(jobs), len(work))) == 1:
-            interrupted = _run_here(work, finish, progress)
+            interrupted = cluster.run_batches(batches(work, size), finish, progress)
+        elif processes == 1:
+            interrupted = _run_here(batches(work, size), finish, progress)
         else:
-            interrupted = _run_in_processes(work, min(int(jobs), len(work)), finish, progress)
+            interrupted = _run_in_processes(batches(work, size), processes, finish, progress)
     except TaskError as failure:
         raise RunFailed(failure.task.spec, failure.error, so_far()) from failure.error
     if interrupted or any(r.interrupted for r in done.values()):
@@ -237,20 +276,25 @@ def _job_of(task: Task) -> Job:
         raise TaskError(task, err) from err
 
 
-def _run_here(work: Sequence[tuple[Task, Job]], finish, progress: Progress | None) -> bool:
-    on_trial = (lambda t: progress.trial(t.duration)) if progress is not None else None
-    for task, job in work:
+def _run_here(work: Sequence[list[tuple[Task, Job]]], finish, progress: Progress | None) -> bool:
+    on_trial = (lambda _, t: progress.trial(t.duration)) if progress is not None else None
+    for batch in work:
+        tasks = [task for task, _ in batch]
         try:
-            result = run_job(job, on_trial=on_trial)  # Ctrl-C ends the run, trials so far kept
-            finish(task, result)
+            results = run_jobs([job for _, job in batch], on_trial=on_trial)  # Ctrl-C ends them, trials so far kept
         except Exception as err:
-            raise TaskError(task, err) from err
-        if result.interrupted:
+            raise batch_failure(tasks, err) from err
+        for task, result in zip(tasks, results):
+            try:
+                finish(task, result)
+            except Exception as err:
+                raise TaskError(task, err) from err
+        if any(result.interrupted for result in results):
             return True
     return False
 
 
-def _run_in_processes(work: Sequence[tuple[Task, Job]], jobs: int, finish, progress: Progress | None) -> bool:
+def _run_in_processes(work: Sequence[list[tuple[Task, Job]]], jobs: int, finish, progress: Progress | None) -> bool:
     """The local pool; True if interrupted. The first failure stops every worker, then raises :class:`TaskError`."""
     context = multiprocessing.get_context('fork')
     stop = context.Event()
@@ -258,7 +302,7 @@ def _run_in_processes(work: Sequence[tuple[Task, Job]], jobs: int, finish, progr
     interrupted = False
     failure: TaskError | None = None
     with ProcessPoolExecutor(jobs, mp_context=context, initializer=_worker_init, initargs=(stop, queue)) as pool:
-        futures = {pool.submit(_worker_run, task.index, job): task for task, job in work}
+        futures = {pool.submit(_worker_run, [job for _, job in batch]): [task for task, _ in batch] for batch in work}
         pending = set(futures)
 
         def stop_all() -> None:
@@ -270,22 +314,24 @@ def _run_in_processes(work: Sequence[tuple[Task, Job]], jobs: int, finish, progr
             try:
                 finished, _ = wait(pending, timeout=POLL_INTERVAL, return_when=FIRST_COMPLETED)
                 while not queue.empty():
-                    _, duration = queue.get()
+                    duration = queue.get()
                     if progress is not None:
                         progress.trial(duration)
                 for future in finished:
                     pending.discard(future)  # one at a time: a Ctrl-C here leaves the others for the next round
                     if future.cancelled():
                         continue
-                    task = futures[future]
+                    tasks = futures[future]
                     error = future.exception()
-                    if error is None:
-                        try:
-                            finish(task, future.result())
+                    failed = None if error is None else batch_failure(tasks, error)
+                    for task, result in zip(tasks, future.result() or () if error is None else ()):
+                        try:  # (no results: the batch was stopped before it began)
+                            finish(task, result)
                         except Exception as err:  # e.g. its CSVs cannot be written
-                            error = err
-                    if error is not None and failure is None:
-                        failure = TaskError(task, error)
+                            failed = TaskError(task, err)
+                            break
+                    if failed is not None and failure is None:
+                        failure = failed
                         stop_all()
             except KeyboardInterrupt:
                 interrupted = True

@@ -23,7 +23,7 @@ from navigation_strategies.core.contract import RUN_DEFAULTS, VARIANTS
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.settings import RunConfigError, check_setting, parse_start  # noqa: F401 - RunConfigError: raised
 from navigation_strategies.core.trials import validate_run
-from navigation_strategies.engine.run import HeadlessError, HeadlessRun, RunResult, check_starts
+from navigation_strategies.engine.run import BatchSetupError, HeadlessBatch, HeadlessError, RunResult, check_starts
 from navigation_strategies.io import results_csv as results
 
 D = RUN_DEFAULTS
@@ -177,20 +177,36 @@ def run_spec(spec: RunSpec, *, out_dir=None, bag_path=None, on_trial=None, shoul
     ``world``: the spec's loaded world (default: loaded from ``spec.world``). A run refused at start (a bad setting,
     world or start pose) raises before anything is written.
     """
-    run = HeadlessRun(spec.run_info(), spec.timing, on_trial=on_trial, should_stop=should_stop, world=world)
     try:
-        with ExitStack() as bag:
+        (result,) = run_specs([spec], worlds=[world], bag_paths=[bag_path],
+                              on_trial=None if on_trial is None else lambda _, trial: on_trial(trial),
+                              should_stop=should_stop)
+    except BatchSetupError as err:
+        raise err.error from None  # a run alone: its own error
+    if out_dir is not None:
+        write_outputs(out_dir, result)
+    return result
+
+
+def run_specs(specs, *, worlds=None, bag_paths=None, on_trial=None, should_stop=None) -> list[RunResult]:
+    """Runs the specs together, tick by tick in one batch (:class:`~navigation_strategies.engine.run.HeadlessBatch`:
+    their worlds of one geometry); each result as that run alone gives it.
+
+    ``worlds``: each spec's loaded world (None: loaded from the spec); ``bag_paths``: a bag per run (None: none);
+    ``on_trial(i, trial)``: run i finished a trial. A batch refused at start (a bad setting, world or start pose, worlds
+    of other geometries) raises :class:`~navigation_strategies.engine.run.BatchSetupError` before anything is written.
+    """
+    bag_paths = bag_paths or [None] * len(specs)
+    batch = HeadlessBatch.of([spec.run_info() for spec in specs], [spec.timing for spec in specs], worlds=worlds,
+                             on_trial=on_trial, should_stop=should_stop)
+    with batch, ExitStack() as bags:
+        for run, bag_path in zip(batch.runs, bag_paths):
             if bag_path is not None:
                 from navigation_strategies.io.bag_writer import RunBagWriter  # noqa: PLC0415
 
                 # Closed with its index when the run ends, also after an interrupt (the run catches Ctrl-C).
-                run.bag = bag.enter_context(RunBagWriter(bag_path))
-            result = run.run()
-    finally:
-        run.close()
-    if out_dir is not None:
-        write_outputs(out_dir, result)
-    return result
+                run.bag = bags.enter_context(RunBagWriter(bag_path))
+        return batch.run()
 
 
 def write_outputs(out_dir, result: RunResult) -> list:

@@ -36,7 +36,7 @@ import numpy as np
 from navigation_strategies.analysis.statistics import mean_spread
 from navigation_strategies.io import results_csv as results
 from navigation_strategies.engine.run import ContactEpisode, RunResult
-from navigation_strategies.experiments.pool import Interrupted, Progress, RunFailed, Task, run_many
+from navigation_strategies.experiments.pool import DEFAULT_BATCH, Interrupted, Progress, RunFailed, Task, run_many
 from navigation_strategies.experiments.specs import RunSpec, sources_digest, world_digest
 from navigation_strategies.core.records import TrialRecord
 
@@ -158,12 +158,13 @@ class SweepPlan:
 
 
 def run_sweep(plan: SweepPlan, out_dir, *, jobs: int = 1, progress: bool = True, run_csvs: bool = False,
-              stream=None, scheduler=None) -> list[RunResult]:
+              stream=None, scheduler=None, batch: int = DEFAULT_BATCH) -> list[RunResult]:
     """Runs the plan's missing runs (resuming), then returns every run's result, in plan order.
 
     ``scheduler``: a Dask scheduler address or a connected
     :class:`~navigation_strategies.experiments.cluster.Cluster` (then ``jobs`` is not used);
     :class:`~navigation_strategies.experiments.cluster.ClusterError` if it cannot be used (nothing run).
+    ``batch``: runs advancing together in each process or task (:func:`~.pool.run_many`).
     """
     if not plan.specs:
         msg = 'the grid yields no runs'
@@ -200,7 +201,7 @@ def run_sweep(plan: SweepPlan, out_dir, *, jobs: int = 1, progress: bool = True,
         bar = Progress(sum(t.spec.trials for t in tasks), len(tasks), enabled=progress and bool(tasks),
                        stream=stream, label='sweep: ')
         try:
-            new = run_many(tasks, jobs, bar, on_result=store, cluster=cluster)
+            new = run_many(tasks, jobs, bar, on_result=store, cluster=cluster, batch=batch)
         finally:
             bar.close()
     for task, result in zip(tasks, new):

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from navigation_strategies.experiments.cluster import ClusterError, connect, scheduler_address
+from navigation_strategies.experiments.pool import BATCH_HELP, DEFAULT_BATCH
 from navigation_strategies.experiments.study import __doc__ as STUDY_DOC
 
 INTERRUPTED = 'study: interrupted; finished runs are kept in the cache, run again to resume'
@@ -48,6 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--cache', default='results/study-cache',
                    help='sweep records of the runs, reused and resumed (default: results/study-cache)')
     p.add_argument('--jobs', type=positive_int, default=None, help='worker processes (default: the number of cores)')
+    p.add_argument('--batch', type=positive_int, default=DEFAULT_BATCH, metavar='K', help=BATCH_HELP)
     p.add_argument('--scheduler', default=None, metavar='ADDRESS',
                    help='run on the Dask scheduler at ADDRESS (tcp://HOST:PORT; default $DASK_SCHEDULER_ADDRESS if set) '
                         'instead of local processes')
@@ -107,12 +109,13 @@ def _study(args, cluster) -> int:
     runs_dir = cache / 'runs'
     before = len(list(runs_dir.glob('*.json'))) if runs_dir.exists() else 0
     runs, trials = plan.size()
-    where = f'{args.jobs} jobs' if cluster is None else cluster.describe()
+    where = (f'{args.jobs} jobs' if cluster is None else cluster.describe()) + f', batches of {args.batch} runs'
     print(f'study: {runs} runs, {trials} trials (+ the combination search) into {cache}; {where}', flush=True)
     run = not args.from_cache
     try:
-        groups = run_groups(plan.groups, cache, args.jobs, run=run, partial=plan.world_groups, scheduler=cluster)
-        search = search_combination(plan, groups, cache, args.jobs, run=run, scheduler=cluster)
+        groups = run_groups(plan.groups, cache, args.jobs, run=run, partial=plan.world_groups, scheduler=cluster,
+                            batch=args.batch)
+        search = search_combination(plan, groups, cache, args.jobs, run=run, scheduler=cluster, batch=args.batch)
     except (KeyboardInterrupt, Interrupted):
         print(INTERRUPTED, file=sys.stderr)
         return 130

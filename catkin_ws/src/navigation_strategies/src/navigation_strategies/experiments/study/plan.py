@@ -29,6 +29,7 @@ import numpy as np
 from navigation_strategies.analysis.statistics import mean_ci
 from navigation_strategies.core.contract import MECHANISMS, PROFILES, TRIAL_BLOCK, Mechanism
 from navigation_strategies.engine.run import RunResult
+from navigation_strategies.experiments.pool import DEFAULT_BATCH
 from navigation_strategies.experiments.specs import RunSpec
 from navigation_strategies.experiments.sweep import SweepPlan, load_record, result_spec, run_key, run_sweep
 from navigation_strategies.io import results_csv as results
@@ -277,7 +278,7 @@ class Search:
 
 
 def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: int, *,
-                       run: bool = True, scheduler=None) -> Search | None:
+                       run: bool = True, scheduler=None, batch: int = DEFAULT_BATCH) -> Search | None:
     """Greedy forward selection among ROBOT_VARIANTS on the grid seeds, then the winner on held-out seeds.
 
     Start from the best single variant; add the remaining variant that lowers the score most; stop when none lowers
@@ -294,7 +295,7 @@ def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: 
     while remaining:
         candidates = {label_of({**changes_of(chosen), **changes_of(extra)}): extra for extra in remaining}
         new = run_groups({f'qlearning {c}': plan.grid_specs(changes_of(c)) for c in candidates}, cache, jobs, known,
-                         run=run, scheduler=scheduler)
+                         run=run, scheduler=scheduler, batch=batch)
         if len(new) < len(candidates):
             return None
         groups.update(new)
@@ -316,7 +317,7 @@ def search_combination(plan: Plan, groups: dict[str, Group], cache: Path, jobs: 
     }
     if task:
         checks[f'held-out randomPersist {label_of(task)}'] = plan.grid_specs(task, held, 'randomPersist')
-    found = run_groups(checks, cache, jobs, known, run=run, scheduler=scheduler)
+    found = run_groups(checks, cache, jobs, known, run=run, scheduler=scheduler, batch=batch)
     if len(found) < len(checks):
         return None
     groups.update(found)
@@ -352,7 +353,8 @@ def run_order(specs: Sequence[RunSpec]) -> list[RunSpec]:
 
 
 def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: dict | None = None, *,
-               run: bool = True, partial: Sequence[str] = (), scheduler=None) -> dict[str, Group]:
+               run: bool = True, partial: Sequence[str] = (), scheduler=None,
+               batch: int = DEFAULT_BATCH) -> dict[str, Group]:
     """Runs (or reads from the cache) every spec of the groups; a spec whose trials are the first ones of a longer
     run of the plan (or of ``known``, spec -> result) is taken from that run.
 
@@ -365,7 +367,7 @@ def run_groups(groups: dict[str, list[RunSpec]], cache: Path, jobs: int, known: 
     derived = {s: _longer(s, list(specs) + list(known)) for s in specs}
     to_run = run_order([s for s in specs if derived[s] is None and s not in known])
     if to_run and run:
-        done = run_sweep(SweepPlan(to_run), cache, jobs=jobs, progress=True, scheduler=scheduler)
+        done = run_sweep(SweepPlan(to_run), cache, jobs=jobs, progress=True, scheduler=scheduler, batch=batch)
         known.update(zip(SweepPlan(to_run).specs, done))
     elif to_run:
         for spec in to_run:
