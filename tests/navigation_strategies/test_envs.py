@@ -336,3 +336,75 @@ def test_wheels_observations_hold_real_scans_far_from_the_walls():
     observation, _ = env.reset(seed=0)  # (50, 50) in a 200 x 200 field: every wall farther than the runner's skip
     assert observation['laser'].max() < 300  # the walls are seen, not the far scan a skipped one reads
     env.close()
+
+
+# --------------------------------------------------------------------------- the native vector environments
+
+
+def single_stream(env_id, seed, actions, **settings):
+    """What one environment gives for ``actions`` from reset(seed), reset() after each episode (NEXT_STEP autoreset:
+    the step after an episode's end resets instead, its action ignored, reward 0)."""
+    env = make(env_id, **settings)
+    try:
+        observation, info = env.reset(seed=seed)
+        stream, done = [(observation, 0.0, False, False, info['pose'])], False
+        for action in actions:
+            if done:
+                observation, info = env.reset()
+                reward, terminated, truncated = 0.0, False, False
+            else:
+                observation, reward, terminated, truncated, info = env.step(action)
+            stream.append((observation, reward, terminated, truncated, info['pose']))
+            done = terminated or truncated
+        return stream
+    finally:
+        env.close()
+
+
+def same(a, b) -> bool:
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    return np.array_equal(np.asarray(a), np.asarray(b))
+
+
+@pytest.mark.parametrize(('env_id', 'timing'), [(GATING_ENV_ID, 'ros'), (WHEELS_ENV_ID, 'lockstep'),
+                                                (WHEELS_ENV_ID, 'ros')])
+def test_each_sub_env_of_the_vector_env_gives_the_single_envs_episodes(env_id, timing):
+    k, seed, steps = 3, 11, 90 if env_id == GATING_ENV_ID else 160
+    settings = {'timing': timing, 'max_trial_duration': 6.0, 'world': open_world()}
+    rng = np.random.default_rng(seed)
+    if env_id == GATING_ENV_ID:
+        actions = rng.integers(0, 2, size=(steps, k))
+    else:
+        actions = rng.uniform(0.0, 2.0, size=(steps, k, 2)).astype(np.float32)
+    vector = gymnasium.make_vec(env_id, num_envs=k, vectorization_mode='vector_entry_point', **settings)
+    try:
+        assert vector.metadata['autoreset_mode'] == gymnasium.vector.AutoresetMode.NEXT_STEP
+        observations, infos = vector.reset(seed=seed)
+        streams = [(observations, np.zeros(k), np.zeros(k, bool), np.zeros(k, bool), infos['pose'])]
+        for step_actions in actions:
+            observations, rewards, terminations, truncations, infos = vector.step(step_actions)
+            streams.append((observations, rewards, terminations, truncations, infos['pose']))
+    finally:
+        vector.close()
+    ends = 0
+    for index in range(k):
+        alone = single_stream(env_id, seed + index, actions[:, index], **settings)
+        ends += sum(t or u for _, _, t, u, _ in alone)
+        for step, ((observations, rewards, terminations, truncations, poses), single) in enumerate(zip(streams, alone)):
+            sub = ({key: value[index] for key, value in observations.items()} if isinstance(observations, dict)
+                   else observations[index])
+            assert same(sub, single[0]), (index, step)
+            assert (rewards[index], terminations[index], truncations[index]) == single[1:4], (index, step)
+            assert np.array_equal(poses[index], single[4]), (index, step)
+    assert ends >= k  # episodes ended (and were reset) in every sub-env, at different steps
+
+
+def test_vector_env_bad_sizes_are_refused_clearly():
+    from navigation_strategies.envs.base import EnvError
+
+    for bad in (0, -2, 1.5):
+        with pytest.raises(EnvError, match='num_envs must be an integer >= 1'):
+            gymnasium.make_vec(GATING_ENV_ID, num_envs=bad, vectorization_mode='vector_entry_point')
+    with pytest.raises(EnvError, match='does not render'):
+        gymnasium.make_vec(GATING_ENV_ID, num_envs=2, vectorization_mode='vector_entry_point', render_mode='rgb_array')

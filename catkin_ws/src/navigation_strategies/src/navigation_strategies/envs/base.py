@@ -36,7 +36,7 @@ from navigation_strategies.core.contract import RUN_DEFAULTS, TICK_HZ, WALL_FOLL
 from navigation_strategies.core.gating import Gating, TickResult
 from navigation_strategies.core.records import RunInfo
 from navigation_strategies.core.trials import TickOutcome, TrialRunner, validate_run, with_goal_radius
-from navigation_strategies.engine.run import HeadlessRun, import_simulator
+from navigation_strategies.engine.run import HeadlessRun, import_simulator, tick_together
 from navigation_strategies.engine.timing import TimingModel, check_timing
 
 RENDER_MODES = ('rgb_array', 'human')
@@ -82,6 +82,7 @@ class NavstratEnv(gymnasium.Env):
         start_heading: str = RUN_DEFAULTS.start_heading,
         reward: str = RUN_DEFAULTS.reward,
         render_mode: str | None = None,
+        _shares: NavstratEnv | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
             msg = f'unknown render mode {render_mode!r}; valid: {", ".join(RENDER_MODES)}'
@@ -113,8 +114,9 @@ class NavstratEnv(gymnasium.Env):
             msg = f'max_trial_duration must be at least one tick ({1.0 / TICK_HZ:g} s), got {max_trial_duration!r}'
             raise EnvError(msg)
         simulator = import_simulator()
-        try:
-            self.sim = simulator.Simulator(self.world, gui=render_mode == 'human', laser_threads=1)
+        try:  # (``_shares``: the vector env's first sub-env, whose pybullet client every sub-env's robot shares)
+            self.sim = simulator.Simulator(self.world, gui=render_mode == 'human', laser_threads=1,
+                                           shares=None if _shares is None else _shares.sim)
         except simulator.SimulatorError as err:
             raise EnvError(str(err)) from err
         self.run: HeadlessRun | None = None
@@ -139,8 +141,9 @@ class NavstratEnv(gymnasium.Env):
         run.model = TimingModel(self.timing, self._timing_rng, run.p_late, run.p_old)
         self.run = run
 
-    def _tick(self, slot) -> TickOutcome:
-        outcome = self._outcome = self.run.tick(slot)
+    def _ticked(self, outcome: TickOutcome) -> TickOutcome:
+        """After each tick of the run (its ``outcome``): kept for the next one, and the trail and window follow."""
+        self._outcome = outcome
         if self.render_mode is not None:
             x, y, _ = self.sim.pose
             self._trail.append((x, y, self.gating.action))
@@ -150,11 +153,13 @@ class NavstratEnv(gymnasium.Env):
                     time.sleep(delay)
         return outcome
 
-    def _next_tick(self) -> TickOutcome:
-        return self._tick(self.run.next_slot(self._outcome))
+    def _next_slot(self):
+        """The slot of the run's next tick."""
+        return self.run.next_slot(self._outcome)
 
-    def _begin_episode(self, seed: int | None) -> TickOutcome:
-        """Resets as the module docstring says; returns the episode's first tick."""
+    def _begin_episode(self, seed: int | None):
+        """Resets as the module docstring says (a generator of ticks, see :func:`drive`); returns the episode's
+        first tick's outcome."""
         if self.timing == 'ros' and (seed is not None or self._timing_rng is None):
             base = self.np_random_seed
             if base < 0:  # np_random was set directly: spawn from it
@@ -165,11 +170,25 @@ class NavstratEnv(gymnasium.Env):
         if seed is not None or self.run is None or not self._episode_over or self._outcome is None:
             self._new_run()
             self._wall_start = time.perf_counter()
-            outcome = self._tick(self.run.start())
+            outcome = self._ticked((yield self.run.start()))
         else:
-            outcome = self._next_tick()  # teleported to the next trial's start
+            outcome = self._ticked((yield self._next_slot()))  # teleported to the next trial's start
         self._episode_over = False
         return outcome
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        return drive([self], [self._resetting(seed, options)])[0]
+
+    def step(self, action):
+        return drive([self], [self._stepping(action)])[0]
+
+    def _resetting(self, seed: int | None, options: dict | None):
+        """reset() as a generator of the ticks it needs (:func:`drive` runs it); returns reset()'s result."""
+        raise NotImplementedError
+
+    def _stepping(self, action):
+        """step() as a generator of the ticks it needs (:func:`drive` runs it); returns step()'s result."""
+        raise NotImplementedError
 
     def _check_action(self, action) -> None:
         if self._episode_over:
@@ -226,3 +245,28 @@ class NavstratEnv(gymnasium.Env):
         if self.sim is not None:
             self.sim.close()
             self.sim = None
+
+
+def drive(envs, ticking) -> list:
+    """Runs each environment's generator of ticks (``_resetting`` / ``_stepping``) to its end, the ticks of every
+    environment still going done together (:func:`~navigation_strategies.engine.run.tick_together`: one ray batch);
+    their results. A generator yields the slot of each tick it needs and is sent the tick's outcome. One
+    environment's step (``step()``) is this with one; the vector environment's, with its sub-environments.
+    """
+    results: list = [None] * len(envs)
+    slots = {}
+    for index, generator in enumerate(ticking):
+        try:
+            slots[index] = next(generator)
+        except StopIteration as end:
+            results[index] = end.value
+    while slots:
+        going = list(slots)
+        outcomes = tick_together([envs[i].run for i in going], [slots[i] for i in going])
+        for index, outcome in zip(going, outcomes):
+            try:
+                slots[index] = ticking[index].send(outcome)
+            except StopIteration as end:
+                results[index] = end.value
+                del slots[index]
+    return results

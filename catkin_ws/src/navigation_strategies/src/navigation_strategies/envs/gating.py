@@ -20,6 +20,7 @@ since): if the new trial's first state is ``s``, the first interval then ends af
 
 from __future__ import annotations
 
+import gymnasium
 import numpy as np
 from gymnasium import spaces
 
@@ -71,17 +72,17 @@ class GatingEnv(NavstratEnv):
         self._state = ''
         self._interval_limit = CHOICE_PERIOD_TICKS  # ticks of the next step at most
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def _resetting(self, seed: int | None, options: dict | None):
         carried = _carried_timer(options)
-        super().reset(seed=seed)
-        outcome = self._begin_episode(seed)
+        gymnasium.Env.reset(self, seed=seed)
+        outcome = yield from self._begin_episode(seed)
         self._state = outcome.state
         self._interval_limit = CHOICE_PERIOD_TICKS
         if carried is not None and carried[0] == outcome.state and carried[1] < CHOICE_PERIOD_TICKS:
             self._interval_limit = max(1, CHOICE_PERIOD_TICKS - carried[1])
         return state_observation(outcome.state), self._info(0) | {'tick_rewards': ()}
 
-    def step(self, action):
+    def _stepping(self, action):
         self._check_action(action)
         action = int(action)
         self.gating.action = action
@@ -90,7 +91,7 @@ class GatingEnv(NavstratEnv):
         rewards = []
         terminated = truncated = False
         while True:
-            outcome = self._next_tick()
+            outcome = self._ticked((yield self._next_slot()))
             reward, terminated, truncated = self._trial_end_reward(outcome)
             rewards.append(reward)
             if terminated or truncated or outcome.state != start_state or len(rewards) >= self._interval_limit:

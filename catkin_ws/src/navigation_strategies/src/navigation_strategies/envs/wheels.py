@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import partial
 
+import gymnasium
 import numpy as np
 from gymnasium import spaces
 
@@ -92,12 +93,12 @@ class WheelsEnv(NavstratEnv):
         })
         self.action_space = spaces.Box(-WHEEL_SPEED_LIMIT, WHEEL_SPEED_LIMIT, (2,), np.float32)
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self._begin_episode(seed)
+    def _resetting(self, seed: int | None, options: dict | None):
+        gymnasium.Env.reset(self, seed=seed)
+        yield from self._begin_episode(seed)
         return perception_observation(self.run.perception), self._info(0)
 
-    def step(self, action):
+    def _stepping(self, action):
         try:
             speeds = np.asarray(action, dtype=np.float32)  # the speed messages are Float32
         except (TypeError, ValueError):
@@ -105,6 +106,6 @@ class WheelsEnv(NavstratEnv):
         self._check_action(speeds)
         left, right = (float(v) for v in speeds)
         self.run.speeds = (left, right)
-        outcome = self._next_tick()
+        outcome = self._ticked((yield self._next_slot()))
         reward, terminated, truncated = self._trial_end_reward(outcome)
         return perception_observation(self.run.perception), float(reward), terminated, truncated, self._info(1)
