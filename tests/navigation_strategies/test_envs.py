@@ -361,9 +361,9 @@ def single_stream(env_id, seed, actions, **settings):
         env.close()
 
 
-def same(a, b) -> bool:
+def same_observation(a, b) -> bool:
     if isinstance(a, dict):
-        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+        return a.keys() == b.keys() and all(same_observation(a[k], b[k]) for k in a)
     return np.array_equal(np.asarray(a), np.asarray(b))
 
 
@@ -394,7 +394,7 @@ def test_each_sub_env_of_the_vector_env_gives_the_single_envs_episodes(env_id, t
         for step, ((observations, rewards, terminations, truncations, poses), single) in enumerate(zip(streams, alone)):
             sub = ({key: value[index] for key, value in observations.items()} if isinstance(observations, dict)
                    else observations[index])
-            assert same(sub, single[0]), (index, step)
+            assert same_observation(sub, single[0]), (index, step)
             assert (rewards[index], terminations[index], truncations[index]) == single[1:4], (index, step)
             assert np.array_equal(poses[index], single[4]), (index, step)
     assert ends >= k  # episodes ended (and were reset) in every sub-env, at different steps
