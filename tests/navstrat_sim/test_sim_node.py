@@ -116,7 +116,10 @@ pubs = [rospy.Publisher(t, Float32, queue_size=1) for t in topics]  # queued: ma
 rospy.wait_for_service('/simu_fastsim/teleport')
 rospy.ServiceProxy('/simu_fastsim/teleport', Teleport)(300, 100, 0)  # 294 units free ahead
 rate = TickRate(10, published=topics, inputs=[lambda: scan_stamp[0]])
-time.sleep(1.0)  # lets the simulator connect to the reports (and every subscriber here to its topics)
+deadline = time.monotonic() + 60  # until the simulator is connected to the tick reports and to the speeds
+while time.monotonic() < deadline and not (rate._publisher.get_num_connections()
+                                           and all(pub.get_num_connections() for pub in pubs)):
+    time.sleep(0.01)
 ticks = []
 for i in range(25):
     woke, scan = rospy.get_rostime().to_nsec(), scan_stamp[0]
