@@ -240,3 +240,20 @@ def test_the_ledger_measures_the_originals_value_minus_the_other_whichever_the_d
     assert rows['profile=original'].effects[0][0] == pytest.approx(extra_seconds['profile=original'] - 10.0)
     del groups[ledger_group('wall_rules=original')]
     assert mechanism_ledger(groups) is None  # a row's runs missing: no ledger
+
+
+def test_section_10_includes_the_original_nodes_benchmark_when_its_table_is_there(tiny_study):
+    report, _, out = tiny_study
+    assert "`study/original_nodes.md` is absent" in section_text(report, SECTIONS[10])
+    given = out / 'with_original_nodes'
+    given.mkdir()
+    table = '| source | runs |\n|---|---|\n| the original nodes (Python 3 port) on our simulator | 5 |\n'
+    (given / 'original_nodes.md').write_text(table)
+    argv = ['--from-cache', '--out', str(given), '--cache', str(out / 'cache'), '--seeds', str(TINY['seeds']),
+            '--grid-seeds', str(TINY['grid_seeds']), '--max-trial-duration', str(TINY['max_trial_duration']),
+            '--main-trials', str(TINY['main_trials']), '--long-trials', str(TINY['long_trials']),
+            '--grid-trials', str(TINY['grid_trials'])]
+    assert study_cli.main(argv) == 0
+    section = section_text((given / 'REPORT.md').read_text(), SECTIONS[10])
+    assert '**The original control code on our simulator**' in section and table in section
+    assert 'is absent' not in section

@@ -124,10 +124,12 @@ def _study(args, cluster) -> int:
     graph = graph_path.read_text() if graph_path.exists() else None
     numbers_path = graph_path.with_suffix('.json')
     rtf1_path = graph_path.with_name('graph_timing_rtf1.md')
+    original_path = out / 'original_nodes.md'
     meta = Meta(date=time.strftime('%Y-%m-%d'), ran=after - before, wall=time.monotonic() - start, jobs=args.jobs,
                 cache=str(cache), graph=graph,
                 graph_numbers=json.loads(numbers_path.read_text()) if graph and numbers_path.exists() else None,
                 graph_rtf1=rtf1_path.read_text() if graph and rtf1_path.exists() else None,
+                original_nodes=original_path.read_text() if original_path.exists() else None,
                 complete=search is not None and all(k in groups and groups[k].n == len(specs)
                                                     for k, specs in plan.groups.items()))
     path = write_report(out, groups, plan, search, meta)

@@ -124,6 +124,7 @@ class Meta:
     graph: str | None = None  # the graph-vs-headless Markdown fragment
     graph_numbers: dict | None = None
     graph_rtf1: str | None = None
+    original_nodes: str | None = None  # bench/bench_original_nodes.py's Markdown (the practical's nodes, our simulator)
     complete: bool = True  # False: written from a partial cache
 
 
@@ -727,6 +728,19 @@ def _figure(name: str, value: float) -> str:
         else fmt(value)
 
 
+def section_original_nodes(rep: Report, meta: Meta) -> None:
+    """Section 10's last part: the practical's own control code on our simulator, as its benchmark wrote it."""
+    rep.add('**The original control code on our simulator** (`bench/bench_original_nodes.py ORIGINAL_DIR`: the '
+            'practical\'s three nodes ported to Python 3, at real time on the practical\'s world, several graphs side '
+            'by side with their own masters, beside our nodes and our headless runner on the same bitmap; the '
+            'benchmark writes `study/original_nodes.md`):', '')
+    if not meta.original_nodes:
+        rep.para('Not in this report: `study/original_nodes.md` is absent (the benchmark needs the practical\'s own '
+                 'files and hours of real time).')
+        return
+    rep.para(meta.original_nodes.strip())
+
+
 def section_ledger(rep: Report, g: dict[str, Group], plan: Plan) -> None:
     """Section 10's ledger: each mechanism of the original system alone, its effect on each of the original's figures."""
     ledger = mechanism_ledger(g)
@@ -871,6 +885,7 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | No
     section_graph(rep, meta)
     section_original(rep, f, g, plan)
     section_ledger(rep, g, plan)
+    section_original_nodes(rep, meta)
     section_dynamics(rep, f, plan)
     section_agreement(rep, f, g, plan, meta)
     out.mkdir(parents=True, exist_ok=True)
