@@ -1,6 +1,7 @@
 """The study: its report on a tiny plan (every section, headline numbers = section numbers, labels from the plan,
 the machine's real jobs and cores), its reading of the graph benchmark, where contact episodes are placed."""
 
+import json
 import os
 import re
 
@@ -249,6 +250,10 @@ def test_section_10_includes_the_original_nodes_benchmark_when_its_table_is_ther
     given.mkdir()
     table = '| source | runs |\n|---|---|\n| the original nodes (Python 3 port) on our simulator | 5 |\n'
     (given / 'original_nodes.md').write_text(table)
+    (given / 'graph_vs_headless.md').write_text('| gating |\n|---|\n')  # and a graph whose gatings' verdicts differ
+    rows = [{'gating': 'qlearning', 'mean_difference': [7.9, 0.4, 15.4], 'trials': [120, 120], 'bumps': [7.5, 4.8]},
+            {'gating': 'randomPersist', 'mean_difference': [-2.3, -12.0, 7.4], 'trials': [120, 120], 'bumps': [31, 32]}]
+    (given / 'graph_vs_headless.json').write_text(json.dumps({'rows': rows, 'rtf': 20}))
     argv = ['--from-cache', '--out', str(given), '--cache', str(out / 'cache'), '--seeds', str(TINY['seeds']),
             '--grid-seeds', str(TINY['grid_seeds']), '--max-trial-duration', str(TINY['max_trial_duration']),
             '--main-trials', str(TINY['main_trials']), '--long-trials', str(TINY['long_trials']),
@@ -257,3 +262,6 @@ def test_section_10_includes_the_original_nodes_benchmark_when_its_table_is_ther
     section = section_text((given / 'REPORT.md').read_text(), SECTIONS[10])
     assert '**The original control code on our simulator**' in section and table in section
     assert 'is absent' not in section
+    agreement = section_text((given / 'REPORT.md').read_text(), SECTIONS[12])
+    assert ('mean trial durations agree within the noise for randomPersist; differ for qlearning, see section 9'
+            in agreement)

@@ -854,10 +854,12 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
         lines += [c.line(f'original system, {w.label}') for c in w.comparisons]
     if meta.graph_numbers:
         rows = meta.graph_numbers['rows']
-        agree = all(r['mean_difference'][1] <= 0 <= r['mean_difference'][2] for r in rows)
+        agree = [r['gating'] for r in rows if r['mean_difference'][1] <= 0 <= r['mean_difference'][2]]
+        differ = [r['gating'] for r in rows if r['gating'] not in agree]
+        verdicts = ([f'agree within the noise for {", ".join(agree)}'] if agree else []) + \
+                   ([f'differ for {", ".join(differ)}'] if differ else [])
         lines.append(f'headless runner vs the ROS graph at real_time_factor {meta.graph_numbers["rtf"]:g}: mean trial '
-                     f'durations {"agree within the noise" if agree else "differ"} for '
-                     f'{", ".join(r["gating"] for r in rows)}, see section {section_number(SECTIONS[9])}.')
+                     f'durations {"; ".join(verdicts)}, see section {section_number(SECTIONS[9])}.')
     rep.add(*(f'- {line}' for line in lines))
     rep.add('')
     rep.para('Reproduce: `make study` (the cache makes a second run instant; delete the cache to recompute). '
