@@ -9,7 +9,7 @@ WS := $(ROOT)/catkin_ws
 ROS := source $(WS)/devel/setup.bash
 PKG_SOURCES := $(shell find $(WS)/src -maxdepth 3 \( -name package.xml -o -name CMakeLists.txt -o -name setup.py -o -name '*.msg' -o -name '*.srv' -o -path '*/scripts/*' -o -name '*.sh.em' \) 2>/dev/null)
 
-.PHONY: setup run test bench bench-graph bench-soak study wheel clean
+.PHONY: setup run test bench bench-graph bench-batch-identity bench-soak study wheel clean
 setup: $(STAMPS)/build
 
 $(STAMPS)/apt: $(ROOT)/debian-packages.txt
@@ -46,9 +46,9 @@ test: setup
 
 # The quick benchmarks (a few minutes): simulator step, headless runner (in-process with and without the scan skip,
 # and the whole experiment process), bag analysis, worlds, local pool vs Dask, Gymnasium envs, the pip install (wheel,
-# a venv without ROS, the notebook).
+# a venv without ROS, the notebook), runs in batches and the vector envs.
 BENCH_QUICK := bench/bench_sim.py bench/bench_headless.py bench/bench_bag_analysis.py bench/bench_world.py bench/bench_dask.py bench/bench_envs.py \
-  bench/bench_pip.py
+  bench/bench_pip.py bench/bench_batch.py
 # The ROS graph at real-time factors 1 / 10 / 20, against the headless model, and byte-identical to the headless
 # lockstep runner over 20 seeds x 10 trials (tens of minutes).
 BENCH_GRAPH := bench/bench_real_time_factor.py bench/bench_graph_vs_headless.py bench/bench_lockstep_identity.py
@@ -57,6 +57,11 @@ bench: setup
 
 bench-graph: setup
 	@$(ROS) && cd $(ROOT) && for b in $(BENCH_GRAPH); do echo "== $$b"; $(PY) $$b || exit 1; done
+
+# Runs in batches against the same runs alone, 20 seeds x 10 trials per gating type and timing model, and every
+# variant: byte-identical CSVs (tens of minutes).
+bench-batch-identity: setup
+	@$(ROS) && cd $(ROOT) && echo "== bench/bench_batch_identity.py" && $(PY) bench/bench_batch_identity.py $(ARGS)
 
 # Soak: a 500-trial headless run and a 100-trial graph run at factor 20 (memory growth, factor drift; ~30 min).
 bench-soak: setup

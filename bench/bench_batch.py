@@ -129,20 +129,26 @@ def main(argv=None) -> int:
     ks = [int(k) for k in args.ks.split(',')]
     mode = 'one after the other' if args.sequential or not hasattr(engine, 'HeadlessBatch') else 'in one batch'
     print(f'0.1 s simulated per run, in bare 200-ray batches (K runs {mode}, {args.trials} trials each, ros timing):')
-    best: dict[int, list[float]] = {k: [math.inf, math.inf] for k in ks}
+    batched = not args.sequential and hasattr(engine, 'HeadlessBatch')
+    best: dict[tuple[int, bool], list[float]] = {(k, s): [math.inf, math.inf] for k in ks for s in (False, True)}
     bare = [math.inf, math.inf]
     for _ in range(args.rounds):
         bare = [min(b, v) for b, v in zip(bare, yardstick())]
         for k in ks:
-            wall, cpu, _ = runs_cost(k, args.trials, args.sequential)
-            best[k] = [min(best[k][0], wall), min(best[k][1], cpu)]
+            for sequential in (True, False) if batched else (True,):
+                wall, cpu, _ = runs_cost(k, args.trials, sequential)
+                best[k, sequential] = [min(best[k, sequential][0], wall), min(best[k, sequential][1], cpu)]
     print(f'  bare 200-ray batch: {bare[0] * 1e6:.0f} us wall, {bare[1] * 1e6:.0f} us CPU')
     for k in ks:
-        wall, cpu = best[k]
-        print(f'  K = {k:3d}: {wall / bare[0]:.2f} of a bare batch (wall), {cpu / bare[1]:.2f} (CPU); '
-              f'{0.1 / wall:.0f} simulated s per wall s')
-    if 32 in ks:
-        ratio = best[32][1] / bare[1]
+        wall, cpu = best[k, not batched]
+        line = (f'  K = {k:3d}: {wall / bare[0]:.2f} of a bare batch (wall), {cpu / bare[1]:.2f} (CPU); '
+                f'{0.1 / wall:.0f} simulated s per wall s')
+        if batched:
+            alone = best[k, True]
+            line += f'; the same K runs one after the other: {alone[1] / bare[1]:.2f} (CPU), the batch {alone[1] / cpu:.2f}x'
+        print(line)
+    ratio = best[32, not batched][1] / bare[1] if 32 in ks else None
+    if ratio is not None:
         print(f'  target at K = 32: <= {TARGET_RATIO} (CPU): {"met" if ratio <= TARGET_RATIO else "NOT met"}')
     if not args.no_env:
         print(f'vector env steps per second against K single envs ({args.env_steps} steps):')
