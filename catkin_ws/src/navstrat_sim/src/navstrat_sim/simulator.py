@@ -5,8 +5,12 @@ shape and every convex polygon a convex hull (for the robot's overlap
 queries, ``getClosestPoints``), and every wall's outline
 (:meth:`World.outlines`) is also extruded into one triangle mesh (for the
 laser's ``rayTestBatch``: ray/triangle hits are exact and about twice as fast
-as ray/box casts in Bullet), so contacts and rays see the same walls. All
-live in one pybullet client owned by the :class:`Simulator`; with ``gui``,
+as ray/box casts in Bullet), so contacts and rays see the same walls. The
+shapes live in one pybullet client owned by the :class:`Simulator`, the mesh
+alone in a second one (a ray visits every shape whose bounding box it
+crosses before the filter drops it: without the hundreds of wall and piece
+shapes beside the mesh, a 200-ray batch costs about 0.55 of what it does
+among them, with the same hits); with ``gui``,
 pybullet's window draws the same outlines. Precision: edges are exact; a
 polygon's corners are rounded by pybullet's hull margin (``HULL_MARGIN``,
 a thousandth of a unit) for contacts, and a ray grazing a corner within
@@ -434,7 +438,7 @@ def cast_scans(scans: list[AimedScan]) -> list[np.ndarray]:
     for low in range(0, len(starts), RAY_BATCH_LIMIT):
         high = min(low + RAY_BATCH_LIMIT, len(starts))
         hits = pybullet.rayTestBatch(starts[low:high], ends[low:high], numThreads=first.laser_threads,
-                                     collisionFilterMask=_RAYS_GROUP, physicsClientId=first._client)
+                                     collisionFilterMask=_RAYS_GROUP, physicsClientId=first._ray_client)
         fractions[low:high] = np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
     ranges, low = [], 0
     for scan in scans:
@@ -457,6 +461,7 @@ class Simulator:
         self.laser_threads = laser_threads
         self._view: GuiView | None = None
         self._shares = shares
+        self._ray_client: int | None = None
         if shares is not None:
             self._share(shares)
         else:
@@ -477,7 +482,7 @@ class Simulator:
             msg = 'the simulator to share has been closed'
             raise SimulatorError(msg)
         self.gui = False
-        self._client = other._client
+        self._client, self._ray_client = other._client, other._ray_client
         self._wall_links, self._piece_links, self._robot = other._wall_links, other._piece_links, other._robot
 
     def _set_up(self, pose: Pose | None) -> None:
@@ -578,9 +583,15 @@ class Simulator:
         return pairs
 
     def _build_ray_mesh(self) -> None:
+        """The walls' mesh in a client of its own: what the laser's rays are cast in."""
+        with _silenced(STDOUT):
+            self._ray_client = pybullet.connect(pybullet.DIRECT)
+        if self._ray_client < 0:
+            msg = 'cannot start a pybullet client'
+            raise SimulatorError(msg)
         if not self.world.walls:
             return
-        cid = self._client
+        cid = self._ray_client
         # The boxes' union (a bitmap's staircases as their outer faces only), and every other wall's outline.
         boxes = [wall for wall in self.world.walls if isinstance(wall, Box)]
         vertices, indices = _prisms([wall.outline() for wall in self.world.walls if not isinstance(wall, Box)],
@@ -598,10 +609,11 @@ class Simulator:
         pybullet.setCollisionFilterGroupMask(mesh_body, -1, _RAYS_GROUP, _RAY_CALLBACK_GROUP, physicsClientId=cid)
 
     def close(self) -> None:
-        """Ends the pybullet client (one that shares another's client only lets go of it)."""
-        if self._client is not None and self._shares is None:
-            pybullet.disconnect(physicsClientId=self._client)
-        self._client = None
+        """Ends the pybullet clients (one that shares another's clients only lets go of them)."""
+        for client in (self._client, self._ray_client):
+            if client is not None and client >= 0 and self._shares is None:
+                pybullet.disconnect(physicsClientId=client)
+        self._client = self._ray_client = None
         if self._view is not None:
             self._view.close()
             self._view = None
@@ -849,5 +861,5 @@ class Simulator:
             ends,
             numThreads=self.laser_threads,
             collisionFilterMask=_RAYS_GROUP,
-            physicsClientId=self._client,
+            physicsClientId=self._ray_client,
         )
