@@ -292,7 +292,7 @@ class HeadlessRun:
         self.applied: list | None = None  # the channel values the last tick's gating applied
         self.perception = None  # what the last tick's gating read
         self.skipped_scans = 0
-        self.busy_time = 0.0  # s of wall time spent on this run's ticks (its share of a batch's)
+        self.busy_time = 0.0  # s of wall time of this run's ticks in :meth:`run` (its share of a batch's rounds)
         reach = scan_reach(self.wall_follower.decisive_ranges)  # SCAN_REACH with the default rules and side beams
         self._skip_distance = float(reach.max()) if self.skip_far_scans and self.bag is None else None
         self._reach = reach if self._skip_distance is not None else None
@@ -542,33 +542,12 @@ def tick_together(runs: Sequence[HeadlessRun], slots: Sequence[TickSlot]) -> lis
     Each run first steps its simulator up to the step its tick reads and aims that step's scan; every aimed scan
     is then cast in one ray batch (:func:`~navstrat_sim.simulator.cast_scans`); then each run finishes its tick.
     A run's tick does exactly what it does alone: the runs share the geometry only, and a ray's hit does not
-    depend on the other rays of its batch. Each run's ``busy_time`` grows by its own halves and its rays' share
-    of the cast.
+    depend on the other rays of its batch.
     """
-    clock = time.perf_counter
-    aimed, scans = [], []
-    for run, slot in zip(runs, slots):
-        start = clock()
-        scan = run._begin_tick(slot)
-        aimed.append(scan)
-        if scan is not None:
-            scans.append(scan)
-        run.busy_time += clock() - start
-    start = clock()
-    cast = iter(import_simulator().cast_scans(scans)) if scans else iter(())
-    share = 0.0
-    if scans:
-        share = (clock() - start) / max(1, sum(len(scan.starts) for scan in scans))
-    outcomes = []
-    for run, slot, scan in zip(runs, slots, aimed):
-        start = clock()
-        ranges = None
-        if scan is not None:
-            ranges = next(cast)
-            run.busy_time += share * len(scan.starts)
-        outcomes.append(run._end_tick(slot, ranges))
-        run.busy_time += clock() - start
-    return outcomes
+    aimed = [run._begin_tick(slot) for run, slot in zip(runs, slots)]
+    scans = [scan for scan in aimed if scan is not None]
+    cast = iter(import_simulator().cast_scans(scans))
+    return [run._end_tick(slot, None if scan is None else next(cast)) for run, slot, scan in zip(runs, slots, aimed)]
 
 
 class HeadlessBatch:
@@ -667,29 +646,35 @@ class HeadlessBatch:
         results: list[RunResult | None] = [None] * len(runs)
         active = list(range(len(runs)))
         slots: dict[int, TickSlot] = {}
+        clock = time.perf_counter
         try:
             for index in active:
                 run = runs[index]
-                start = time.perf_counter()
+                start = clock()
                 run._prepare()
                 slots[index] = run.start()
-                run.busy_time += time.perf_counter() - start
+                run.busy_time += clock() - start
             while active:
-                outcomes = tick_together([runs[i] for i in active], [slots[i] for i in active])
-                still = []
+                start = clock()
+                going = [runs[i] for i in active]
+                outcomes = tick_together(going, [slots[i] for i in active])
+                still, ended = [], []
                 for index, outcome in zip(active, outcomes):
                     run = runs[index]
-                    start = time.perf_counter()
                     slot = run.next_slot(outcome)
-                    run.busy_time += time.perf_counter() - start
                     if slot is None:
-                        results[index] = run.result()
+                        ended.append((index, False))
                     elif (run.should_stop is not None and run.ticks % STOP_CHECK_TICKS == 0
                           and run.should_stop()):
-                        results[index] = run.result(interrupted=True)
+                        ended.append((index, True))
                     else:
                         slots[index] = slot
                         still.append(index)
+                share = (clock() - start) / len(going)  # (each run's wall time: its share of the rounds it was in)
+                for run in going:
+                    run.busy_time += share
+                for index, interrupted in ended:
+                    results[index] = runs[index].result(interrupted)
                 active = still
         except KeyboardInterrupt:
             for index in active:
