@@ -21,10 +21,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 
 import numpy as np
 
+from bench_envs import Clock  # (bench/ is the script's folder)
 from navigation_strategies.engine import run as engine
 from navigation_strategies.experiments.specs import RunSpec
 from navstrat_sim.contract import ROBOT_RADIUS
@@ -33,16 +33,6 @@ from navstrat_sim.world import load_world
 TARGET_RATIO = 0.3  # 0.1 s simulated per run, in bare 200-ray batches, at K = 32
 TARGET_ENV_SPEEDUP = 3.0  # vector env steps per second against K single envs, at K = 32
 YARDSTICK_POSES = 400
-
-
-class Clock:
-    """Wall and CPU seconds since it was made."""
-
-    def __init__(self) -> None:
-        self.wall, self.cpu = time.perf_counter(), time.process_time()
-
-    def read(self) -> tuple[float, float]:
-        return time.perf_counter() - self.wall, time.process_time() - self.cpu
 
 
 def yardstick() -> tuple[float, float]:
