@@ -6,6 +6,7 @@ and the simulator package only (no ``io``, no rospy, no matplotlib).
 
 ===================  ==========================================================================
 :mod:`.timing`       the timing models (``ros``, ``lockstep``): where each tick falls, which data it reads
-:mod:`.run`          :class:`~.run.HeadlessRun`: one run, tick by tick; its :class:`~.run.RunResult`
+:mod:`.run`          :class:`~.run.HeadlessRun`: one run, tick by tick; its :class:`~.run.RunResult`;
+                     :class:`~.run.HeadlessBatch`: K runs together, one ray batch per tick
 ===================  ==========================================================================
 """

@@ -1,4 +1,4 @@
-"""One headless run: simulator, strategies and gating wired in one process, tick by tick.
+"""Headless runs: simulator, strategies and gating wired in one process, tick by tick, one run or a batch.
 
 Pure core (numpy, pybullet through :mod:`navstrat_sim.simulator`; no rospy,
 no messages, no matplotlib). It runs the very objects the nodes run:
@@ -60,10 +60,23 @@ a beam that meets no wall that near reads ``LASER_MAX_RANGE``, which no
 decision tells from its real range. ``skip_far_scans=False`` casts every scan
 in full; a run writing a bag always does, the bag holds real scans.
 
+Batches
+=======
+
+:class:`HeadlessBatch` advances K runs together, tick by tick (:func:`tick_together`): each run steps its own
+robot to the step its tick reads and aims that step's scan, every aimed scan of the round is cast in one
+``rayTestBatch`` (the robots share one pybullet client: :class:`~navstrat_sim.simulator.Simulator`'s ``shares``),
+then each run finishes its tick. The runs share the walls only: each has its generators, timing model, latches,
+proximity query and trial bookkeeping, and a ray's hit does not depend on the other rays of its batch, so every
+run gives exactly what it gives alone (tests/navigation_strategies/test_batch.py). A run that ends leaves the
+batch. One run is a batch of one: :meth:`HeadlessRun.run` and :meth:`HeadlessRun.tick` go through the same code.
+
 Usage::
 
     run = HeadlessRun(RunInfo('qlearning-s0', 'qlearning', nb_trials=50, seed=0), timing='ros')
     result = run.run()            # a RunResult: trials, Q-values, sim time, wall time
+    with HeadlessBatch.of([RunInfo(f'qlearning-s{s}', 'qlearning', nb_trials=50, seed=s) for s in range(8)]) as batch:
+        results = batch.run()     # one RunResult per run, each as that run alone
     results_csv.write_run_outputs('results', run.info, result.trials, result.q_values)  # (io, above this layer)
 """
 
