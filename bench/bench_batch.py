@@ -132,7 +132,7 @@ def main(argv=None) -> int:
     for k in ks:
         wall, cpu = best[k, not batched]
         line = (f'  K = {k:3d}: {wall / bare[0]:.2f} of a bare batch (wall), {cpu / bare[1]:.2f} (CPU); '
-                f'{0.1 / wall:.0f} simulated s per wall s')
+                f'{0.1 / wall:.0f} simulated s per wall s, {0.1 / cpu:.0f} per CPU s')
         if batched:
             alone = best[k, True]
             line += f'; the same K runs one after the other: {alone[1] / bare[1]:.2f} (CPU), the batch {alone[1] / cpu:.2f}x'
