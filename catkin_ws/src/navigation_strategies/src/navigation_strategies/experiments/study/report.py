@@ -124,6 +124,7 @@ class Meta:
     graph: str | None = None  # the graph-vs-headless Markdown fragment
     graph_numbers: dict | None = None
     graph_rtf1: str | None = None
+    original_nodes: str | None = None  # bench/bench_original_nodes.py's Markdown (the practical's nodes, our simulator)
     complete: bool = True  # False: written from a partial cache
 
 
@@ -727,6 +728,19 @@ def _figure(name: str, value: float) -> str:
         else fmt(value)
 
 
+def section_original_nodes(rep: Report, meta: Meta) -> None:
+    """Section 10's last part: the practical's own control code on our simulator, as its benchmark wrote it."""
+    rep.add('**The original control code on our simulator** (`bench/bench_original_nodes.py ORIGINAL_DIR`: the '
+            'practical\'s three nodes ported to Python 3, at real time on the practical\'s world, several graphs side '
+            'by side with their own masters, beside our nodes and our headless runner on the same bitmap; the '
+            'benchmark writes `study/original_nodes.md`):', '')
+    if not meta.original_nodes:
+        rep.para('Not in this report: `study/original_nodes.md` is absent (the benchmark needs the practical\'s own '
+                 'files and hours of real time).')
+        return
+    rep.para(meta.original_nodes.strip())
+
+
 def section_ledger(rep: Report, g: dict[str, Group], plan: Plan) -> None:
     """Section 10's ledger: each mechanism of the original system alone, its effect on each of the original's figures."""
     ledger = mechanism_ledger(g)
@@ -840,10 +854,12 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
         lines += [c.line(f'original system, {w.label}') for c in w.comparisons]
     if meta.graph_numbers:
         rows = meta.graph_numbers['rows']
-        agree = all(r['mean_difference'][1] <= 0 <= r['mean_difference'][2] for r in rows)
+        agree = [r['gating'] for r in rows if r['mean_difference'][1] <= 0 <= r['mean_difference'][2]]
+        differ = [r['gating'] for r in rows if r['gating'] not in agree]
+        verdicts = ([f'agree within the noise for {", ".join(agree)}'] if agree else []) + \
+                   ([f'differ for {", ".join(differ)}'] if differ else [])
         lines.append(f'headless runner vs the ROS graph at real_time_factor {meta.graph_numbers["rtf"]:g}: mean trial '
-                     f'durations {"agree within the noise" if agree else "differ"} for '
-                     f'{", ".join(r["gating"] for r in rows)}, see section {section_number(SECTIONS[9])}.')
+                     f'durations {"; ".join(verdicts)}, see section {section_number(SECTIONS[9])}.')
     rep.add(*(f'- {line}' for line in lines))
     rep.add('')
     rep.para('Reproduce: `make study` (the cache makes a second run instant; delete the cache to recompute). '
@@ -871,6 +887,7 @@ def write_report(out: Path, g: dict[str, Group], plan: Plan, search: Search | No
     section_graph(rep, meta)
     section_original(rep, f, g, plan)
     section_ledger(rep, g, plan)
+    section_original_nodes(rep, meta)
     section_dynamics(rep, f, plan)
     section_agreement(rep, f, g, plan, meta)
     out.mkdir(parents=True, exist_ok=True)
