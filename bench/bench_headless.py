@@ -63,12 +63,12 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True, **settin
     spec = RunSpec(gating='qlearning', trials=trials, seed=seed, timing=timing, **settings)
     run = HeadlessRun(spec.run_info(), timing, skip_far_scans=skip)
     sim = run.sim
-    laser = sim.laser
+    aim_laser = sim.aim_laser  # the engine aims each scan, then casts every run's in one batch (cast_scans)
     bare = {'time': 0.0, 'cpu': 0.0, 'count': 0, 'extra': 0.0, 'extra_cpu': 0.0}
     clock, cpu_clock = time.perf_counter, time.process_time
 
-    def laser_and_yardstick(*reach):
-        ranges = laser(*reach)
+    def aim_and_yardstick(*reach):
+        aimed = aim_laser(*reach)
         before, cpu_before = clock(), cpu_clock()
         rays = sim.full_rays()  # the 200 beams at the max range, from the same pose
         start, cpu_start = clock(), cpu_clock()
@@ -78,7 +78,7 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True, **settin
         bare['extra'] += start - before  # not the run's time, not the yardstick's
         bare['extra_cpu'] += cpu_start - cpu_before
         bare['count'] += 1
-        return ranges
+        return aimed
 
     # Calibrate the cost of the two clock reads around the yardstick.
     start = clock()
@@ -86,7 +86,7 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True, **settin
         clock()
         cpu_clock()
     clock_cost = (clock() - start) / 10000  # both clocks read once
-    sim.laser = laser_and_yardstick
+    sim.aim_laser = aim_and_yardstick
     cpu_start = time.process_time()
     try:
         result = run.run()
