@@ -40,7 +40,8 @@ from navigation_strategies.experiments.specs import RunSpec, run_specs, write_ou
 #: Seconds between two looks at the workers' progress messages.
 POLL_INTERVAL = 0.1
 #: Runs advancing together in one batch (``--batch``), by default: bench/bench_batch.py's cost per simulated second
-#: of a run falls from K = 1 to K = 8 and little beyond (and a batch's runs wait for its last to report).
+#: of a run was lowest at K = 8 of 1, 8 and 32 (K = 32 cost more than the runs one after the other; and a batch's
+#: runs wait for its last to report).
 DEFAULT_BATCH = 8
 BATCH_HELP = (f'runs advancing together, tick by tick, in each process or Dask task (default {DEFAULT_BATCH}: '
               'the cost per simulated second of a run measured at batch sizes 1, 8 and 32, bench/bench_batch.py)')
