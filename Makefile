@@ -41,9 +41,10 @@ run: setup
 	  && code=$$(cat $$status) && rm -f $$status && exit $$(( rc ? rc : $${code:-1} ))
 
 # The README's test command (also what .ci/run calls). Two pytest-xdist workers, one test file at a time each (a
-# file's module and session fixtures, e.g. the wheel's venv, are built once, in one worker); PYTEST_ARGS come after,
-# so `make test PYTEST_ARGS='-n 0 tests/...'` runs one file in this process.
-PYTEST_WORKERS := -n 2 --dist loadfile
+# file's module and session fixtures, e.g. the wheel's venv, are built once, in one worker), handed out in the
+# collection's order, the costliest files first (tests/conftest.py; xdist would otherwise reorder them by their number
+# of tests); PYTEST_ARGS come after, so `make test PYTEST_ARGS='-n 0 tests/...'` runs one file in this process.
+PYTEST_WORKERS := -n 2 --dist loadfile --no-loadscope-reorder
 test: setup
 	@$(ROS) && cd $(ROOT) && $(PY) -m pytest $(PYTEST_WORKERS) $(PYTEST_ARGS)
 

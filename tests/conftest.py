@@ -1,4 +1,5 @@
-"""Shared fixtures: real roscore / roslaunch processes on free ports, always ended (helpers in tests/helpers.py)."""
+"""Shared fixtures: real roscore / roslaunch processes on free ports, always ended (helpers in tests/helpers.py); the
+suite's order: the costly test files first."""
 
 from __future__ import annotations
 
@@ -7,7 +8,13 @@ import time
 
 import pytest
 
-from tests.helpers import VENV_PYTHON, RosLaunch
+from tests.helpers import VENV_PYTHON, RosLaunch, cost_class
+
+
+def pytest_collection_modifyitems(items):
+    """The costliest files first (``COST_CLASS`` in tests/helpers.py), each file's tests together and in their own
+    order (a stable sort)."""
+    items.sort(key=lambda item: -cost_class(item.path))
 
 
 @pytest.fixture

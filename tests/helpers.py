@@ -1,5 +1,5 @@
 """Helpers shared by the tests and the benchmarks: free ports, real roslaunch / roscore processes, the process
-table, ending processes by PID. Fixtures built on them are in conftest.py."""
+table, ending processes by PID, the test files' cost classes. Fixtures built on them are in conftest.py."""
 
 from __future__ import annotations
 
@@ -21,6 +21,24 @@ VENV_PYTHON = REPO / '.venv' / 'bin' / 'python'
 ORIGINAL_PRACTICAL = next((p for p in (Path(os.environ.get('NAVSTRAT_ORIGINAL_PRACTICAL', '/nonexistent')),
                                        REPO.parent / 'shared' / 'original-practical',
                                        Path('/work/shared/original-practical')) if p.is_dir()), Path('/nonexistent'))
+
+#: The test files that cost most, by cost class: 3 more than a minute on one worker of an idle 2-core machine, 2 more
+#: than 20 s, 1 more than 5 s; any other file is 0. The suite runs them in that order (pytest-xdist's ``loadfile``
+#: hands whole files out in collection order when ``--no-loadscope-reorder`` keeps it): a long file started last
+#: would be the run's tail while the other worker has nothing left to do.
+COST_CLASS = {
+    'test_packaging.py': 3, 'test_headless.py': 3,
+    'test_study.py': 2, 'test_dask.py': 2, 'test_experiment_cli.py': 2, 'test_graph_runs.py': 2, 'test_faults.py': 2,
+    'test_launch.py': 2,
+    'test_lockstep_graph.py': 1, 'test_viz.py': 1, 'test_analyze_cli.py': 1, 'test_sim_node.py': 1, 'test_envs.py': 1,
+    'test_simulator.py': 1, 'test_headless_reference.py': 1, 'test_layers.py': 1, 'test_plots.py': 1,
+    'test_bag_analysis.py': 1, 'test_batch.py': 1, 'test_original_packages.py': 1, 'test_lockstep.py': 1,
+}
+
+
+def cost_class(path: Path) -> int:
+    """The cost class of a test file (0: not among the costly ones)."""
+    return COST_CLASS.get(path.name, 0)
 
 
 def default_sigint() -> None:
