@@ -267,6 +267,12 @@ def param_sentence(name: str, groups: Sequence[Group]) -> str:
             + f' Tutorial: lowest at {tut_best:g} (one run each).')
 
 
+def includes_zero(interval: Sequence[float]) -> bool:
+    """Whether a ``(difference, low, high)`` interval includes 0: the difference is within the noise."""
+    _, low, high = interval
+    return low <= 0 <= high
+
+
 def graph_lines(numbers: dict | None) -> list[str]:
     """The reading of the graph-vs-headless table, from the numbers the benchmark stored beside it."""
     if not numbers:
@@ -274,14 +280,15 @@ def graph_lines(numbers: dict | None) -> list[str]:
     lines = []
     for r in numbers['rows']:
         diff, low, high = r['mean_difference']
-        verdict = ('agree within the noise (the interval includes 0)' if low <= 0 <= high
+        verdict = ('agree within the noise (the interval includes 0)' if includes_zero(r['mean_difference'])
                    else 'differ (the interval excludes 0)')
         line = (f'{r["gating"]}: graph - headless mean duration {diff:+.1f} [{low:+.1f}, {high:+.1f}] s over '
                 f'{r["trials"][0]} / {r["trials"][1]} trials: {verdict}; bumps per trial {r["bumps"][0]:.1f} vs '
                 f'{r["bumps"][1]:.1f}')
         if 'bumps_difference' in r:
             b, b_low, b_high = r['bumps_difference']
-            line += f' ({b:+.1f} [{b_low:+.1f}, {b_high:+.1f}], {"within" if b_low <= 0 <= b_high else "beyond"} the noise)'
+            noise = 'within' if includes_zero(r['bumps_difference']) else 'beyond'
+            line += f' ({b:+.1f} [{b_low:+.1f}, {b_high:+.1f}], {noise} the noise)'
         lines.append(line + '.')
     return lines
 
@@ -854,7 +861,7 @@ def section_agreement(rep: Report, f: Findings, g: dict[str, Group], plan: Plan,
         lines += [c.line(f'original system, {w.label}') for c in w.comparisons]
     if meta.graph_numbers:
         rows = meta.graph_numbers['rows']
-        agree = [r['gating'] for r in rows if r['mean_difference'][1] <= 0 <= r['mean_difference'][2]]
+        agree = [r['gating'] for r in rows if includes_zero(r['mean_difference'])]
         differ = [r['gating'] for r in rows if r['gating'] not in agree]
         verdicts = ([f'agree within the noise for {", ".join(agree)}'] if agree else []) + \
                    ([f'differ for {", ".join(differ)}'] if differ else [])
