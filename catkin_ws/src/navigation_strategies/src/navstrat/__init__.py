@@ -86,18 +86,25 @@ def run_experiment(gating: str = RUN_DEFAULTS.gating_type, *, trials: int = RUN_
 
 
 def sweep(out_dir: str | Path, *, seeds: Iterable[int] = (0,), jobs: int | None = None, progress: bool = False,
-          **axes: Sequence) -> list[RunResult]:
+          batch: int | None = None, **axes: Sequence) -> list[RunResult]:
     """The runs of a grid (every combination of the ``axes`` values, e.g. ``alpha=[0.4, 0.8]``, times the seeds), in
     ``jobs`` processes (default: the cores), as ``navstrat sweep`` runs them: records in ``out_dir/runs`` (a second
-    call with the same runs reads them back instead of running them again). Returns the results in grid order."""
+    call with the same runs reads them back instead of running them again). ``batch``: runs advancing together in
+    each process (default: ``navstrat sweep``'s; the results do not depend on it). Returns the results in grid
+    order; a bad axis or batch raises ``ValueError`` before anything runs."""
     import os  # noqa: PLC0415
 
+    from navigation_strategies.experiments.pool import DEFAULT_BATCH  # noqa: PLC0415
     from navigation_strategies.experiments.sweep import SweepPlan, run_sweep  # noqa: PLC0415
 
+    batch = DEFAULT_BATCH if batch is None else batch
+    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+        msg = f'batch must be a whole number of runs, at least 1 (got {batch!r})'
+        raise ValueError(msg)
     plan = SweepPlan.grid({name: list(values) for name, values in axes.items()}, list(seeds))
     for spec in {s.with_(seed=0) for s in plan.specs}:
         spec.validate()
-    return run_sweep(plan, out_dir, jobs=jobs or os.cpu_count() or 1, progress=progress)
+    return run_sweep(plan, out_dir, jobs=jobs or os.cpu_count() or 1, progress=progress, batch=batch)
 
 
 # --------------------------------------------------------------------------- reading results
