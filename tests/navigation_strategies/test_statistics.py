@@ -61,6 +61,38 @@ def test_bootstrap_of_identical_runs_has_no_spread_and_of_one_run_no_interval():
     assert estimate == 3.0 and math.isnan(low) and math.isnan(high)
 
 
+RESAMPLES = 300  # fewer than the study's: the same resamples either way, a test of a few tenths of a second
+
+
+def _one_resample_at_a_time(runs_a, runs_b, statistic, seed):
+    """scipy.stats.bootstrap calling the statistic once per resample (vectorized=False), on the pooled values as the
+    statistics module pools them (the runs of b subtracted when given)."""
+    from scipy import stats  # noqa: PLC0415
+
+    def pooled(runs, indices):
+        return statistic(np.concatenate([np.asarray(runs[i], dtype=float) for i in indices.astype(int)]))
+
+    def resampled(indices):
+        return pooled(runs_a, indices) - (pooled(runs_b, indices) if runs_b else 0.0)
+
+    result = stats.bootstrap((np.arange(len(runs_a)),), resampled, n_resamples=RESAMPLES,
+                             confidence_level=st.LEVEL, method='percentile', vectorized=False,
+                             rng=np.random.default_rng(seed))
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+@pytest.mark.parametrize('statistic', [np.median, np.mean, lambda values, axis=-1: np.percentile(values, 90, axis=axis)])
+@pytest.mark.parametrize('ragged', [False, True])
+def test_the_vectorized_bootstrap_gives_the_intervals_of_one_resample_at_a_time_to_the_last_bit(statistic, ragged):
+    rng = np.random.default_rng(4)
+    runs_a = [np.round(rng.exponential(40.0, 12 + (k if ragged else 0)), 1) for k in range(5)]
+    runs_b = [np.round(rng.exponential(40.0, len(r)), 1) for r in runs_a]
+    _, *interval = st.bootstrap_over_runs(runs_a, statistic, seed=3, resamples=RESAMPLES)
+    assert tuple(interval) == _one_resample_at_a_time(runs_a, None, statistic, seed=3)
+    _, *difference = st.paired_difference_over_runs(runs_a, runs_b, statistic, seed=3, resamples=RESAMPLES)
+    assert tuple(difference) == _one_resample_at_a_time(runs_a, runs_b, statistic, seed=3)
+
+
 def test_exact_proportion_intervals():
     share, low, high = st.proportion_ci(5, 6)
     assert share == pytest.approx(5 / 6)

@@ -33,6 +33,8 @@ LEVEL = 0.95
 BOOTSTRAP_RESAMPLES = 2000
 
 Interval = tuple[float, float, float]
+#: A statistic of pooled values: ``statistic(values, axis=-1)`` reduces along that axis (np.median, np.mean, ...).
+Statistic = Callable[..., float | np.ndarray]
 _NAN_INTERVAL = (math.nan, math.nan)
 
 
@@ -76,31 +78,49 @@ def welch_interval(a: Sequence[float], b: Sequence[float]) -> Interval:
     return float(a.mean() - b.mean()), float(low), float(high)
 
 
-def bootstrap_over_runs(runs: Sequence[Sequence[float]], statistic: Callable[[np.ndarray], float] = np.median,
+def _pooled(runs: Sequence[np.ndarray], indices: np.ndarray, statistic: Statistic) -> np.ndarray:
+    """The statistic of each resample's pooled values: ``indices`` (resamples x runs) picks runs, whose values are
+    pooled in that order. Runs of one length are pooled in one array (resamples x values) and the statistic runs along
+    its last axis once; runs of different lengths, one resample at a time."""
+    picked = indices.astype(int)
+    if len({len(r) for r in runs}) == 1:
+        pooled = np.stack(runs)[picked]  # resamples x runs x values
+        return np.asarray(statistic(pooled.reshape(*picked.shape[:-1], -1), axis=-1))
+    rows = picked.reshape(-1, picked.shape[-1])
+    values = [statistic(np.concatenate([runs[i] for i in row]), axis=-1) for row in rows]
+    return np.asarray(values, dtype=float).reshape(picked.shape[:-1])
+
+
+def _percentile_interval(statistic_of_indices: Callable[..., np.ndarray], runs: int, seed: int,
+                         resamples: int) -> tuple[float, float]:
+    """scipy.stats.bootstrap's 95 % percentile interval of a statistic of resampled run indices (vectorized: all
+    resamples in one call; the same resamples as one call per resample, drawn from the same seed)."""
+    result = stats.bootstrap((np.arange(runs),), statistic_of_indices, n_resamples=resamples, confidence_level=LEVEL,
+                             method='percentile', vectorized=True, rng=np.random.default_rng(seed))
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def bootstrap_over_runs(runs: Sequence[Sequence[float]], statistic: Statistic = np.median,
                         seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES) -> Interval:
     """The statistic of the values pooled over the runs, and its 95 % percentile bootstrap interval.
 
     A resample draws len(runs) runs with replacement and pools their values (the trials of one run are not
-    independent; the runs are). NaN bounds with fewer than 2 runs.
+    independent; the runs are). NaN bounds with fewer than 2 runs. ``statistic(values, axis=-1)`` reduces along an
+    axis, as numpy's reductions do.
     """
     arrays = [np.asarray(r, dtype=float) for r in runs]
     if not arrays:
         return (math.nan, *_NAN_INTERVAL)
-    estimate = float(statistic(np.concatenate(arrays)))
+    estimate = float(statistic(np.concatenate(arrays), axis=-1))
     if len(arrays) < 2:
         return (estimate, *_NAN_INTERVAL)
-
-    def pooled_statistic(indices: np.ndarray) -> float:
-        return statistic(np.concatenate([arrays[i] for i in indices.astype(int)]))
-
-    result = stats.bootstrap((np.arange(len(arrays)),), pooled_statistic, n_resamples=resamples,
-                             confidence_level=LEVEL, method='percentile', vectorized=False,
-                             rng=np.random.default_rng(seed))
-    return estimate, float(result.confidence_interval.low), float(result.confidence_interval.high)
+    return (estimate, *_percentile_interval(lambda indices, axis: _pooled(arrays, np.moveaxis(indices, axis, -1),
+                                                                         statistic),
+                                            len(arrays), seed, resamples))
 
 
 def paired_difference_over_runs(runs_a: Sequence[Sequence[float]], runs_b: Sequence[Sequence[float]],
-                                statistic: Callable[[np.ndarray], float] = np.median, seed: int = 0,
+                                statistic: Statistic = np.median, seed: int = 0,
                                 resamples: int = BOOTSTRAP_RESAMPLES) -> Interval:
     """statistic(pooled a) - statistic(pooled b) and its 95 % percentile bootstrap interval, runs paired by index.
 
@@ -111,17 +131,15 @@ def paired_difference_over_runs(runs_a: Sequence[Sequence[float]], runs_b: Seque
     b = [np.asarray(r, dtype=float) for r in runs_b]
     if len(a) != len(b) or not a:
         return (math.nan, *_NAN_INTERVAL)
-    estimate = float(statistic(np.concatenate(a)) - statistic(np.concatenate(b)))
+    estimate = float(statistic(np.concatenate(a), axis=-1) - statistic(np.concatenate(b), axis=-1))
     if len(a) < 2:
         return (estimate, *_NAN_INTERVAL)
 
-    def difference(indices: np.ndarray) -> float:
-        picked = indices.astype(int)
-        return statistic(np.concatenate([a[i] for i in picked])) - statistic(np.concatenate([b[i] for i in picked]))
+    def difference(indices: np.ndarray, axis: int) -> np.ndarray:
+        picked = np.moveaxis(indices, axis, -1)
+        return _pooled(a, picked, statistic) - _pooled(b, picked, statistic)
 
-    result = stats.bootstrap((np.arange(len(a)),), difference, n_resamples=resamples, confidence_level=LEVEL,
-                             method='percentile', vectorized=False, rng=np.random.default_rng(seed))
-    return estimate, float(result.confidence_interval.low), float(result.confidence_interval.high)
+    return (estimate, *_percentile_interval(difference, len(a), seed, resamples))
 
 
 def proportion_ci(count: int, n: int) -> Interval:

@@ -218,7 +218,7 @@ class WorldFindings:
 
 
 def _duration_quantile(q: float):
-    return lambda values: float(np.percentile(values, q))
+    return lambda values, axis=-1: np.percentile(values, q, axis=axis)
 
 
 def world_findings(label: str, world, g: dict[str, Group], plan: Plan) -> WorldFindings:
@@ -300,8 +300,8 @@ def original_comparisons(w: WorldFindings, g: dict[str, Group], plan: Plan) -> l
 # --------------------------------------------------------------------------- the ledger of mechanisms
 
 
-def _share_without_bump(values: np.ndarray) -> float:
-    return float(np.mean(values == 0))
+def _share_without_bump(values: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean(values == 0, axis=axis)
 
 
 #: The figures of the original's recorded runs the ledger measures each mechanism's effect on: (name, the runs'
