@@ -301,8 +301,9 @@ def test_the_ros_programs_say_they_need_ros_in_one_line(venv, tmp_path):
 
 
 # The notebook's sizes for the suite, injected after its "parameters" cell as papermill does (-p NAME VALUE): every
-# cell runs, on fewer trials; the tutorial's sizes run in bench/bench_pip.py.
-QUICK_NOTEBOOK = {'TRIALS': 20, 'SWEEP_SEEDS': 1, 'SWEEP_TRIALS': 5}
+# cell runs, on fewer and shorter trials (TRIALS more than 10: only then do the tables give the first and the last
+# 10); the tutorial's sizes run in bench/bench_pip.py.
+QUICK_NOTEBOOK = {'TRIALS': 12, 'SWEEP_SEEDS': 1, 'SWEEP_TRIALS': 5, 'SWEEP_MAX_TRIAL_DURATION': 30.0}
 
 
 @pytest.mark.timeout(3600)
@@ -317,7 +318,7 @@ def test_the_notebook_runs_top_to_bottom_without_an_error(venv, tmp_path):
               "NotebookClient(nb, timeout=1800, kernel_name='python3').execute()\n"
               "nbformat.write(nb, 'executed.ipynb')\n")
     parameters = '\n'.join(f'{name} = {value!r}' for name, value in QUICK_NOTEBOOK.items())
-    # ~40 s on an idle 2-core machine; the bounds are for a shared one
+    # ~40 s on an idle 2-core machine with 20 trials and the sweep's trials up to 300 s; the bounds are for a shared one
     done = venv.run('python', '-c', script, notebook, parameters, cwd=tmp_path, timeout=3000)
     assert done.returncode == 0, done.stderr[-3000:]
     import nbformat  # noqa: PLC0415
