@@ -162,10 +162,10 @@ def test_empty_grid_is_refused():
 
 
 def test_sweep_cli_interrupted_keeps_finished_runs_and_resumes(tmp_path):
-    # 8 runs on 2 processes: when the first record appears, 5 runs have not started (the interrupt, sent within
-    # 10 ms, lands mid-sweep whatever a run costs).
-    args = [PYTHON, '-m', 'navigation_strategies.cli.sweep', '--trials', '6',
-            '--max-trial-duration', '30', '--seeds', '8', '--jobs', '2', '--out', 'sw', '--no-plots']
+    # 8 runs on 2 processes, one run at a time each (--batch 1; in batches all 8 would start at once): when the first
+    # record appears, 5 runs have not started (the interrupt, sent within 10 ms, lands mid-sweep whatever a run costs).
+    args = [PYTHON, '-m', 'navigation_strategies.cli.sweep', '--trials', '6', '--max-trial-duration', '30', '--seeds',
+            '8', '--jobs', '2', '--batch', '1', '--out', 'sw', '--no-plots']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
                             preexec_fn=default_sigint)
     runs = tmp_path / 'sw' / 'runs'
