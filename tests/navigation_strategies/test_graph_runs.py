@@ -188,24 +188,6 @@ def test_make_run_exits_non_zero_when_the_run_is_refused_at_start(tmp_path):
     assert 'simu_fastsim' in made.stdout + made.stderr and not (tmp_path / 'r').exists()
 
 
-# -- the bag ------------------------------------------------------------------------------------
-
-
-@pytest.mark.ros
-def test_with_rviz_the_bag_still_holds_the_whole_run(roslaunch, tmp_path, python):
-    """The live view listens to the gating's topics from the start: the gating waits for rosbag itself."""
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'rviz:=true', 'nb_trials:=2',
-                       'max_trial_duration:=20', 'seed:=4', env={'DISPLAY': ''})  # RViz says it cannot open
-    assert launch.wait(240) == 0, launch.log()
-    found = outputs(tmp_path / 'results')
-    analysed = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(found['bag']), '--out',
-                          str(tmp_path / 'analysis'), '--no-plots', timeout=120)
-    assert analysed.returncode == 0, analysed.stderr
-    assert 'misses the first learning messages' not in analysed.stdout + analysed.stderr
-    for kind in ('Trials', 'Q-values'):
-        assert (tmp_path / 'analysis' / found[kind].name).read_bytes() == found[kind].read_bytes(), kind
-
-
 # -- trials that cannot go wrong silently -------------------------------------------------------
 
 
@@ -241,7 +223,7 @@ def test_the_gating_judges_the_goal_on_the_simulators_world_and_refuses_another(
     assert float(rows[1].split(',')[1]) < 30, rows  # the goal 80 units ahead: reached in seconds, no timeout
 
 
-# -- the end of a run ---------------------------------------------------------------------------
+# -- the end of a run and its bag ------------------------------------------------------------------
 
 #: What roslaunch itself prints once the gating has said its last words.
 ROSLAUNCH_TAIL = re.compile(r'\[[\w/-]+\] killing on exit|shutting down processing monitor\.\.\.|'
@@ -249,9 +231,12 @@ ROSLAUNCH_TAIL = re.compile(r'\[[\w/-]+\] killing on exit|shutting down processi
 
 
 @pytest.mark.ros
-def test_a_finished_run_ends_with_its_summary_and_the_next_command_not_a_death(roslaunch, tmp_path):
-    launch = roslaunch('navigation_strategies', 'randomPersist.launch', 'nb_trials:=2', 'max_trial_duration:=30',
-                       'rviz:=true', env={'DISPLAY': ''})
+def test_a_finished_run_with_rviz_ends_with_its_summary_and_the_next_command_and_its_bag_holds_the_whole_run(
+        roslaunch, tmp_path, python):
+    """One run (RViz asked for, without a display: it says it cannot open) for both: its last words, and its bag,
+    whole because the live view listens to the gating's topics from the start (the gating waits for rosbag itself)."""
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'rviz:=true', 'nb_trials:=2',
+                       'max_trial_duration:=20', 'seed:=4', env={'DISPLAY': ''})
     assert launch.wait(240) == 0, launch.log()
     log = launch.log()
     assert 'REQUIRED' not in log and 'has died' not in log and 'Traceback' not in log
@@ -260,9 +245,16 @@ def test_a_finished_run_ends_with_its_summary_and_the_next_command_not_a_death(r
     assert re.fullmatch(r'strategy_gating: 2/2 trials, 0 with a silent strategy channel; median [\d.]+ s; '
                         r'\d timed out', lines[summary])
     results = tmp_path / 'results'
-    bag = outputs(results)['bag']
+    found = outputs(results)
+    bag = found['bag']
     assert lines[summary + 1].startswith(f'strategy_gating: results in {results}/: ')
-    assert lines[summary + 1].endswith(f'_TrialDetails_randomPersist_a_0.4_b_8.0_g_0.9.csv, {bag.name}')
+    assert lines[summary + 1].endswith(f'_TrialDetails_qlearning_a_0.4_b_8.0_g_0.9.csv, {bag.name}')
     assert lines[summary + 2] == f'next: rosrun navigation_strategies analyze_bag {bag} --out analysis'
     assert f'bag_recorder: bag {bag} closed' in '\n'.join(lines[:summary])  # the recorder's last line came before
     assert all(ROSLAUNCH_TAIL.fullmatch(line) for line in lines[summary + 3:]), lines[summary + 3:]
+    analysed = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(bag), '--out',
+                          str(tmp_path / 'analysis'), '--no-plots', timeout=120)
+    assert analysed.returncode == 0, analysed.stderr
+    assert 'misses the first learning messages' not in analysed.stdout + analysed.stderr
+    for kind in ('Trials', 'Q-values'):
+        assert (tmp_path / 'analysis' / found[kind].name).read_bytes() == found[kind].read_bytes(), kind
