@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from navigation_strategies.core.contract import GATING_TYPES, RUN_DEFAULTS, VARIANTS
-from navigation_strategies.engine.run import HeadlessBatch, HeadlessError, HeadlessRun, import_simulator
+from navigation_strategies.engine.run import BatchSetupError, HeadlessBatch, HeadlessError, HeadlessRun, import_simulator
 from navigation_strategies.experiments.specs import RunSpec, run_spec, write_outputs
 from navstrat_sim.world import load_world
 
@@ -106,3 +106,34 @@ def test_a_run_alone_is_a_batch_of_one(tmp_path):
     with HeadlessBatch.of([spec.run_info()]) as batch:
         (batched,) = batch.run()
     assert batched.trials == alone.trials and batched.q_values == alone.q_values
+
+
+def test_a_batch_loads_each_world_once():
+    infos = [RunSpec(seed=seed, trials=1).run_info() for seed in range(3)]
+    with HeadlessBatch.of(infos) as batch:
+        assert batch.runs[1].world is batch.runs[0].world and batch.runs[2].world is batch.runs[0].world
+
+
+@pytest.mark.parametrize('error', [ValueError('no such world'), KeyboardInterrupt()])
+def test_a_run_that_cannot_be_set_up_closes_the_runs_built_before_it(monkeypatch, error):
+    import navstrat_sim.world  # noqa: PLC0415
+
+    load = navstrat_sim.world.load_world
+
+    def load_or_fail(world):
+        if world == 'broken':
+            raise error
+        return load(world)
+
+    closed = []
+    close = HeadlessRun.close
+    monkeypatch.setattr(navstrat_sim.world, 'load_world', load_or_fail)
+    monkeypatch.setattr(HeadlessRun, 'close', lambda run: (closed.append(run.info.run_id), close(run)))
+    infos = [RunSpec(seed=seed, trials=1).run_info() for seed in range(2)]
+    infos.append(dataclasses.replace(infos[0], run_id='broken-run', world='broken'))
+    with pytest.raises(type(error) if isinstance(error, KeyboardInterrupt) else BatchSetupError) as caught:
+        HeadlessBatch.of(infos)
+    assert closed == [infos[1].run_id, infos[0].run_id]
+    if isinstance(error, ValueError):
+        assert (caught.value.index, caught.value.run_id, caught.value.error) == (2, 'broken-run', error)
+        assert str(caught.value) == 'run broken-run: no such world'

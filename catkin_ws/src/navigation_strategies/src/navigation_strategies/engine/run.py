@@ -602,15 +602,18 @@ class HeadlessBatch:
             msg = 'a batch needs one timing model and one world per run'
             raise HeadlessError(msg)
         runs: list[HeadlessRun] = []
+        loaded: dict[str, object] = {}  # each world of the infos loaded once (a bitmap world takes a good part of a short run)
         index = 0
         try:
             for index, (info, run_timing, world) in enumerate(zip(infos, timings, worlds)):  # noqa: B007 - the except's
                 check_timing(run_timing, HeadlessError)
                 if world is None:
-                    try:
-                        world = load_world(info.world)
-                    except WorldError as err:
-                        raise HeadlessError(str(err)) from err
+                    if info.world not in loaded:
+                        try:
+                            loaded[info.world] = load_world(info.world)
+                        except WorldError as err:
+                            raise HeadlessError(str(err)) from err
+                    world = loaded[info.world]
                 sim = None
                 if runs:
                     first = runs[0]
@@ -632,13 +635,11 @@ class HeadlessBatch:
                         sim.close()
                     raise
                 runs.append(run)
-        except Exception as err:
+        except BaseException as err:  # the runs built so far let go of their clients; an error names its run
             for run in runs[::-1]:
                 run.close()
-            raise BatchSetupError(index, infos[index].run_id, err) from err
-        except BaseException:
-            for run in runs[::-1]:
-                run.close()
+            if isinstance(err, Exception):
+                raise BatchSetupError(index, infos[index].run_id, err) from err
             raise
         return cls(runs)
 

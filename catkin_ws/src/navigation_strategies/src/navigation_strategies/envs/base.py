@@ -90,8 +90,8 @@ class NavstratEnv(gymnasium.Env):
         check_timing(timing, EnvError)
         from navstrat_sim.world import WorldError, load_world  # noqa: PLC0415
 
-        try:
-            self.world = load_world(world)
+        try:  # (the vector env's sub-envs have the first one's settings: its world, loaded once)
+            self.world = load_world(world) if _shares is None else _shares.world
         except WorldError as err:
             raise EnvError(str(err)) from err
         self.timing = timing
