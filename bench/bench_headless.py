@@ -49,6 +49,7 @@ import tempfile
 import time
 
 from navigation_strategies.core.contract import MECHANISMS, DefaultReason
+from navigation_strategies.engine import run as engine
 from navigation_strategies.engine.run import HeadlessRun
 from navstrat_sim.contract import LASER_BEAMS
 
@@ -63,12 +64,13 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True, **settin
     spec = RunSpec(gating='qlearning', trials=trials, seed=seed, timing=timing, **settings)
     run = HeadlessRun(spec.run_info(), timing, skip_far_scans=skip)
     sim = run.sim
-    aim_laser = sim.aim_laser  # the engine aims each scan, then casts every run's in one batch (cast_scans)
+    simulator = engine.import_simulator()
+    aim_scans = simulator.aim_scans  # the engine aims every run's scans of a tick together, then casts them in one batch
     bare = {'time': 0.0, 'cpu': 0.0, 'count': 0, 'extra': 0.0, 'extra_cpu': 0.0}
     clock, cpu_clock = time.perf_counter, time.process_time
 
-    def aim_and_yardstick(*reach):
-        aimed = aim_laser(*reach)
+    def aim_and_yardstick(sims, reaches):
+        aimed = aim_scans(sims, reaches)  # (one run: its scan)
         before, cpu_before = clock(), cpu_clock()
         rays = sim.full_rays()  # the 200 beams at the max range, from the same pose
         start, cpu_start = clock(), cpu_clock()
@@ -86,11 +88,12 @@ def measure_run(trials: int, seed: int, timing: str, skip: bool = True, **settin
         clock()
         cpu_clock()
     clock_cost = (clock() - start) / 10000  # both clocks read once
-    sim.aim_laser = aim_and_yardstick
+    simulator.aim_scans = aim_and_yardstick
     cpu_start = time.process_time()
     try:
         result = run.run()
     finally:
+        simulator.aim_scans = aim_scans
         run.close()
     cpu = time.process_time() - cpu_start - bare['cpu'] - bare['extra_cpu'] - 2 * bare['count'] * clock_cost
     yardstick = bare['time'] / max(1, bare['count'])

@@ -74,15 +74,18 @@ def test_one_ray_batch_per_tick_casts_every_runs_scan():
         for sim in sims:
             while not sim.teleport(*rng.uniform(20, 580, 2), rng.uniform(-3, 3)):
                 pass
-        reach = np.full(200, 60.0)
-        reaches = [reach if i % 2 else None for i in range(len(sims))]
-        alone = [sim.laser(r) for sim, r in zip(sims, reaches)]
-        cast_before = [sim.rays_cast for sim in sims]
-        aimed = [sim.aim_laser(r) for sim, r in zip(sims, reaches)]
-        together = simulator.cast_scans(aimed)
-        assert all(np.array_equal(a, b) for a, b in zip(alone, together))
-        assert any(0 < len(scan.starts) < 200 for scan in aimed)  # some beams culled, none for a far robot
-        assert [sim.rays_cast - before for sim, before in zip(sims, cast_before)] == [len(s.starts) for s in aimed]
+        reach, other_reach = np.full(200, 60.0), np.linspace(20.0, 80.0, 200)
+        for reaches in ([reach if i % 2 else None for i in range(len(sims))], [reach] * len(sims),
+                        [(reach, other_reach)[i % 2] for i in range(len(sims))]):
+            alone = [sim.laser(r) for sim, r in zip(sims, reaches)]
+            cast_before = [sim.rays_cast for sim in sims]
+            aimed = simulator.aim_scans(sims, reaches)
+            together = simulator.cast_scans(aimed)
+            assert together.shape == (len(sims), 200)
+            assert all(np.array_equal(a, b) for a, b in zip(alone, together))
+            assert np.array_equal(aimed.starts[:, 2], np.zeros(len(aimed.starts)))
+            assert any(0 < count < 200 for count in aimed.counts)  # some beams culled (none cast for a far robot)
+            assert [sim.rays_cast - before for sim, before in zip(sims, cast_before)] == aimed.counts
         for sim in sims[1:]:
             sim.close()
 

@@ -55,6 +55,7 @@ import operator
 import os
 import sys
 import time
+from collections.abc import Sequence
 from contextlib import contextmanager
 from typing import NamedTuple
 
@@ -294,15 +295,19 @@ with _silenced(STDOUT, STDERR):  # pybullet prints its build time on stderr
     import pybullet
 
 
+_TWO_PI = 2 * math.pi
+
+
 def wrap_angle(angle: float) -> float:
     """Wraps to [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
+    return (angle + math.pi) % _TWO_PI - math.pi
 
 
 def arc_pose(pose: Pose, d_left: float, d_right: float, fraction: float = 1.0) -> Pose:
     """The pose after moving ``fraction`` of the arc of wheel displacements d_left, d_right."""
-    d_left *= fraction
-    d_right *= fraction
+    if fraction != 1.0:
+        d_left *= fraction
+        d_right *= fraction
     alpha = (d_right - d_left) / WHEEL_BASE
     x, y, theta = pose
     if abs(alpha) > STRAIGHT_EPS:
@@ -312,7 +317,7 @@ def arc_pose(pose: Pose, d_left: float, d_right: float, fraction: float = 1.0) -
     else:
         x += d_left * math.cos(theta)
         y += d_left * math.sin(theta)
-    return Pose(x, y, wrap_angle(theta + alpha))
+    return Pose(x, y, (theta + alpha + math.pi) % _TWO_PI - math.pi)  # (wrap_angle, inline: every step makes one)
 
 
 def radar_slice(x: float, y: float, theta: float, goal: tuple[float, float]) -> int:
@@ -410,41 +415,92 @@ def _faces_mesh(faces, vertices: list[list[float]], indices: list[int]) -> None:
 RAY_BATCH_LIMIT = 16383
 
 
-class AimedScan(NamedTuple):
-    """A laser scan's rays, aimed by :meth:`Simulator.aim_laser` and cast by :func:`cast_scans`."""
+class AimedScans(NamedTuple):
+    """Laser scans of robots sharing one pybullet client, aimed by :func:`aim_scans` and cast by :func:`cast_scans`."""
 
-    sim: Simulator
-    beams: np.ndarray | None  # the beams of the rays (None: all 200, to the max range)
-    starts: np.ndarray  # n x 3
-    ends: np.ndarray  # n x 3
+    sims: list[Simulator]
+    cast: np.ndarray  # n x 200 booleans: the beams whose rays are cast, robot by robot
+    counts: list[int]  # rays cast per robot
+    starts: np.ndarray  # m x 3 (m = sum of counts): the rays, robot after robot, beam by beam
+    ends: np.ndarray  # m x 3
+    lengths: np.ndarray  # n x 200 (or 200, every robot's): how far each beam looks (what its hit fraction scales)
 
 
-def cast_scans(scans: list[AimedScan]) -> list[np.ndarray]:
-    """Every scan's 200 ranges, their rays cast together: one ``rayTestBatch`` (per ``RAY_BATCH_LIMIT`` rays) for
-    robots sharing one pybullet client (:class:`Simulator`'s ``shares``). A ray's hit does not depend on the other
-    rays of its batch: each scan's ranges are those its simulator's :meth:`~Simulator.laser` gives."""
-    if not scans:
-        return []
-    first = scans[0].sim
-    if any(scan.sim._client != first._client for scan in scans):
-        msg = 'the scans of one cast share one pybullet client'
-        raise SimulatorError(msg)
-    if len(scans) == 1:
-        starts, ends = scans[0].starts, scans[0].ends
+_FULL_REACH = np.full(LASER_BEAMS, LASER_MAX_RANGE)
+_FULL_REACH.setflags(write=False)
+
+
+def aim_scans(sims: Sequence[Simulator], reaches: Sequence[np.ndarray | None]) -> AimedScans:
+    """The rays of the laser scans of ``sims`` at their current poses, each beam looking as far as ``reaches`` say
+    (one per robot: see :meth:`Simulator.laser`), not cast yet: :func:`cast_scans` casts them in one batch.
+
+    Done for every robot at once: the beams' end points in one stacked ``matmul`` (each robot's slice the very
+    product its own scan would take, bit for bit), and the beam cull (:func:`_beams_that_may_hit`) of every robot
+    with a reach in one pass over their proximity half-planes, padded to the most of them.
+    """
+    first = sims[0]
+    rotations, origins, proximities = [], [], []
+    for sim, reach in zip(sims, reaches):
+        if sim._client != first._client:
+            msg = 'the scans of one cast share one pybullet client'
+            raise SimulatorError(msg)
+        if reach is not sim._reach:
+            sim._set_reach(reach)
+        x, y, theta = sim.pose
+        c, s = math.cos(theta), math.sin(theta)
+        rotations.append(((c, s), (-s, c)))
+        origins.append((x, y))
+        proximities.append(None if reach is None else sim._proximity_at(x, y, sim._max_reach))
+    beam_reach, reach = first._beam_reach, first._reach
+    if all(sim._beam_reach is beam_reach for sim in sims):
+        vectors = np.matmul(beam_reach, np.array(rotations))  # n x 200 x 2: each beam to its reach, field frame
+        lengths = _FULL_REACH if reach is None else reach
     else:
-        starts = np.concatenate([scan.starts for scan in scans])
-        ends = np.concatenate([scan.ends for scan in scans])
+        vectors = np.matmul(np.array([sim._beam_reach for sim in sims]), np.array(rotations))
+        lengths = np.array([_FULL_REACH if sim._reach is None else sim._reach for sim in sims])
+    cast = np.ones((len(sims), LASER_BEAMS), dtype=bool)
+    culled = [i for i, proximity in enumerate(proximities) if proximity is not None]
+    if culled:
+        widest = max(len(proximities[i].offsets) for i in culled)
+        normals = np.zeros((len(culled), widest, 2))
+        offsets = np.full((len(culled), widest), math.inf)  # (a padded half-plane is infinitely far: no beam)
+        for row, i in enumerate(culled):
+            proximity = proximities[i]
+            normals[row, :len(proximity.offsets)] = proximity.normals
+            offsets[row, :len(proximity.offsets)] = proximity.offsets
+        heights = offsets - np.matmul(normals, np.array([origins[i] for i in culled])[:, :, None])[:, :, 0]
+        cast[culled] = (np.matmul(vectors[culled], normals.transpose(0, 2, 1))
+                        > (heights - CULL_SLACK)[:, None, :]).any(axis=2)
+        for row in np.flatnonzero(heights.min(axis=1, initial=math.inf) < 2 * CULL_SLACK).tolist():
+            i = culled[row]  # gone round a corner since the query: the robot's own cull, a new query if need be
+            cast[i] = False
+            cast[i, sims[i]._beams_to_cast(*origins[i], vectors[i])] = True
+    counts = cast.sum(axis=1).tolist()
+    starts = np.zeros((sum(counts), 3))  # (z stays 0)
+    starts[:, :2] = np.repeat(np.array(origins), counts, axis=0)
+    ends = np.zeros_like(starts)
+    np.add(vectors[cast], starts[:, :2], out=ends[:, :2])
+    return AimedScans(list(sims), cast, counts, starts, ends, lengths)
+
+
+def cast_scans(scans: AimedScans) -> np.ndarray:
+    """The 200 ranges of every aimed scan (n x 200, robot by robot), their rays cast together: one ``rayTestBatch``
+    (per ``RAY_BATCH_LIMIT`` rays). A ray's hit does not depend on the other rays of its batch: each robot's ranges
+    are those its own :meth:`~Simulator.laser` gives."""
+    starts, ends = scans.starts, scans.ends
+    first = scans.sims[0]
     fractions = np.empty(len(starts))
     for low in range(0, len(starts), RAY_BATCH_LIMIT):
         high = min(low + RAY_BATCH_LIMIT, len(starts))
         hits = pybullet.rayTestBatch(starts[low:high], ends[low:high], numThreads=first.laser_threads,
                                      collisionFilterMask=_RAYS_GROUP, physicsClientId=first._ray_client)
         fractions[low:high] = np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
-    ranges, low = [], 0
-    for scan in scans:
-        high = low + len(scan.starts)
-        ranges.append(scan.sim._ranges(scan, fractions[low:high]))
-        low = high
+    for sim, count in zip(scans.sims, scans.counts):
+        sim.rays_cast += count
+    cast = scans.cast
+    ranges = np.full(cast.shape, LASER_MAX_RANGE)
+    lengths = np.broadcast_to(scans.lengths, cast.shape)[cast]
+    ranges[cast] = np.where(fractions < 1.0, fractions * lengths, LASER_MAX_RANGE)  # (a miss: 1.0)
     return ranges
 
 
@@ -497,9 +553,8 @@ class Simulator:
             self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
             pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP,
                                                  physicsClientId=self._client)
-        self._ray_from = np.zeros((LASER_BEAMS, 3))
-        self._ray_to = np.zeros((LASER_BEAMS, 3))
         self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
+        self._bare_rays: tuple[Pose, tuple[np.ndarray, np.ndarray]] | None = None  # (bare_ray_batch's)
         self._beam_reach = _BEAM_REACH
         self._proximity: Proximity | None = None  # the last wall-proximity query's answer (see _proximity_at)
         self._distance_asked = ROBOT_RADIUS  # the longest distance from the centre a question has been about
@@ -684,7 +739,9 @@ class Simulator:
         # No point of the path is farther from the start than its length: a
         # path shorter than the clearance cannot touch a wall (no sub-steps).
         clearance = self._clearance(path_length + OVERLAP_EPS)
-        if path_length < clearance - OVERLAP_EPS and self.in_field(end.x, end.y):
+        r = ROBOT_RADIUS
+        if path_length < clearance - OVERLAP_EPS and r <= end[0] <= self.world.width - r and \
+                r <= end[1] <= self.world.height - r:  # (in_field, inline: the step's common case)
             self.pose = end
             if self._view is not None:
                 self._show()
@@ -735,11 +792,16 @@ class Simulator:
         """A lower bound of the distance from the robot disc to the nearest wall, from a new query made here if the
         last one's is not above ``needed``."""
         x, y, _ = self.pose
-        proximity = self._proximity_at(x, y, 0.0)
-        clearance = proximity.bounds(x, y)[0] - ROBOT_RADIUS
-        if clearance <= needed and proximity.moved(x, y) > 0.0:
-            clearance = self._query_proximity(x, y).bounds(x, y)[0] - ROBOT_RADIUS
-        return clearance
+        # (_proximity_at, Proximity.covers and bounds inline, the same arithmetic: every step asks)
+        proximity = self._proximity
+        if proximity is not None:
+            moved = math.hypot(x - proximity.x, y - proximity.y)
+            if moved <= proximity.reach:
+                clearance = min(proximity.nearest, proximity.reach) - moved - ROBOT_RADIUS
+                if clearance > needed or moved == 0.0:
+                    return clearance
+        proximity = self._query_proximity(x, y)
+        return min(proximity.nearest, proximity.reach) - ROBOT_RADIUS
 
     def clear_of_walls(self, distance: float) -> bool:
         """True if the robot centre is farther than ``distance`` from every wall (any wall shape).
@@ -773,46 +835,9 @@ class Simulator:
         range; pass the same read-only array at every call). A beam that meets no wall within its reach reads
         ``LASER_MAX_RANGE``, as one that meets none at all: a reader that only asks whether a wall is nearer than
         some distance gets the same answers from beams as long as those distances. Short beams cost less: only the
-        beams that can meet a wall within their reach are cast (:meth:`_beams_to_cast`).
+        beams that can meet a wall within their reach are cast (:func:`aim_scans`).
         """
-        return cast_scans([self.aim_laser(reach)])[0]
-
-    def aim_laser(self, reach: np.ndarray | None = None) -> AimedScan:
-        """The rays of :meth:`laser`'s scan at the current pose, not cast yet: :func:`cast_scans` casts them, with
-        other robots' of the same client in one batch. Valid until this simulator's next ``aim_laser``."""
-        if reach is not self._reach:
-            self._set_reach(reach)
-        x, y, theta = self.pose
-        c, s = math.cos(theta), math.sin(theta)
-        rotation = np.array([[c, s], [-s, c]])
-        if reach is None:
-            self._ray_from[:, 0] = x
-            self._ray_from[:, 1] = y
-            np.matmul(_BEAM_REACH, rotation, out=self._ray_to[:, :2])
-            self._ray_to[:, 0] += x
-            self._ray_to[:, 1] += y
-            return AimedScan(self, None, self._ray_from, self._ray_to)
-        beam_vectors = self._beam_reach @ rotation  # each beam to its reach, in the field's frame
-        beams = self._beams_to_cast(x, y, beam_vectors)
-        count = beams.size
-        starts, ends = self._ray_from[:count], self._ray_to[:count]  # (z stays 0)
-        if count:
-            starts[:, 0] = x
-            starts[:, 1] = y
-            np.add(beam_vectors[beams], (x, y), out=ends[:, :2])
-        return AimedScan(self, beams, starts, ends)
-
-    def _ranges(self, scan: AimedScan, fractions: np.ndarray) -> np.ndarray:
-        """The 200 ranges of ``scan`` (aimed here) from its rays' hit fractions (1.0: a miss)."""
-        self.rays_cast += len(fractions)
-        if scan.beams is None:
-            return fractions * LASER_MAX_RANGE
-        ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
-        if len(fractions):
-            hit = fractions < 1.0
-            hit_beams = scan.beams[hit]
-            ranges[hit_beams] = fractions[hit] * self._reach[hit_beams]
-        return ranges
+        return cast_scans(aim_scans([self], [reach]))[0]
 
     def _beams_to_cast(self, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray:
         """The beams that may meet a wall within their reach (:func:`_beams_that_may_hit` on the wall-proximity query's
@@ -852,9 +877,13 @@ class Simulator:
         return starts, ends
 
     def bare_ray_batch(self, rays: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-        """One ray batch with no conversion, the benchmarks' yardstick: ``rays`` (starts, ends), or the 200 rays of
-        the last :meth:`laser` call at the full range (a call with a reach reuses their buffers)."""
-        starts, ends = rays if rays is not None else (self._ray_from, self._ray_to)
+        """One ray batch with no conversion, the benchmarks' yardstick: ``rays`` (starts, ends), or the 200 rays at
+        the max range from the current pose (:meth:`full_rays`, kept while the robot stays there)."""
+        if rays is None:
+            if self._bare_rays is None or self._bare_rays[0] != self.pose:
+                self._bare_rays = (self.pose, self.full_rays())
+            rays = self._bare_rays[1]
+        starts, ends = rays
         self.rays_cast += len(starts)
         pybullet.rayTestBatch(
             starts,

@@ -64,7 +64,7 @@ Batches
 =======
 
 :class:`HeadlessBatch` advances K runs together, tick by tick (:func:`tick_together`): each run steps its own
-robot to the step its tick reads and aims that step's scan, every aimed scan of the round is cast in one
+robot to the step its tick reads, the round's scans are aimed together and cast in one
 ``rayTestBatch`` (the robots share one pybullet client: :class:`~navstrat_sim.simulator.Simulator`'s ``shares``),
 then each run finishes its tick. The runs share the walls only: each has its generators, timing model, latches,
 proximity query and trial bookkeeping, and a ray's hit does not depend on the other rays of its batch, so every
@@ -347,31 +347,33 @@ class HeadlessRun:
         if result is not None:
             self._step_bumpers = (bool(result[1]), bool(result[2]))
 
-    def _aim(self, step: int):
-        """The scan of the sensor messages published after ``step`` (the simulator is there): its rays aimed, to be
-        cast with the batch's (None: no rays to cast); :meth:`_sense` delivers it."""
+    def _aim(self, step: int) -> bool:
+        """The scan of the sensor messages published after ``step`` (the simulator is there): True if its rays are
+        to be cast (with the batch's, :func:`tick_together`), False if there is no scan or it is skipped;
+        :meth:`_sense` delivers it."""
         if step == self._sensed_step:
             self._pending = None
-            return None
+            return False
         sim = self.sim
-        aimed = None
+        cast = True
         if self._skip_distance is not None and sim.clear_of_walls(self._skip_distance):
             self.skipped_scans += 1
+            cast = False
         else:
-            aimed = sim.aim_laser(self._reach)
             self.scans += 1
         x, y, theta = sim.pose
         self._pending = (step, sim.radar())
         self._sensed_step, self._sensed_pose, self._sensed_theta = step, (x, y), theta
-        return aimed
+        return cast
 
-    def _sense(self, ranges: np.ndarray | None) -> None:
-        """The aimed scan's messages into both latches (``ranges``: its cast ranges; None: the far scan)."""
+    def _sense(self, laser: np.ndarray | None) -> None:
+        """The aimed scan's messages into both latches (``laser``: its cast ranges as the LaserScan carries them;
+        None: the far scan)."""
         if self._pending is None:
             return
         step, radar = self._pending
-        # LaserScan.ranges is float32[]; the latch holds float
-        laser = FAR_SCAN if ranges is None else ranges.astype(np.float32).astype(float)
+        if laser is None:
+            laser = FAR_SCAN
         stamp = step * STEP_DT
         for latch in (self.gating_latch, self.strategy_latch):
             latch.on_laser(laser, stamp)
@@ -433,16 +435,17 @@ class HeadlessRun:
             self.contact_episodes.append(ContactEpisode(trial, start, ticks, x, y, strategy))
         stuck[0] = 0
 
-    def _begin_tick(self, slot: TickSlot):
-        """A tick's first half: the simulator up to the step it reads, that step's scan aimed (see :meth:`_aim`)."""
+    def _begin_tick(self, slot: TickSlot) -> bool:
+        """A tick's first half: the simulator up to the step it reads; True if that step's scan is to be cast (see
+        :meth:`_aim`)."""
         self._advance(slot.read_step)
         return self._aim(slot.read_step)
 
-    def _end_tick(self, slot: TickSlot, ranges: np.ndarray | None) -> TickOutcome:
-        """A tick's second half, with its scan's ranges: the sensors, the simulator up to the boundary, the
-        strategies and the gating."""
+    def _end_tick(self, slot: TickSlot, laser: np.ndarray | None) -> TickOutcome:
+        """A tick's second half, with its scan's ranges (float32 values, as :func:`tick_together` gives them): the
+        sensors, the simulator up to the boundary, the strategies and the gating."""
         boundary, read_step, kind = slot
-        self._sense(ranges)
+        self._sense(laser)
         read_bumpers = self._step_bumpers  # bumper_reading latest: the messages of the step the nodes read
         x, y = self._sensed_pose
         self._advance(boundary)
@@ -552,15 +555,20 @@ class HeadlessRun:
 def tick_together(runs: Sequence[HeadlessRun], slots: Sequence[TickSlot]) -> list[TickOutcome]:
     """One tick of each run at its slot (runs sharing one pybullet client); their outcomes.
 
-    Each run first steps its simulator up to the step its tick reads and aims that step's scan; every aimed scan
-    is then cast in one ray batch (:func:`~navstrat_sim.simulator.cast_scans`); then each run finishes its tick.
-    A run's tick does exactly what it does alone: the runs share the geometry only, and a ray's hit does not
-    depend on the other rays of its batch.
+    Each run first steps its simulator up to the step its tick reads; the scans of that step that are to be cast
+    are aimed together (:func:`~navstrat_sim.simulator.aim_scans`) and cast in one ray batch
+    (:func:`~navstrat_sim.simulator.cast_scans`); then each run finishes its tick. A run's tick does exactly what it
+    does alone: the runs share the geometry only, a ray's hit does not depend on the other rays of its batch, and
+    each robot's rays are computed as its own scan's would be.
     """
-    aimed = [run._begin_tick(slot) for run, slot in zip(runs, slots)]
-    scans = [scan for scan in aimed if scan is not None]
-    cast = iter(import_simulator().cast_scans(scans))
-    return [run._end_tick(slot, None if scan is None else next(cast)) for run, slot, scan in zip(runs, slots, aimed)]
+    casting = [run._begin_tick(slot) for run, slot in zip(runs, slots)]
+    scanned = [run for run, cast in zip(runs, casting) if cast]
+    lasers = iter(())
+    if scanned:
+        simulator = import_simulator()
+        ranges = simulator.cast_scans(simulator.aim_scans([run.sim for run in scanned], [run._reach for run in scanned]))
+        lasers = iter(ranges.astype(np.float32).astype(float))  # LaserScan.ranges is float32[]; the latch holds float
+    return [run._end_tick(slot, next(lasers) if cast else None) for run, slot, cast in zip(runs, slots, casting)]
 
 
 class HeadlessBatch:
