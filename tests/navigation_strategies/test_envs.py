@@ -347,14 +347,14 @@ def single_stream(env_id, seed, actions, **settings):
     env = make(env_id, **settings)
     try:
         observation, info = env.reset(seed=seed)
-        stream, done = [(observation, 0.0, False, False, info['pose'])], False
+        stream, done = [(observation, 0.0, False, False, info)], False
         for action in actions:
             if done:
                 observation, info = env.reset()
                 reward, terminated, truncated = 0.0, False, False
             else:
                 observation, reward, terminated, truncated, info = env.step(action)
-            stream.append((observation, reward, terminated, truncated, info['pose']))
+            stream.append((observation, reward, terminated, truncated, info))
             done = terminated or truncated
         return stream
     finally:
@@ -381,22 +381,30 @@ def test_each_sub_env_of_the_vector_env_gives_the_single_envs_episodes(env_id, t
     try:
         assert vector.metadata['autoreset_mode'] == gymnasium.vector.AutoresetMode.NEXT_STEP
         observations, infos = vector.reset(seed=seed)
-        streams = [(observations, np.zeros(k), np.zeros(k, bool), np.zeros(k, bool), infos['pose'])]
+        streams = [(observations, np.zeros(k), np.zeros(k, bool), np.zeros(k, bool), infos)]
         for step_actions in actions:
             observations, rewards, terminations, truncations, infos = vector.step(step_actions)
-            streams.append((observations, rewards, terminations, truncations, infos['pose']))
+            streams.append((observations, rewards, terminations, truncations, infos))
     finally:
         vector.close()
     ends = 0
+    alone = [single_stream(env_id, seed + index, actions[:, index], **settings) for index in range(k)]
     for index in range(k):
-        alone = single_stream(env_id, seed + index, actions[:, index], **settings)
-        ends += sum(t or u for _, _, t, u, _ in alone)
-        for step, ((observations, rewards, terminations, truncations, poses), single) in enumerate(zip(streams, alone)):
+        ends += sum(t or u for _, _, t, u, _ in alone[index])
+        for step, ((observations, rewards, terminations, truncations, _), single) in enumerate(zip(streams,
+                                                                                                   alone[index])):
             sub = ({key: value[index] for key, value in observations.items()} if isinstance(observations, dict)
                    else observations[index])
             assert same_observation(sub, single[0]), (index, step)
             assert (rewards[index], terminations[index], truncations[index]) == single[1:4], (index, step)
-            assert np.array_equal(poses[index], single[4]), (index, step)
+    for step, (*_, infos) in enumerate(streams):  # the infos Gymnasium's own VectorEnv builds of the single envs'
+        expected = {}
+        for index in range(k):
+            expected = vector._add_info(expected, alone[index][step][4], index)
+        assert list(infos) == list(expected), step
+        for key, value in expected.items():
+            assert infos[key].dtype == value.dtype and infos[key].shape == value.shape, (step, key)
+            assert all(np.array_equal(a, b) for a, b in zip(infos[key], value)), (step, key)
     assert ends >= k  # episodes ended (and were reset) in every sub-env, at different steps
 
 

@@ -70,10 +70,7 @@ class NavstratVectorEnv(VectorEnv):
                 raise EnvError(msg)
         results = drive(self.envs, [env._resetting(s, options) for env, s in zip(self.envs, seeds)])
         self._autoreset[:] = False
-        infos: dict = {}
-        for index, (_, info) in enumerate(results):
-            infos = self._add_info(infos, info, index)
-        return self._stack([observation for observation, _ in results]), infos
+        return self._stack([observation for observation, _ in results]), self._stacked_infos([i for _, i in results])
 
     def step(self, actions):
         ticking = [env._resetting(None, None) if self._autoreset[index] else env._stepping(actions[index])
@@ -82,16 +79,34 @@ class NavstratVectorEnv(VectorEnv):
         rewards = np.zeros(self.num_envs)
         terminations = np.zeros(self.num_envs, dtype=bool)
         truncations = np.zeros(self.num_envs, dtype=bool)
-        observations, infos = [], {}
+        observations, infos = [], []
         for index, result in enumerate(results):
             if self._autoreset[index]:
                 observation, info = result
             else:
                 observation, rewards[index], terminations[index], truncations[index], info = result
             observations.append(observation)
-            infos = self._add_info(infos, info, index)
+            infos.append(info)
         self._autoreset = terminations | truncations
-        return self._stack(observations), rewards, terminations, truncations, infos
+        return self._stack(observations), rewards, terminations, truncations, self._stacked_infos(infos)
+
+    def _stacked_infos(self, infos: list[dict]) -> dict:
+        """The sub-environments' infos as Gymnasium's dict of arrays with ``_key`` masks, as ``VectorEnv._add_info``
+        builds it sub-environment by sub-environment, built key by key (every sub-environment gives every key)."""
+        stacked = {}
+        for key, first in infos[0].items():
+            values = [info[key] for info in infos]
+            if type(first) in (int, float, bool) or isinstance(first, np.number):
+                array = np.array(values, dtype=type(first))
+            elif isinstance(first, np.ndarray):
+                array = np.array(values, dtype=first.dtype)
+            else:  # (tuples, strings: an object array, one value each)
+                array = np.empty(self.num_envs, dtype=object)
+                for index, value in enumerate(values):
+                    array[index] = value
+            stacked[key] = array
+            stacked[f'_{key}'] = np.ones(self.num_envs, dtype=bool)
+        return stacked
 
     def _stack(self, observations: list):
         """The sub-environments' observations stacked (a new array: a caller may keep the last one)."""
