@@ -419,7 +419,7 @@ class AimedScans(NamedTuple):
     """Laser scans of robots sharing one pybullet client, aimed by :func:`aim_scans` and cast by :func:`cast_scans`."""
 
     sims: list[Simulator]
-    cast: np.ndarray  # n x 200 booleans: the beams whose rays are cast, robot by robot
+    cast: np.ndarray | None  # n x 200 booleans: the beams whose rays are cast (one robot: their indices; None: all)
     counts: list[int]  # rays cast per robot
     starts: np.ndarray  # m x 3 (m = sum of counts): the rays, robot after robot, beam by beam
     ends: np.ndarray  # m x 3
@@ -428,6 +428,7 @@ class AimedScans(NamedTuple):
 
 _FULL_REACH = np.full(LASER_BEAMS, LASER_MAX_RANGE)
 _FULL_REACH.setflags(write=False)
+BATCH_CULL_MIN = 4  # robots with a reach from which aim_scans culls their beams in one pass, not one by one
 
 
 def aim_scans(sims: Sequence[Simulator], reaches: Sequence[np.ndarray | None]) -> AimedScans:
@@ -435,10 +436,13 @@ def aim_scans(sims: Sequence[Simulator], reaches: Sequence[np.ndarray | None]) -
     (one per robot: see :meth:`Simulator.laser`), not cast yet: :func:`cast_scans` casts them in one batch.
 
     Done for every robot at once: the beams' end points in one stacked ``matmul`` (each robot's slice the very
-    product its own scan would take, bit for bit), and the beam cull (:func:`_beams_that_may_hit`) of every robot
-    with a reach in one pass over their proximity half-planes, padded to the most of them.
+    product its own scan would take, bit for bit), and from ``BATCH_CULL_MIN`` robots with a reach on, their beam
+    cull (:func:`_beams_that_may_hit`) in one pass over their proximity half-planes, padded to the most of them (a
+    conservative cull either way: a beam left out cannot meet a wall within its reach, so the ranges are the same).
     """
     first = sims[0]
+    if len(sims) == 1:  # (a robot alone: its own scan, in fewer numpy calls than the stacking takes)
+        return first._aim_alone(reaches[0])
     rotations, origins, proximities = [], [], []
     for sim, reach in zip(sims, reaches):
         if sim._client != first._client:
@@ -460,7 +464,11 @@ def aim_scans(sims: Sequence[Simulator], reaches: Sequence[np.ndarray | None]) -
         lengths = np.array([_FULL_REACH if sim._reach is None else sim._reach for sim in sims])
     cast = np.ones((len(sims), LASER_BEAMS), dtype=bool)
     culled = [i for i, proximity in enumerate(proximities) if proximity is not None]
-    if culled:
+    if len(culled) < BATCH_CULL_MIN:  # (a few robots: each one's own cull costs fewer numpy calls than the padding)
+        for i in culled:
+            cast[i] = False
+            cast[i, sims[i]._beams_to_cast(*origins[i], vectors[i])] = True
+    else:
         widest = max(len(proximities[i].offsets) for i in culled)
         normals = np.zeros((len(culled), widest, 2))
         offsets = np.full((len(culled), widest), math.inf)  # (a padded half-plane is infinitely far: no beam)
@@ -497,6 +505,8 @@ def cast_scans(scans: AimedScans) -> np.ndarray:
         fractions[low:high] = np.fromiter(map(_HIT_FRACTION, hits), np.float64, len(hits))
     for sim, count in zip(scans.sims, scans.counts):
         sim.rays_cast += count
+    if len(scans.sims) == 1:
+        return first._ranges(scans.cast, fractions)[None]
     cast = scans.cast
     ranges = np.full(cast.shape, LASER_MAX_RANGE)
     lengths = np.broadcast_to(scans.lengths, cast.shape)[cast]
@@ -553,6 +563,8 @@ class Simulator:
             self._robot = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
             pybullet.setCollisionFilterGroupMask(self._robot, -1, _ROBOT_GROUP, _WALLS_GROUP,
                                                  physicsClientId=self._client)
+        self._ray_from = np.zeros((LASER_BEAMS, 3))  # the rays of a scan aimed alone (aim_scans of one robot)
+        self._ray_to = np.zeros((LASER_BEAMS, 3))
         self._reach: np.ndarray | None = None  # the last laser() call's reach, and its beam end points
         self._bare_rays: tuple[Pose, tuple[np.ndarray, np.ndarray]] | None = None  # (bare_ray_batch's)
         self._beam_reach = _BEAM_REACH
@@ -838,6 +850,42 @@ class Simulator:
         beams that can meet a wall within their reach are cast (:func:`aim_scans`).
         """
         return cast_scans(aim_scans([self], [reach]))[0]
+
+    def _aim_alone(self, reach: np.ndarray | None) -> AimedScans:
+        """:func:`aim_scans` of this robot alone: each beam's end point the same product, the same cull."""
+        if reach is not self._reach:
+            self._set_reach(reach)
+        x, y, theta = self.pose
+        c, s = math.cos(theta), math.sin(theta)
+        rotation = np.array([[c, s], [-s, c]])
+        if reach is None:
+            self._ray_from[:, 0] = x
+            self._ray_from[:, 1] = y
+            np.matmul(_BEAM_REACH, rotation, out=self._ray_to[:, :2])
+            self._ray_to[:, 0] += x
+            self._ray_to[:, 1] += y
+            return AimedScans([self], None, [LASER_BEAMS], self._ray_from, self._ray_to, _FULL_REACH)
+        beam_vectors = self._beam_reach @ rotation  # each beam to its reach, in the field's frame
+        beams = self._beams_to_cast(x, y, beam_vectors)
+        count = beams.size
+        starts, ends = self._ray_from[:count], self._ray_to[:count]  # (z stays 0)
+        if count:
+            starts[:, 0] = x
+            starts[:, 1] = y
+            np.add(beam_vectors[beams], (x, y), out=ends[:, :2])
+        return AimedScans([self], beams, [count], starts, ends, reach)
+
+    def _ranges(self, beams: np.ndarray | None, fractions: np.ndarray) -> np.ndarray:
+        """The 200 ranges of this robot's scan alone (``beams``: those cast; None: all) from its rays' hit fractions
+        (1.0: a miss)."""
+        if beams is None:
+            return fractions * LASER_MAX_RANGE
+        ranges = np.full(LASER_BEAMS, LASER_MAX_RANGE)
+        if len(fractions):
+            hit = fractions < 1.0
+            hit_beams = beams[hit]
+            ranges[hit_beams] = fractions[hit] * self._reach[hit_beams]
+        return ranges
 
     def _beams_to_cast(self, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray:
         """The beams that may meet a wall within their reach (:func:`_beams_that_may_hit` on the wall-proximity query's
