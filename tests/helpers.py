@@ -22,17 +22,16 @@ ORIGINAL_PRACTICAL = next((p for p in (Path(os.environ.get('NAVSTRAT_ORIGINAL_PR
                                        REPO.parent / 'shared' / 'original-practical',
                                        Path('/work/shared/original-practical')) if p.is_dir()), Path('/nonexistent'))
 
-#: The test files that cost most, by cost class: 3 more than a minute on one worker of an idle 2-core machine, 2 more
-#: than 20 s, 1 more than 5 s; any other file is 0. The suite runs them in that order (pytest-xdist's ``loadfile``
-#: hands whole files out in collection order when ``--no-loadscope-reorder`` keeps it): a long file started last
-#: would be the run's tail while the other worker has nothing left to do.
+#: The test files that cost most, by cost class: 3 more than a minute on one worker of a nearly idle 2-core machine, 2
+#: more than 20 s, 1 more than 5 s; any other file is 0 (make test's --durations, summed per file). The suite runs them
+#: in that order (pytest-xdist's ``loadfile`` hands whole files out in collection order when ``--no-loadscope-reorder``
+#: keeps it): a long file started last would be the run's tail while the other worker has nothing left to do.
 COST_CLASS = {
-    'test_packaging.py': 3, 'test_headless.py': 3,
-    'test_study.py': 2, 'test_dask.py': 2, 'test_experiment_cli.py': 2, 'test_graph_runs.py': 2, 'test_faults.py': 2,
-    'test_launch.py': 2,
-    'test_lockstep_graph.py': 1, 'test_viz.py': 1, 'test_analyze_cli.py': 1, 'test_sim_node.py': 1, 'test_envs.py': 1,
-    'test_simulator.py': 1, 'test_headless_reference.py': 1, 'test_layers.py': 1, 'test_plots.py': 1,
-    'test_bag_analysis.py': 1, 'test_batch.py': 1, 'test_original_packages.py': 1, 'test_lockstep.py': 1,
+    'test_graph_runs.py': 3, 'test_faults.py': 3, 'test_packaging.py': 3, 'test_dask.py': 3,
+    'test_lockstep_graph.py': 2, 'test_launch.py': 2, 'test_headless.py': 2, 'test_viz.py': 2,
+    'test_experiment_cli.py': 2, 'test_sim_node.py': 2,
+    'test_study.py': 1, 'test_analyze_cli.py': 1, 'test_simulator.py': 1, 'test_envs.py': 1,
+    'test_original_packages.py': 1,
 }
 
 
