@@ -40,8 +40,8 @@ from navigation_strategies.experiments.specs import RunSpec, run_specs, write_ou
 #: Seconds between two looks at the workers' progress messages.
 POLL_INTERVAL = 0.1
 #: Runs advancing together in one batch (``--batch``), by default: bench/bench_batch.py's cost per simulated second
-#: of a run was lowest at K = 8 of 1, 8 and 32 (K = 32 cost more than the runs one after the other; and a batch's
-#: runs wait for its last to report).
+#: of a run at K = 8 is the lowest of 1, 8 and 32 or within the noise of K = 32's (docs/timing.md), and a batch's
+#: runs wait for its last to report (smaller batches report sooner and share out between processes better).
 DEFAULT_BATCH = 8
 BATCH_HELP = (f'runs advancing together, tick by tick, in each process or Dask task (default {DEFAULT_BATCH}: '
               'the cost per simulated second of a run measured at batch sizes 1, 8 and 32, bench/bench_batch.py)')
