@@ -114,9 +114,11 @@ def bootstrap_over_runs(runs: Sequence[Sequence[float]], statistic: Statistic = 
     estimate = float(statistic(np.concatenate(arrays), axis=-1))
     if len(arrays) < 2:
         return (estimate, *_NAN_INTERVAL)
-    return (estimate, *_percentile_interval(lambda indices, axis: _pooled(arrays, np.moveaxis(indices, axis, -1),
-                                                                         statistic),
-                                            len(arrays), seed, resamples))
+
+    def pooled_statistic(indices: np.ndarray, axis: int) -> np.ndarray:
+        return _pooled(arrays, np.moveaxis(indices, axis, -1), statistic)
+
+    return (estimate, *_percentile_interval(pooled_statistic, len(arrays), seed, resamples))
 
 
 def paired_difference_over_runs(runs_a: Sequence[Sequence[float]], runs_b: Sequence[Sequence[float]],
