@@ -455,9 +455,9 @@ def aim_scans(sims: Sequence[Simulator], reaches: Sequence[np.ndarray | None]) -
         rotations.append(((c, s), (-s, c)))
         origins.append((x, y))
         proximities.append(None if reach is None else sim._proximity_at(x, y, sim._max_reach))
-    beam_reach, reach = first._beam_reach, first._reach
-    if all(sim._beam_reach is beam_reach for sim in sims):
-        vectors = np.matmul(beam_reach, np.array(rotations))  # n x 200 x 2: each beam to its reach, field frame
+    reach = first._reach
+    if all(sim._reach is reach for sim in sims):  # (one reach: every robot's beams end where the first one's do)
+        vectors = np.matmul(first._beam_reach, np.array(rotations))  # n x 200 x 2: each beam to its reach, field frame
         lengths = _FULL_REACH if reach is None else reach
     else:
         vectors = np.matmul(np.array([sim._beam_reach for sim in sims]), np.array(rotations))
