@@ -95,7 +95,7 @@ def state_string(laser: np.ndarray, radar_slice: int) -> str:
     """
     ranges = checked_laser(laser, GatingError)
     radar_slice = checked_radar(radar_slice, GatingError)
-    right, front, left = _STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD
+    right, front, left = (_STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD).tolist()  # (plain bools: every tick)
     return f"{int(left)}{int(front)}{int(right)}{radar_slice}"
 
 

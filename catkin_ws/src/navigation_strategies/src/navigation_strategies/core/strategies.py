@@ -255,6 +255,14 @@ _WF_SIDE_BAND_OFFSET = np.repeat([0, 4], [WF_RIGHT_SECTOR.last + 1 - WF_RIGHT_SE
                                          WF_LEFT_SECTOR.last + 1 - WF_LEFT_SECTOR.first])
 
 
+# The original rules' speeds (made once: a wall-following tick picks one). Moving away from the right wall is a left
+# turn: (v_turn, v_fwd); toward it, (v_fwd, v_turn); a lost wall is sought with (v_fwd, v_turnf) on the right.
+_WF_AWAY_RIGHT = _WF_TOWARD_LEFT = WheelSpeeds(WF_V_TURN, WF_V_FWD)
+_WF_AWAY_LEFT = _WF_TOWARD_RIGHT = WheelSpeeds(WF_V_FWD, WF_V_TURN)
+_WF_STRAIGHT = WheelSpeeds(WF_V_FWD, WF_V_FWD)
+_WF_SEEK_RIGHT, _WF_SEEK_LEFT = WheelSpeeds(WF_V_FWD, WF_V_TURNF), WheelSpeeds(WF_V_TURNF, WF_V_FWD)
+
+
 def _side_distances(ranges: np.ndarray) -> tuple[float, float]:
     right, left = _SIDE_MINIMA(ranges * _PROJECTION_WEIGHTS)
     return float(left), float(right)
@@ -402,16 +410,13 @@ class WallFollower:
         occurs[bands] = True
         close_r, ok_r, far_r, _, close_l, ok_l, far_l, _ = occurs.tolist()
         d_r, d_l = _SIDE_MINIMA(ranges).tolist()
-        # Moving away from the right wall is a left turn: (v_turn, v_fwd); toward it, (v_fwd, v_turn).
-        away_right = toward_left = WheelSpeeds(WF_V_TURN, WF_V_FWD)
-        away_left = toward_right = WheelSpeeds(WF_V_FWD, WF_V_TURN)
         rows = (
-            (close_r and (not close_l or d_r < d_l), Side.RIGHT, "too_close", away_right),
-            (close_l and (not close_r or d_r > d_l), Side.LEFT, "too_close", away_left),
-            (ok_r, Side.RIGHT, "ok", WheelSpeeds(WF_V_FWD, WF_V_FWD)),
-            (ok_l, Side.LEFT, "ok", WheelSpeeds(WF_V_FWD, WF_V_FWD)),
-            (far_r and (not far_l or d_r < d_l), Side.RIGHT, "too_far", toward_right),
-            (far_l and (not far_r or d_r > d_l), Side.LEFT, "too_far", toward_left),
+            (close_r and (not close_l or d_r < d_l), Side.RIGHT, "too_close", _WF_AWAY_RIGHT),
+            (close_l and (not close_r or d_r > d_l), Side.LEFT, "too_close", _WF_AWAY_LEFT),
+            (ok_r, Side.RIGHT, "ok", _WF_STRAIGHT),
+            (ok_l, Side.LEFT, "ok", _WF_STRAIGHT),
+            (far_r and (not far_l or d_r < d_l), Side.RIGHT, "too_far", _WF_TOWARD_RIGHT),
+            (far_l and (not far_r or d_r > d_l), Side.LEFT, "too_far", _WF_TOWARD_LEFT),
         )
         for applies, side, situation, speeds in rows:
             if applies:
@@ -419,7 +424,7 @@ class WallFollower:
                 return speeds
         self.last_situation = "wall_lost"
         # The lost wall is sought on the side last followed.
-        return WheelSpeeds(WF_V_FWD, WF_V_TURNF) if self.last_side is Side.RIGHT else WheelSpeeds(WF_V_TURNF, WF_V_FWD)
+        return _WF_SEEK_RIGHT if self.last_side is Side.RIGHT else _WF_SEEK_LEFT
 
 
 _GUIDANCE_MINIMA = {"original": SectorMinima(GUIDANCE_RIGHT_SECTOR, GUIDANCE_FRONT_SECTOR, GUIDANCE_LEFT_SECTOR),
