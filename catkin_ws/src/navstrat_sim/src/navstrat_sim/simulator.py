@@ -463,11 +463,15 @@ def aim_scans(sims: Sequence[Simulator], reaches: Sequence[np.ndarray | None]) -
         vectors = np.matmul(np.array([sim._beam_reach for sim in sims]), np.array(rotations))
         lengths = np.array([_FULL_REACH if sim._reach is None else sim._reach for sim in sims])
     cast = np.ones((len(sims), LASER_BEAMS), dtype=bool)
+
+    def own_cull(i: int) -> None:  # robot i's beams culled as its scan alone culls them
+        cast[i] = False
+        cast[i, sims[i]._beams_to_cast(*origins[i], vectors[i])] = True
+
     culled = [i for i, proximity in enumerate(proximities) if proximity is not None]
     if len(culled) < BATCH_CULL_MIN:  # (a few robots: each one's own cull costs fewer numpy calls than the padding)
         for i in culled:
-            cast[i] = False
-            cast[i, sims[i]._beams_to_cast(*origins[i], vectors[i])] = True
+            own_cull(i)
     else:
         widest = max(len(proximities[i].offsets) for i in culled)
         normals = np.zeros((len(culled), widest, 2))
@@ -480,9 +484,7 @@ def aim_scans(sims: Sequence[Simulator], reaches: Sequence[np.ndarray | None]) -
         cast[culled] = (np.matmul(vectors[culled], normals.transpose(0, 2, 1))
                         > (heights - CULL_SLACK)[:, None, :]).any(axis=2)
         for row in np.flatnonzero(heights.min(axis=1, initial=math.inf) < 2 * CULL_SLACK).tolist():
-            i = culled[row]  # gone round a corner since the query: the robot's own cull, a new query if need be
-            cast[i] = False
-            cast[i, sims[i]._beams_to_cast(*origins[i], vectors[i])] = True
+            own_cull(culled[row])  # gone round a corner since the query: its own cull, a new query if need be
     counts = cast.sum(axis=1).tolist()
     starts = np.zeros((sum(counts), 3))  # (z stays 0)
     starts[:, :2] = np.repeat(np.array(origins), counts, axis=0)
