@@ -3,6 +3,7 @@ table, ending processes by PID, the test files' cost classes. Fixtures built on 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
@@ -122,6 +123,29 @@ class RosLaunch:
             return self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             return None
+
+    def node_pid(self, name: str) -> int | None:
+        """The PID of the node started as ``__name:=<name>`` under this roslaunch (None if there is none)."""
+        for pid in descendants(self.proc.pid):
+            try:
+                args = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+            except OSError:
+                continue
+            if f'__name:={name}'.encode() in args:
+                return pid
+        return None
+
+    @contextlib.contextmanager
+    def paused(self, name: str):
+        """The node ``name`` stopped (SIGSTOP) inside the ``with``, continued after it. Pausing the simulator stops
+        the run's sim time: what the test does meanwhile happens at one instant of the run, however long it takes."""
+        pid = self.node_pid(name)
+        assert pid is not None, f'no node {name} under this roslaunch'
+        os.kill(pid, signal.SIGSTOP)
+        try:
+            yield pid
+        finally:
+            os.kill(pid, signal.SIGCONT)
 
     def interrupt(self) -> None:
         """Ctrl-C as a user would give it: SIGINT to the whole process group."""

@@ -14,22 +14,17 @@ from pathlib import Path
 
 import pytest
 
+from navigation_strategies.core.contract import ROSBAG_NODE, TRIAL_TOPIC
 from navigation_strategies.io import output_dir
 from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 
-from tests.helpers import descendants, outputs
+from tests.helpers import CALLER_ID, alive, descendants, outputs
 
 
-def node_pid(launch, name: str) -> int | None:
-    """The PID of the node started as ``__name:=<name>`` under this roslaunch (None if there is none)."""
-    for pid in descendants(launch.proc.pid):
-        try:
-            args = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        if f'__name:={name}'.encode() in args:
-            return pid
-    return None
+def subscribed(launch, node: str, topic: str) -> bool:
+    """Whether a node named ``node`` (in any namespace) subscribes to ``topic`` on the launch's master."""
+    code, _, (_, subscribers, _) = launch.master().getSystemState(CALLER_ID)
+    return code == 1 and any(name.rsplit('/', 1)[-1] == node for t, names in subscribers if t == topic for name in names)
 
 
 def trial_details(results: Path) -> list[dict]:
@@ -55,11 +50,11 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
                        'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2',
                        own_master=True)
     assert launch.wait_for(r'trial 2/10', 240), launch.log()
-    first = node_pid(launch, 'wall_follower')
+    first = launch.node_pid('wall_follower')
     done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
     os.kill(first, signal.SIGKILL)
     deadline = time.monotonic() + 60
-    while (again := node_pid(launch, 'wall_follower')) in (None, first) and time.monotonic() < deadline:
+    while (again := launch.node_pid('wall_follower')) in (None, first) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert again not in (None, first), 'wall_follower was not respawned'
     assert launch.wait(300) == 0, launch.log()
@@ -82,7 +77,7 @@ def test_simulator_death_ends_the_run_with_the_completed_trials_and_a_closed_bag
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=50', 'real_time_factor:=20',
                        'max_trial_duration:=20', f'output_dir:={results}', own_master=True)
     assert launch.wait_for(r'trial 2/50', 240), launch.log()
-    os.kill(node_pid(launch, 'simu_fastsim'), signal.SIGKILL)
+    os.kill(launch.node_pid('simu_fastsim'), signal.SIGKILL)
     # The simulator is a required node: roslaunch ends the run (the recorder closing the bag within its own limit).
     assert launch.wait(60) is not None, 'roslaunch went on without the simulator'
     assert re.search(r'REQUIRED process \[simu_fastsim[^\]]*\] has died', launch.log()), launch.log()
@@ -189,13 +184,27 @@ def test_a_marked_trial_is_the_one_in_progress():
 @pytest.mark.ros
 def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslaunch, tmp_path, python):
     results = tmp_path / 'results'
-    # A race stated as such: the gating does not wait for the respawned recorder (1 s delay, then rospy and rosbag
-    # starting), so the trials after the kill must outlast its start. At factor 5 a trial of up to 20 s takes up to
-    # 4 s: 4 trials and more follow the kill (2 had not been enough at load 10, nor 20x factors on a busy machine).
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=6', 'real_time_factor:=5',
-                       'max_trial_duration:=20', f'output_dir:={results}', 'seed:=1', own_master=True)
-    assert launch.wait_for(r'trial 2/6', 240), launch.log()
-    os.kill(node_pid(launch, 'bag_recorder'), signal.SIGKILL)
+    # The gating does not wait for the respawned recorder (1 s delay, then rospy, then rosbag waiting for the /clock):
+    # the simulator is paused from before the kill, and goes on in steps of 50 ms until the new rosbag subscribes to
+    # the trials (a step gives it the clock, its next look at the master finds the topics), so no trial ends unseen.
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=4', 'max_trial_duration:=10',
+                       f'output_dir:={results}', 'seed:=1', own_master=True)
+    assert launch.wait_for(r'trial 2/4', 240), launch.log()
+    with launch.paused('simu_fastsim') as simulator:
+        recorder = launch.node_pid('bag_recorder')
+        its_rosbag = descendants(recorder)
+        os.kill(recorder, signal.SIGKILL)
+        deadline = time.monotonic() + 120
+        while any(alive(pid) for pid in its_rosbag):  # (its subscriptions gone with it)
+            assert time.monotonic() < deadline, 'the killed recorder\'s rosbag did not end'
+            time.sleep(0.1)
+        while not subscribed(launch, ROSBAG_NODE, TRIAL_TOPIC):
+            assert time.monotonic() < deadline, 'the respawned recorder did not record the trials: ' + launch.log()
+            if subscribed(launch, ROSBAG_NODE, '/clock'):
+                os.kill(simulator, signal.SIGCONT)
+                time.sleep(0.05)
+                os.kill(simulator, signal.SIGSTOP)
+            time.sleep(0.2)
     assert launch.wait(300) == 0, launch.log()
     (first,) = results.glob('*_qlearning.bag')
     (second,) = results.glob('*_qlearning_part2.bag')
@@ -205,4 +214,5 @@ def test_killed_recorder_leaves_a_closed_bag_and_goes_on_in_a_second_part(roslau
     assert analysis.returncode == 0, analysis.stderr
     (trials_csv,) = (tmp_path / 'analysis').glob('*_Trials_*.csv')
     recorded = [row.split(',')[0] for row in trials_csv.read_text().splitlines()[1:]]
-    assert recorded[0] == '1' and recorded[-1] == '6'  # both parts: the start of the run and its end
+    assert recorded[0] == '1' and recorded[-1] == '4'  # both parts: the start of the run and its end
+    assert '3' in recorded  # the trial in progress at the kill: the second part's first

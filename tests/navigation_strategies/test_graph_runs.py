@@ -155,12 +155,15 @@ def test_a_bad_launch_argument_stops_roslaunch_before_it_starts_anything_in_one_
 
 @pytest.mark.ros
 def test_a_second_run_on_a_master_where_one_is_going_is_refused_and_the_first_goes_on(roslaunch, tmp_path):
-    first = roslaunch('navigation_strategies', 'guidance.launch', 'nb_trials:=2', 'max_trial_duration:=60',
-                      'real_time_factor:=5', 'record:=false', 'output_dir:=first')
-    assert first.wait_for(r'strategy_gating: run \S+: guidance', 240), first.log()
-    second = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=3', 'output_dir:=second',
-                       port=first.port)
-    assert second.wait(120) not in (None, 0), second.log()
+    # The first run's simulator paused mid-trial while the second is tried: the first is going on, whatever the load.
+    first = roslaunch('navigation_strategies', 'guidance.launch', 'nb_trials:=2', 'max_trial_duration:=40',
+                      'record:=false', 'output_dir:=first')
+    assert first.wait_for(r'trial 1/2: 30 s', 240), first.log()
+    with first.paused('simu_fastsim'):
+        second = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=3', 'output_dir:=second',
+                           port=first.port)
+        assert second.wait(120) not in (None, 0), second.log()
+        gating = first.run('rosparam', 'get', '/navigation_strategies/strategy_gating/gating_type', timeout=30)
     lines = [line for line in second.log().splitlines() if 'qlearning.launch:' in line]
     assert len(lines) == 1, second.log()
     assert f'a run is going on the ROS master at http://127.0.0.1:{first.port} (/navigation_strategies/' \
@@ -168,7 +171,6 @@ def test_a_second_run_on_a_master_where_one_is_going_is_refused_and_the_first_go
            'roslaunch -p ' in lines[0]
     assert lines[0].endswith(' navigation_strategies qlearning.launch nb_trials:=3 output_dir:=second')
     assert not (tmp_path / 'second').exists()
-    gating = first.run('rosparam', 'get', '/navigation_strategies/strategy_gating/gating_type', timeout=30)
     assert gating.stdout.strip() == 'guidance'  # its parameters untouched
     assert first.wait(300) == 0, first.log()
     assert 'strategy_gating: 2/2 trials' in first.log() and 'Traceback' not in first.log()

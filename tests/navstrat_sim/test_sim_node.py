@@ -56,17 +56,42 @@ def test_sim_launch_publishes_every_topic_and_serves_teleport(roslaunch, python)
 
 
 def test_sim_node_without_master_exits_with_one_clear_line(python, tmp_path):
+    """After waiting for a master (1 s here instead of MASTER_WAIT's 10: the same loop, given up sooner)."""
     import os
     import subprocess
+
+    from navstrat_sim.rosutil import MASTER_WAIT_ENV
 
     from tests.helpers import free_port
 
     env = dict(os.environ, ROS_MASTER_URI=f'http://127.0.0.1:{free_port()}', ROS_HOME=str(tmp_path))
-    result = subprocess.run(['rosrun', 'navstrat_sim', 'simu_fastsim'], env=env, capture_output=True, text=True,
-                            timeout=60)
+    result = subprocess.run(['rosrun', 'navstrat_sim', 'simu_fastsim'], env={**env, MASTER_WAIT_ENV: '1'},
+                            capture_output=True, text=True, timeout=60)
     assert result.returncode == 1
+    assert 'simu_fastsim: waiting for the ROS master at http://127.0.0.1' in result.stderr
     assert 'no ROS master at http://127.0.0.1' in result.stderr
     assert 'Traceback' not in result.stderr
+    result = subprocess.run(['rosrun', 'navstrat_sim', 'simu_fastsim'], env={**env, MASTER_WAIT_ENV: 'soon'},
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.splitlines()[-1] == f'simu_fastsim: {MASTER_WAIT_ENV}=soon is not a number of seconds (0 or more)'
+
+
+def test_a_node_waits_master_wait_seconds_for_a_master_unless_told_otherwise(monkeypatch):
+    """The README's figure is MASTER_WAIT."""
+    from navstrat_sim.rosutil import MASTER_WAIT, MASTER_WAIT_ENV, master_wait
+
+    monkeypatch.delenv(MASTER_WAIT_ENV, raising=False)
+    assert master_wait('node') == MASTER_WAIT
+    readme = (Path(__file__).parents[2] / 'README.md').read_text()
+    assert f'waits {MASTER_WAIT:g} s for one\n(`{MASTER_WAIT_ENV}=SECONDS`' in readme
+    monkeypatch.setenv(MASTER_WAIT_ENV, '0')
+    assert master_wait('node') == 0.0
+    for bad in ('-1', 'nan', ''):
+        monkeypatch.setenv(MASTER_WAIT_ENV, bad)
+        with pytest.raises(SystemExit) as ended:
+            master_wait('node')
+        assert ended.value.code == 2
 
 
 def test_bad_world_file_exits_with_one_clear_line(roslaunch, tmp_path):

@@ -126,8 +126,30 @@ def user_world(text: str) -> str:
     return str(user_path(path))
 
 
-def init_node_or_exit(name: str, master_timeout: float = 10.0, **kwargs) -> None:
-    """rospy.init_node, but no ROS gives one line and exit 2, a missing roscore one clear line and exit 1.
+#: How long a node waits for a ROS master to come up (a roscore started just after it), in s, and the environment
+#: variable that sets another wait (0: give up at once).
+MASTER_WAIT = 10.0
+MASTER_WAIT_ENV = 'NAVSTRAT_MASTER_WAIT'
+
+
+def master_wait(name: str) -> float:
+    """The wait for a master: ``$NAVSTRAT_MASTER_WAIT`` s if set (a bad value ends the node with one line, exit 2),
+    else :data:`MASTER_WAIT`."""
+    text = os.environ.get(MASTER_WAIT_ENV)
+    if text is None:
+        return MASTER_WAIT
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = -1.0
+    if not seconds >= 0:  # (NaN too)
+        exit_with(f'{name}: {MASTER_WAIT_ENV}={text} is not a number of seconds (0 or more)', 2)
+    return seconds
+
+
+def init_node_or_exit(name: str, **kwargs) -> None:
+    """rospy.init_node, but no ROS gives one line and exit 2, a missing roscore one clear line and exit 1 (after
+    waiting :func:`master_wait` s for one).
 
     rospy itself would wait forever for a master that never comes.
     """
@@ -135,7 +157,7 @@ def init_node_or_exit(name: str, master_timeout: float = 10.0, **kwargs) -> None
     import rosgraph  # noqa: PLC0415
     import rospy  # noqa: PLC0415
 
-    deadline = time.monotonic() + master_timeout
+    deadline = time.monotonic() + master_wait(name)
     warned = False
     while not rosgraph.is_master_online():
         if time.monotonic() > deadline:
