@@ -82,7 +82,7 @@ def test_a_truncated_run_keeps_only_the_episodes_of_its_trials():
 def tiny_study(tmp_path_factory):
     out = tmp_path_factory.mktemp('study')
     cache = out / 'cache'
-    argv = ['--out', str(out), '--cache', str(cache), '--jobs', '2', '--seeds', str(TINY['seeds']),
+    argv = ['--out', str(out), '--cache', str(cache), '--jobs', '2', '--batch', '3', '--seeds', str(TINY['seeds']),
             '--grid-seeds', str(TINY['grid_seeds']), '--max-trial-duration', str(TINY['max_trial_duration']),
             '--main-trials', str(TINY['main_trials']), '--long-trials', str(TINY['long_trials']),
             '--grid-trials', str(TINY['grid_trials'])]
@@ -130,13 +130,14 @@ def test_the_headline_numbers_are_the_sections_numbers(tiny_study):
         assert f'{agreeing} of {comparable} comparable figures agree' in headline
 
 
-def test_the_report_labels_blocks_from_the_plan_and_states_the_real_jobs_and_cores(tiny_study):
+def test_the_report_labels_blocks_from_the_plan_and_states_the_real_jobs_cores_and_batch(tiny_study):
     report, _, _ = tiny_study
     ours = section_text(report, SECTIONS[2]).split('**Ours, qlearning')[1]
     assert '41 to 50' not in ours  # (the tutorial's own 50-trial tables above keep their label)
     assert f'| {last_block_label(TINY["main_trials"])} |' in ours
     assert f'| average {last_block_label(TINY["main_trials"])} |' in section_text(report, SECTIONS[4])
     assert f'with 2 worker processes on this {os.cpu_count()}-core machine' in report
+    assert re.search(r'This invocation computed [1-9]\d* runs in \d+\.\d min, in batches of up to 3 runs', report)
 
 
 def test_the_report_sets_the_original_systems_runs_beside_ours_for_both_worlds(tiny_study):

@@ -129,7 +129,7 @@ def _study(args, cluster) -> int:
     rtf1_path = graph_path.with_name('graph_timing_rtf1.md')
     original_path = out / 'original_nodes.md'
     meta = Meta(date=time.strftime('%Y-%m-%d'), ran=after - before, wall=time.monotonic() - start, jobs=args.jobs,
-                cache=str(cache), graph=graph,
+                cache=str(cache), batch=args.batch, graph=graph,
                 graph_numbers=json.loads(numbers_path.read_text()) if graph and numbers_path.exists() else None,
                 graph_rtf1=rtf1_path.read_text() if graph and rtf1_path.exists() else None,
                 original_nodes=original_path.read_text() if original_path.exists() else None,

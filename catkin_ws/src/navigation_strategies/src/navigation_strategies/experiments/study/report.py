@@ -120,6 +120,7 @@ class Meta:
     wall: float  # s of wall time of this invocation
     jobs: int  # worker processes
     cache: str
+    batch: int  # the most runs per batch of this invocation (--batch)
     cores: int = field(default_factory=lambda: os.cpu_count() or 1)
     graph: str | None = None  # the graph-vs-headless Markdown fragment
     graph_numbers: dict | None = None
@@ -335,7 +336,8 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
         f'simulated time, which took {run_wall / 60:.0f} min of compute (the runs\' own wall times: about '
         f'{run_wall / 60 / processes:.0f} min with {meta.jobs} worker process{"es" if meta.jobs != 1 else ""} on this '
         f'{meta.cores}-core machine, {total_sim / run_wall if run_wall > 0 else math.nan:.0f} simulated s per s per '
-        f'process). This invocation computed {meta.ran} runs in {meta.wall / 60:.1f} min; the others came from the '
+        f'process). This invocation computed {meta.ran} runs in {meta.wall / 60:.1f} min, in batches of up to '
+        f'{meta.batch} run{"s" if meta.batch != 1 else ""} (`--batch`); the others came from the '
         f'cache (`{meta.cache}`; delete it to recompute everything).'
         + ('' if meta.complete else ' **This report was written from a partial cache (`--from-cache`): the sections '
            'whose runs are missing say so.**'))
