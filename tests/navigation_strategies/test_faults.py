@@ -10,11 +10,12 @@ import signal
 import subprocess
 import sys
 import time
+import xmlrpc.client
 from pathlib import Path
 
 import pytest
 
-from navigation_strategies.core.contract import ROSBAG_NODE, TRIAL_TOPIC
+from navigation_strategies.core.contract import CHANNEL_TOPICS, ROSBAG_NODE, TRIAL_TOPIC
 from navigation_strategies.io import output_dir
 from navigation_strategies.io.output_dir import OutputDirError, prepare_output_dir
 
@@ -25,6 +26,19 @@ def subscribed(launch, node: str, topic: str) -> bool:
     """Whether a node named ``node`` (in any namespace) subscribes to ``topic`` on the launch's master."""
     code, _, (_, subscribers, _) = launch.master().getSystemState(CALLER_ID)
     return code == 1 and any(name.rsplit('/', 1)[-1] == node for t, names in subscribers if t == topic for name in names)
+
+
+def publishes(launch, pid: int, topic: str) -> bool:
+    """Whether the node of process ``pid`` (not a dead one of the same name, still registered) publishes ``topic``."""
+    code, _, (publishers, _, _) = launch.master().getSystemState(CALLER_ID)
+    for name in (n for t, names in publishers if t == topic for n in names):
+        code, _, uri = launch.master().lookupNode(CALLER_ID, name)
+        try:
+            if code == 1 and xmlrpc.client.ServerProxy(uri).getPid(CALLER_ID)[2] == pid:
+                return True
+        except OSError:  # the dead one: nothing listens at its address any more
+            continue
+    return False
 
 
 def trial_details(results: Path) -> list[dict]:
@@ -46,17 +60,24 @@ def read_only_dir(tmp_path: Path) -> Path:
 @pytest.mark.ros
 def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunch, tmp_path):
     results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=10', 'real_time_factor:=20',
+    # Once the gating has noticed the silence, the simulator is paused until the respawned node is up: the respawn
+    # (1 s delay, then the node's start-up: 40-60 s of sim time at factor 20) costs the run no sim time.
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=6', 'real_time_factor:=20',
                        'max_trial_duration:=20', 'record:=false', f'output_dir:={results}', 'seed:=2',
                        own_master=True)
-    assert launch.wait_for(r'trial 2/10', 240), launch.log()
+    assert launch.wait_for(r'trial 2/6', 240), launch.log()
     first = launch.node_pid('wall_follower')
-    done_before = max(int(n) for n in re.findall(r'trial (\d+)/10 ', launch.log()))
+    done_before = max(int(n) for n in re.findall(r'trial (\d+)/6 ', launch.log()))
     os.kill(first, signal.SIGKILL)
-    deadline = time.monotonic() + 60
-    while (again := launch.node_pid('wall_follower')) in (None, first) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert again not in (None, first), 'wall_follower was not respawned'
+    assert launch.wait_for(r'the wall follower \(channel0\) has been silent', 60), launch.log()
+    with launch.paused('simu_fastsim'):
+        deadline = time.monotonic() + 60
+        while (again := launch.node_pid('wall_follower')) in (None, first) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert again not in (None, first), 'wall_follower was not respawned'
+        while not publishes(launch, again, CHANNEL_TOPICS[0]):
+            assert time.monotonic() < deadline, 'the respawned wall_follower does not publish its channel'
+            time.sleep(0.2)
     assert launch.wait(300) == 0, launch.log()
     log = launch.log()
     silence = re.search(r'the wall follower \(channel0\) has been silent for more than 0\.5 s of sim time at '
@@ -67,8 +88,8 @@ def test_killed_wall_follower_comes_back_and_marks_the_trials_it_missed(roslaunc
     assert killed_during > done_before and killed_during in marked, (done_before, killed_during, marked)
     # Later trials are normal: the channel is back. (Not necessarily every later one: on a very busy machine at
     # factor 20 a node held back 25 ms of wall time is also a silence of 0.5 s of sim time, and is marked.)
-    assert any(n not in marked for n in range(killed_during + 1, 11)), marked
-    assert f'10/10 trials, {len(marked)} with a silent strategy channel' in log
+    assert any(n not in marked for n in range(killed_during + 1, 7)), marked
+    assert f'6/6 trials, {len(marked)} with a silent strategy channel' in log
 
 
 @pytest.mark.ros

@@ -115,9 +115,11 @@ def test_silent_strategy_is_treated_as_stopped_and_the_trial_times_out(roslaunch
     results = tmp_path / 'r'
     sim = roslaunch('navstrat_sim', 'sim.launch', 'real_time_factor:=10')
     result = sim.run('rosrun', 'navigation_strategies', 'strategy_gating', '_gating_type:=guidance',
-                     '_nb_trials:=1', '_max_trial_duration:=3', f'_output_dir:={results}', timeout=120)
+                     '_nb_trials:=1', '_max_trial_duration:=3', f'_output_dir:={results}', '_strategy_wait:=0.5',
+                     timeout=120)
     assert result.returncode == 0, result.stderr
     text = result.stdout + result.stderr
+    assert 'no message from the guidance (channel1) after 0.5 s; starting anyway' in text
     assert 'no recent speeds from the guidance (channel1); using 0' in text
     rows = outputs(results)['Trials'].read_text().splitlines()
     assert len(rows) == 2, rows

@@ -10,7 +10,8 @@ every 30 s of sim time. Private params: the run settings
 file's; ``~start`` ``X,Y``: where the trials after the first start, '': the world's;
 ``~profile`` ``original`` sets each variant left at its default to
 the original system's value), ``~world`` (the default world), ``~output_dir`` (results),
-``~sim_timeout`` (30 s of wall time to wait for the simulator),
+``~sim_timeout`` (30 s of wall time to wait for the simulator), ``~strategy_wait`` (``STRATEGY_WAIT``: 10 s of
+wall time to wait for the strategies' first messages before the first trial),
 ``~wait_for_recorder`` (false; true: start only once a bag recorder listens)
 and ``~timing`` (a run setting too: ``ros``, or ``lockstep``: the node ticks at
 each tick the simulator announces, on that tick's sensors and the strategies'
@@ -84,7 +85,7 @@ from navigation_strategies.nodes.conversions import (
 NODE_NAME = GATING_NODE
 CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy is treated as stopped
 RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
-STRATEGY_WAIT = 10.0  # s of wall time to wait for the strategies' first channel messages before starting anyway
+STRATEGY_WAIT = 10.0  # s of wall time to wait for the strategies' first channel messages before starting anyway (default)
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
 FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
 END_WAIT = 12.0  # s of wall time for the other nodes to end (roslaunch escalates to SIGTERM after 15 s)
@@ -333,6 +334,7 @@ class _RosGating:
         self.output_dir = user_path(param('~output_dir', OUTPUT_DIR, str))
         self.world_given = rospy.has_param('~world')
         self.sim_timeout = param('~sim_timeout', 30.0, float)
+        self.strategy_wait = param('~strategy_wait', STRATEGY_WAIT, float)
         self.wait_for_recorder = param('~wait_for_recorder', False, bool)
 
         # Written at once (no queue thread), so they leave before the tick report (TickRate).
@@ -493,13 +495,13 @@ class _RosGating:
     def wait_for_strategies(self) -> None:
         """The first trial starts with both strategies up (nodes still starting would make it a silent-channel trial)."""
         rospy, node = self.rospy, self.node
-        deadline = time.monotonic() + STRATEGY_WAIT
+        deadline = time.monotonic() + self.strategy_wait
         while None in node.channels and time.monotonic() < deadline and not rospy.is_shutdown():
             time.sleep(0.05)
         for index, entry in enumerate(node.channels):
             if entry is None:
                 rospy.logwarn(f'{NODE_NAME}: no message from the {STRATEGY_NAMES[index]} ({CHANNELS[index]}) after '
-                              f'{STRATEGY_WAIT:g} s; starting anyway')
+                              f'{self.strategy_wait:g} s; starting anyway')
 
     def do_teleport(self, pose: Pose) -> None:
         """Teleports the robot to ``pose`` and waits until the sensors show it there, or stops the run."""
