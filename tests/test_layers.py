@@ -11,6 +11,7 @@ and it imports no node and no ROS module.
 from __future__ import annotations
 
 import ast
+import functools
 import shutil
 from collections.abc import Iterator
 from pathlib import Path
@@ -65,28 +66,39 @@ def module_name(root: Path, path: Path) -> str:
     return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
 
 
+@functools.cache
+def _import_statements(source: str) -> tuple[tuple[int, int | None, str, tuple[str, ...]], ...]:
+    """(line, level, module, names) of every import statement of ``source``; level None for ``import a.b``.
+
+    Cached by source text: the planted-import tests scan copies of the tree in which one file differs."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom):
+            found.append((node.lineno, node.level, node.module or '', tuple(alias.name for alias in node.names)))
+        elif isinstance(node, ast.Import):
+            found.append((node.lineno, None, '', tuple(alias.name for alias in node.names)))
+    return tuple(found)
+
+
 def imports(roots=ROOTS) -> Iterator[Import]:
     """Every import of our two packages in the code under ``roots`` (absolute and relative, at any depth)."""
     for root in roots:
         for path in sorted(root.rglob('*.py')):
             module = module_name(root, path)
             package = module if path.name == '__init__.py' else module.rpartition('.')[0]
-            for node in ast.walk(ast.parse(path.read_text(), str(path))):
-                if isinstance(node, ast.ImportFrom):
-                    base = node.module or ''
-                    if node.level:
+            for line, level, base, aliases in _import_statements(path.read_text()):
+                if level is None:
+                    names = list(aliases)
+                else:
+                    if level:
                         anchor = package.split('.')
-                        anchor = anchor[:len(anchor) - node.level + 1]
+                        anchor = anchor[:len(anchor) - level + 1]
                         base = '.'.join([*anchor, base] if base else anchor)
                     # `from package import name`: the module package.name if there is one, else package
-                    names = [f'{base}.{alias.name}' for alias in node.names]
-                elif isinstance(node, ast.Import):
-                    names = [alias.name for alias in node.names]
-                else:
-                    continue
+                    names = [f'{base}.{alias}' for alias in aliases]
                 for name in names:
                     if name.split('.')[0] in ('navigation_strategies', 'navstrat_sim', FACADE):
-                        yield Import(module, name, f'{path}:{node.lineno}')
+                        yield Import(module, name, f'{path}:{line}')
 
 
 def _existing(name: str, modules: set[str]) -> str | None:

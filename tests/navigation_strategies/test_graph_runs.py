@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 import subprocess
 import time
 from pathlib import Path
@@ -223,40 +222,3 @@ def test_the_gating_judges_the_goal_on_the_simulators_world_and_refuses_another(
     assert taken.returncode == 0, taken.stderr
     rows = outputs(tmp_path / 'r')['Trials'].read_text().splitlines()
     assert float(rows[1].split(',')[1]) < 30, rows  # the goal 80 units ahead: reached in seconds, no timeout
-
-
-# -- the end of a run and its bag ------------------------------------------------------------------
-
-#: What roslaunch itself prints once the gating has said its last words.
-ROSLAUNCH_TAIL = re.compile(r'\[[\w/-]+\] killing on exit|shutting down processing monitor\.\.\.|'
-                            r'\.\.\. shutting down processing monitor complete|done|')
-
-
-@pytest.mark.ros
-def test_a_finished_run_with_rviz_ends_with_its_summary_and_the_next_command_and_its_bag_holds_the_whole_run(
-        roslaunch, tmp_path, python):
-    """One run (RViz asked for, without a display: it says it cannot open) for both: its last words, and its bag,
-    whole because the live view listens to the gating's topics from the start (the gating waits for rosbag itself)."""
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'rviz:=true', 'nb_trials:=2',
-                       'max_trial_duration:=20', 'seed:=4', env={'DISPLAY': ''})
-    assert launch.wait(240) == 0, launch.log()
-    log = launch.log()
-    assert 'REQUIRED' not in log and 'has died' not in log and 'Traceback' not in log
-    lines = [re.sub(r'\x1b\[[0-9;]*m', '', line).strip() for line in log.splitlines()]
-    summary = next(i for i, line in enumerate(lines) if line.startswith('strategy_gating: 2/2 trials'))
-    assert re.fullmatch(r'strategy_gating: 2/2 trials, 0 with a silent strategy channel; median [\d.]+ s; '
-                        r'\d timed out', lines[summary])
-    results = tmp_path / 'results'
-    found = outputs(results)
-    bag = found['bag']
-    assert lines[summary + 1].startswith(f'strategy_gating: results in {results}/: ')
-    assert lines[summary + 1].endswith(f'_TrialDetails_qlearning_a_0.4_b_8.0_g_0.9.csv, {bag.name}')
-    assert lines[summary + 2] == f'next: rosrun navigation_strategies analyze_bag {bag} --out analysis'
-    assert f'bag_recorder: bag {bag} closed' in '\n'.join(lines[:summary])  # the recorder's last line came before
-    assert all(ROSLAUNCH_TAIL.fullmatch(line) for line in lines[summary + 3:]), lines[summary + 3:]
-    analysed = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(bag), '--out',
-                          str(tmp_path / 'analysis'), '--no-plots', timeout=120)
-    assert analysed.returncode == 0, analysed.stderr
-    assert 'misses the first learning messages' not in analysed.stdout + analysed.stderr
-    for kind in ('Trials', 'Q-values'):
-        assert (tmp_path / 'analysis' / found[kind].name).read_bytes() == found[kind].read_bytes(), kind

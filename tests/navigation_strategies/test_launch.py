@@ -10,17 +10,27 @@ from tests.helpers import outputs
 pytestmark = pytest.mark.ros
 
 
-def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(roslaunch, tmp_path, python):
-    results = tmp_path / 'results'
-    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'nb_trials:=2', 'real_time_factor:=20',
-                       'max_trial_duration:=40', 'seed:=3')
+#: What roslaunch itself prints once the gating has said its last words.
+ROSLAUNCH_TAIL = re.compile(r'\[[\w/-]+\] killing on exit|shutting down processing monitor\.\.\.|'
+                            r'\.\.\. shutting down processing monitor complete|done|')
+
+
+def test_qlearning_launch_runs_its_trials_ends_with_its_summary_and_its_bag_holds_the_whole_run(roslaunch, tmp_path,
+                                                                                                python):
+    """One run (RViz asked for, without a display: it says it cannot open) for all of it: the CSVs and their names,
+    its last words, and its bag, closed and whole because the live view listens to the gating's topics from the start
+    (the gating waits for rosbag itself): the analyser writes byte-identical CSVs from it."""
+    launch = roslaunch('navigation_strategies', 'qlearning.launch', 'rviz:=true', 'nb_trials:=2',
+                       'real_time_factor:=20', 'max_trial_duration:=40', 'seed:=3', env={'DISPLAY': ''})
     assert launch.wait(240) == 0, launch.log()  # ends by itself
     log = launch.log()
-    assert 'Traceback' not in log
+    assert 'REQUIRED' not in log and 'has died' not in log and 'Traceback' not in log
+    results = tmp_path / 'results'
     found = outputs(results)  # output_dir defaults to results/ under roslaunch's directory
     assert set(found) == {'Trials', 'Stats', 'Bumps', 'Q-values', 'bag'}, found
-    assert found['bag'].name.endswith('_qlearning.bag')
-    run_id = found['bag'].name.split('_')[0]
+    bag = found['bag']
+    assert bag.name.endswith('_qlearning.bag')
+    run_id = bag.name.split('_')[0]
     assert found['Trials'].name == f'{run_id}_Trials_qlearning_a_0.4_b_8.0_g_0.9.csv'
     assert found['Q-values'].name == f'{run_id}_Q-values_nbTrials_2_a_0.4_b_8.0_g_0.9.csv'
     rows = found['Trials'].read_text().splitlines()
@@ -28,16 +38,25 @@ def test_qlearning_launch_runs_its_trials_writes_the_csvs_and_a_closed_bag(rosla
     assert [r.split(',')[0] for r in rows[1:]] == ['1', '2']
     q_rows = found['Q-values'].read_text().splitlines()
     assert [r.split(',')[0] for r in q_rows[1:5]] == ['1110', '1117', '0000', '0007']
-    assert 'bag_recorder: bag' in log and 'closed' in log
+
+    lines = [re.sub(r'\x1b\[[0-9;]*m', '', line).strip() for line in log.splitlines()]
+    summary = next(i for i, line in enumerate(lines) if line.startswith('strategy_gating: 2/2 trials'))
+    assert re.fullmatch(r'strategy_gating: 2/2 trials, 0 with a silent strategy channel; median [\d.]+ s; '
+                        r'\d timed out', lines[summary])
+    assert lines[summary + 1].startswith(f'strategy_gating: results in {results}/: ')
+    assert lines[summary + 1].endswith(f'_TrialDetails_qlearning_a_0.4_b_8.0_g_0.9.csv, {bag.name}')
+    assert lines[summary + 2] == f'next: rosrun navigation_strategies analyze_bag {bag} --out analysis'
+    assert f'bag_recorder: bag {bag} closed' in '\n'.join(lines[:summary])  # the recorder's last line came before
+    assert all(ROSLAUNCH_TAIL.fullmatch(line) for line in lines[summary + 3:]), lines[summary + 3:]
 
     # The round trip: the analyser reads the recorded bag and writes byte-identical CSVs.
     analysis = tmp_path / 'analysis'
-    result = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(found['bag']), '--out', str(analysis),
+    result = launch.run(python, '-m', 'navigation_strategies.cli.analyze_bag', str(bag), '--out', str(analysis),
                         '--no-plots', timeout=120)
     assert result.returncode == 0, result.stderr
+    assert 'misses the first learning messages' not in result.stdout + result.stderr
     for kind in ('Trials', 'Stats', 'Bumps', 'Q-values'):
-        mine = analysis / found[kind].name
-        assert mine.read_bytes() == found[kind].read_bytes(), kind
+        assert (analysis / found[kind].name).read_bytes() == found[kind].read_bytes(), kind
 
 
 FINISHED_TRIAL = re.compile(r'strategy_gating: trial (\d+)/(\d+) (?:reached the goal|timed out) in ([\d.]+) s')
