@@ -450,10 +450,14 @@ def test_immobile_contact_episodes_are_the_stretches_of_ticks_with_every_step_re
     steps: list[bool] = []
 
     class LoggedSimulator(simulator.Simulator):  # the real simulator; it only notes whether each step moved
-        def step(self, left, right):
-            result = super().step(left, right)
-            steps.append(bool(result.moved))
-            return result
+        def drive(self, left, right, count):  # (the engine's steps: one at a time, each noted)
+            drive = super().drive
+            results = [drive(left, right, 1) for _ in range(count)]
+            steps.extend(moved for moved, _, _, _ in results)
+            if not results:
+                return False, False, False, None
+            return (any(r[0] for r in results), any(r[1] for r in results), any(r[2] for r in results),
+                    results[-1][3])
 
     ticks: list = []
     spec = RunSpec(gating='randomPersist', trials=10, seed=0, max_trial_duration=300.0)

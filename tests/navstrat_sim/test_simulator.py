@@ -358,3 +358,48 @@ def test_without_walls_everything_is_clear():
     empty = dict(BOX_WORLD, walls=[])
     with Simulator(parse_world(empty, 'empty')) as sim:
         assert sim.clear_of_walls(1000.0)
+
+
+def test_drive_is_step_after_step(field, flat_field, room):
+    """drive(l, r, n) does what n calls of step do: the same poses to the last bit, the same rejections and bumpers
+    (random commands near and into the walls, so both its in-place steps and the steps it hands to step() occur)."""
+    rng = np.random.default_rng(12)
+    for sim in (field, flat_field, room):
+        stepper = Simulator(sim.world)
+        blocked = 0
+        for k in range(600):
+            if k % 100 == 0:
+                pose = next(iter(_near_wall_poses(sim, rng, 1, near=25.0)))
+                assert stepper.teleport(*pose, sim.pose.theta)
+            assert stepper.pose == sim.pose
+            left, right = rng.uniform(-3.0, 4.0, 2)
+            count = int(rng.integers(0, 5))
+            results = [stepper.step(left, right) for _ in range(count)]
+            moved, left_bumper, right_bumper, last = sim.drive(left, right, count)
+            assert (sim.pose, sim.steps) == (stepper.pose, stepper.steps)
+            assert moved == any(r.moved for r in results)
+            assert (left_bumper, right_bumper) == (any(r.left_bumper for r in results),
+                                                   any(r.right_bumper for r in results))
+            assert last == (results[-1] if results else None)
+            blocked += sum(not r.moved for r in results)
+        stepper.close()
+        assert blocked > 0  # some steps met a wall
+
+
+def test_the_plane_bound_never_exceeds_the_wall_distance_along_random_drives(field, room):
+    """The motion's tighter clearance (Proximity.plane_bound: half-planes of the walls found, reach - moved for the
+    others) is a lower bound of the true distance to every wall (independent geometry) wherever the robot has driven
+    since the query, round corners included; and along a wall it is tighter than the plain bound."""
+    rng = np.random.default_rng(13)
+    for sim in (field, room):
+        tighter = 0
+        for x, y in _near_wall_poses(sim, rng, 30, near=30.0):
+            proximity = sim._proximity_at(x, y, 60.0)  # noqa: SLF001 - the query the motion reads
+            for _ in range(40):
+                sim.step(*rng.uniform(-1.0, 3.0, 2))
+                px, py, _ = sim.pose
+                true = min(signed_distance(wall, px, py) for wall in sim.world.walls)
+                bound = proximity.plane_bound(px, py)
+                assert bound <= true + 1e-3
+                tighter += bound > proximity.bounds(px, py)[0] + 1.0
+        assert tighter > 0

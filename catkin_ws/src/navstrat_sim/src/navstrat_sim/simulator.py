@@ -248,6 +248,13 @@ class Proximity(NamedTuple):
         moved = self.moved(x, y)
         return min(self.nearest, self.reach) - moved, self.nearest + moved
 
+    def plane_bound(self, x: float, y: float) -> float:
+        """Another lower bound of the distance from (x, y) to the nearest wall, tighter than :meth:`bounds` along a
+        wall: the distance to the nearest half-plane of a wall found (a convex wall lies beyond its half-plane,
+        wherever (x, y) is), or to the walls not found (reach - moved), whichever is less."""
+        planes = float((self.offsets - self.normals @ (x, y)).min()) if len(self.offsets) else math.inf
+        return min(planes, self.reach - self.moved(x, y))
+
 
 def _beams_that_may_hit(proximity: Proximity, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray | None:
     """The beams from (x, y) that may meet a wall within their reach (indices); ``beam_vectors``: each beam to its
@@ -773,6 +780,49 @@ class Simulator:
         self._show()
         return StepResult(True, False, False)
 
+    def drive(self, speed_left: float, speed_right: float, steps: int) -> tuple[bool, bool, bool, StepResult | None]:
+        """``steps`` steps at the same wheel speeds, each what :meth:`step` does (the same arithmetic: the arc's
+        constants made once, a clear step's pose in place; a step near a wall is :meth:`step` itself). Returns
+        whether any step moved, each bumper OR-ed over the steps, and the last step's result (None: no step)."""
+        if steps <= 0:
+            return False, False, False, None
+        if not (math.isfinite(speed_left) and math.isfinite(speed_right)):
+            msg = f'non-finite wheel speeds ({speed_left}, {speed_right})'
+            raise SimulatorError(msg)
+        if self._view is not None:  # (the window draws each step)
+            results = [self.step(speed_left, speed_right) for _ in range(steps)]
+            return (any(result[0] for result in results), any(result[1] for result in results),
+                    any(result[2] for result in results), results[-1])
+        sin, cos = math.sin, math.cos
+        path_length = abs(speed_left + speed_right) / 2
+        needed = path_length + OVERLAP_EPS
+        alpha = (speed_right - speed_left) / WHEEL_BASE  # (arc_pose's, inline)
+        curved = abs(alpha) > STRAIGHT_EPS
+        radius = speed_left / alpha + WHEEL_BASE / 2 if curved else 0.0
+        r = ROBOT_RADIUS
+        x_max, y_max = self.world.width - r, self.world.height - r
+        moved = left = right = False
+        result = _MOVED
+        for _ in range(steps):
+            x, y, theta = self.pose
+            if curved:
+                x += radius * (sin(theta + alpha) - sin(theta))
+                y -= radius * (cos(theta + alpha) - cos(theta))
+            else:
+                x += speed_left * cos(theta)
+                y += speed_left * sin(theta)
+            if path_length < self._clearance(needed) - OVERLAP_EPS and r <= x <= x_max and r <= y <= y_max:
+                self.steps += 1
+                self.pose = Pose(x, y, (theta + alpha + math.pi) % _TWO_PI - math.pi)
+                result = _MOVED
+                moved = True
+                continue
+            result = self.step(speed_left, speed_right)
+            moved |= result[0]
+            left |= result[1]
+            right |= result[2]
+        return moved, left, right, result
+
     # -- the wall-proximity query --------------------------------------------------
 
     def _proximity_at(self, x: float, y: float, distance: float) -> Proximity:
@@ -813,6 +863,9 @@ class Simulator:
             if moved <= proximity.reach:
                 clearance = min(proximity.nearest, proximity.reach) - moved - ROBOT_RADIUS
                 if clearance > needed or moved == 0.0:
+                    return clearance
+                clearance = proximity.plane_bound(x, y) - ROBOT_RADIUS  # (tighter along a wall)
+                if clearance > needed:
                     return clearance
         proximity = self._query_proximity(x, y)
         return min(proximity.nearest, proximity.reach) - ROBOT_RADIUS

@@ -328,22 +328,29 @@ class HeadlessRun:
         """Steps the simulator with the current speeds up to step ``to_step``, latching the bumpers."""
         sim = self.sim
         left, right = self.speeds
-        step = sim.step
         bag = self.bag
         # bumper_reading latest: nothing is OR-ed; the tick gives the latches the bumpers of the step it reads.
         latches = () if self._latest_bumpers else (self.gating_latch, self.strategy_latch)
+        if bag is None:  # (the steps in one call: the latches OR the bumpers, so they take them OR-ed once)
+            moved, left_bumper, right_bumper, result = sim.drive(left, right, to_step - sim.steps)
+            if result is not None:
+                self._moved |= moved
+                if left_bumper or right_bumper:
+                    for latch in latches:
+                        latch.on_bumpers(left_bumper, right_bumper)
+                self._step_bumpers = (bool(result[1]), bool(result[2]))
+            return
         result = None
-        while sim.steps < to_step:
-            result = step(left, right)
+        while sim.steps < to_step:  # (a bag records every step's odometry and bumpers)
+            result = sim.step(left, right)
             if result[0]:
                 self._moved = True
             if result[1] or result[2]:
                 for latch in latches:
                     latch.on_bumpers(result[1], result[2])
-            if bag is not None:
-                t = sim.steps * STEP_DT
-                bag.odom(t, *sim.pose)
-                bag.bumpers(t, result[1], result[2])
+            t = sim.steps * STEP_DT
+            bag.odom(t, *sim.pose)
+            bag.bumpers(t, result[1], result[2])
         if result is not None:
             self._step_bumpers = (bool(result[1]), bool(result[2]))
 
