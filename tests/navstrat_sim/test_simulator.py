@@ -374,9 +374,11 @@ def test_drive_is_step_after_step(field, flat_field, room):
             assert stepper.pose == sim.pose
             left, right = rng.uniform(-3.0, 4.0, 2)
             count = int(rng.integers(0, 5))
+            before = sim.steps, stepper.steps  # (the fixtures' simulators have stepped in other tests)
             results = [stepper.step(left, right) for _ in range(count)]
             moved, left_bumper, right_bumper, last = sim.drive(left, right, count)
-            assert (sim.pose, sim.steps) == (stepper.pose, stepper.steps)
+            assert sim.pose == stepper.pose
+            assert sim.steps - before[0] == stepper.steps - before[1] == count
             assert moved == any(r.moved for r in results)
             assert (left_bumper, right_bumper) == (any(r.left_bumper for r in results),
                                                    any(r.right_bumper for r in results))

@@ -804,14 +804,22 @@ class Simulator:
         moved = left = right = False
         result = _MOVED
         for _ in range(steps):
-            x, y, theta = self.pose
+            x0, y0, theta = self.pose
             if curved:
-                x += radius * (sin(theta + alpha) - sin(theta))
-                y -= radius * (cos(theta + alpha) - cos(theta))
+                x = x0 + radius * (sin(theta + alpha) - sin(theta))
+                y = y0 - radius * (cos(theta + alpha) - cos(theta))
             else:
-                x += speed_left * cos(theta)
-                y += speed_left * sin(theta)
-            if path_length < self._clearance(needed) - OVERLAP_EPS and r <= x <= x_max and r <= y <= y_max:
+                x = x0 + speed_left * cos(theta)
+                y = y0 + speed_left * sin(theta)
+            clearance = -math.inf  # (_clearance's first answer inline: the last query's bound, if clear enough)
+            proximity = self._proximity
+            if proximity is not None:
+                since = math.hypot(x0 - proximity.x, y0 - proximity.y)
+                if since <= proximity.reach:
+                    clearance = min(proximity.nearest, proximity.reach) - since - r
+            if not clearance > needed:
+                clearance = self._clearance(needed)
+            if path_length < clearance - OVERLAP_EPS and r <= x <= x_max and r <= y <= y_max:
                 self.steps += 1
                 self.pose = Pose(x, y, (theta + alpha + math.pi) % _TWO_PI - math.pi)
                 result = _MOVED
@@ -879,11 +887,17 @@ class Simulator:
         included: the bounds follow the pose, not the path).
         """
         x, y, _ = self.pose
-        proximity = self._proximity_at(x, y, distance)
-        lower, upper = proximity.bounds(x, y)
-        if lower <= distance < upper:  # (never at the query's own pose: there both bounds are exact)
-            lower = self._query_proximity(x, y).bounds(x, y)[0]
-        return lower > distance
+        if distance > self._distance_asked:  # (_proximity_at and the bounds inline, the same arithmetic: every scan)
+            self._distance_asked = distance
+        proximity = self._proximity
+        if proximity is not None:
+            moved = math.hypot(x - proximity.x, y - proximity.y)
+            if moved + distance <= proximity.reach:
+                lower = min(proximity.nearest, proximity.reach) - moved
+                if not lower <= distance < proximity.nearest + moved:
+                    return lower > distance
+        proximity = self._query_proximity(x, y)  # (at its own pose both bounds are exact)
+        return min(proximity.nearest, proximity.reach) > distance
 
     def teleport(self, x: float, y: float, theta: float) -> bool:
         """Moves the robot if (x, y) is free; returns False (pose unchanged) otherwise."""

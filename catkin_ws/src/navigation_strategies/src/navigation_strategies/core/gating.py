@@ -80,6 +80,7 @@ __all__ = [
 ]
 
 _STATE_MINIMA = SectorMinima(STATE_RIGHT_SECTOR, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR)
+_read_only_walls: list = [None, ""]  # the last read-only scan state_string read, and its walls' three characters
 
 class GatingError(ValueError):
     """A gating configuration or input the gating cannot work with."""
@@ -95,8 +96,14 @@ def state_string(laser: np.ndarray, radar_slice: int) -> str:
     """
     ranges = checked_laser(laser, GatingError)
     radar_slice = checked_radar(radar_slice, GatingError)
-    right, front, left = (_STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD).tolist()  # (plain bools: every tick)
-    return f"{int(left)}{int(front)}{int(right)}{radar_slice}"
+    if ranges is _read_only_walls[0]:
+        walls = _read_only_walls[1]
+    else:
+        right, front, left = (_STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD).tolist()  # (plain bools: every tick)
+        walls = f"{int(left)}{int(front)}{int(right)}"
+        if not ranges.flags.writeable:  # (a scan that cannot change, e.g. the headless far scan: tick after tick)
+            _read_only_walls[:] = ranges, walls
+    return f"{walls}{radar_slice}"
 
 
 # --- softmax --------------------------------------------------------------

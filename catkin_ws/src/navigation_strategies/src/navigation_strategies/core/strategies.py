@@ -167,8 +167,14 @@ class Perception(NamedTuple):
     right_bumper: bool = False
 
 
+_FLOAT = np.dtype(float)
+_SCAN_SHAPE = (LASER_BEAM_COUNT,)
+
+
 def checked_laser(laser: np.ndarray, error: type[ValueError] = StrategyError) -> np.ndarray:
     """The 200 ranges as a float array; anything else raises ``error`` (the caller module's error class)."""
+    if type(laser) is np.ndarray and laser.dtype == _FLOAT and laser.shape == _SCAN_SHAPE:  # (every decision asks)
+        return laser
     ranges = np.asarray(laser, dtype=float)
     if ranges.shape != (LASER_BEAM_COUNT,):
         msg = f"laser must hold {LASER_BEAM_COUNT} ranges, got shape {ranges.shape}"
@@ -178,6 +184,8 @@ def checked_laser(laser: np.ndarray, error: type[ValueError] = StrategyError) ->
 
 def checked_radar(radar: int, error: type[ValueError] = StrategyError) -> int:
     """The radar slice as an int 0..7; anything else raises ``error``."""
+    if type(radar) is int and 0 <= radar < RADAR_SLICE_COUNT:  # (the common case first: every decision asks)
+        return radar
     # bool is an int subclass but never a meaningful slice.
     if isinstance(radar, bool) or not isinstance(radar, (int, np.integer)):
         msg = f"radar slice must be an int 0..{RADAR_SLICE_COUNT - 1}, got {radar!r}"
@@ -347,6 +355,8 @@ class WallFollower:
         self._initial_side = Side(initial_side)
         self.last_side = self._initial_side
         self.last_situation = ""
+        self._memo_scan: np.ndarray | None = None  # the last read-only scan and its features (see command)
+        self._memo: tuple | None = None
 
     def reset(self) -> None:
         """Forget the followed side (back to the initial one)."""
@@ -364,15 +374,34 @@ class WallFollower:
                 self.last_side = Side.LEFT if p.left_bumper else Side.RIGHT
             return _spin_away_from(self.last_side, WF_V_TURN)
 
-        # Projected side distances and the front's plain ranges (weight 1 there) in one reduction.
-        projected = ranges * self._weights
-        right, front, left = self._minima(projected).tolist()
+        if ranges is self._memo_scan:
+            features = self._memo
+        else:
+            features = self._features(ranges)
+            if not ranges.flags.writeable:  # (a scan that cannot change: e.g. the headless far scan, tick after tick)
+                self._memo_scan, self._memo = ranges, features
+        right, front, left, bands = features
         if front < WF_FRONT_OBSTACLE_DISTANCE:
             self.last_situation = "front_obstacle"
             return _spin_away_from(self.last_side, WF_V_TURN)
         if self.rules == "original":
-            return self._original_rules(ranges, projected)
+            return self._original_rules(*bands)
         return self._nearest_side_rules(left, right)
+
+    def _features(self, ranges: np.ndarray) -> tuple:
+        """What the rules read of a scan: the projected right and left distances, the front's plain minimum, and for
+        the original rules the bands that occur on each side and the sides' raw minima (None otherwise)."""
+        # Projected side distances and the front's plain ranges (weight 1 there) in one reduction.
+        projected = ranges * self._weights
+        right, front, left = self._minima(projected).tolist()
+        bands = None
+        if front >= WF_FRONT_OBSTACLE_DISTANCE and self.rules == "original":
+            # Each side beam's band (0 too close, 1 ok, 2 too far, 3 beyond), the left side's counted from 4: the
+            # bands that occur on each side in a few numpy calls (not a comparison per band and side: a tick's cost).
+            occurs = np.zeros(8, dtype=bool)
+            occurs[_WF_BAND_BOUNDS.searchsorted(projected[_WF_SIDE_BEAMS], side="right") + _WF_SIDE_BAND_OFFSET] = True
+            bands = (*occurs.tolist(), *_SIDE_MINIMA(ranges).tolist())
+        return right, front, left, bands
 
     def _nearest_side_rules(self, left: float, right: float) -> WheelSpeeds:
         """wall_rules=nearest_side: the nearer projected side distance decides the side and its band."""
@@ -397,19 +426,14 @@ class WallFollower:
         self.last_situation = "too_far"
         return turn_left if toward_left else turn_right
 
-    def _original_rules(self, ranges: np.ndarray, projected: np.ndarray) -> WheelSpeeds:
+    def _original_rules(self, close_r: bool, ok_r: bool, far_r: bool, _beyond_r: bool, close_l: bool, ok_l: bool,
+                        far_l: bool, _beyond_l: bool, d_r: float, d_l: float) -> WheelSpeeds:
         """wallFollower.py 101-184 with physical sides: its "L" (beams 0-54) is our right, its "R" our left.
 
         Each side's band flags come from its beams one by one (a beam is too close < 20, else ok < 30, else too far
-        < 40), the side is chosen by the raw minimum ranges, and the checks run in the original's order.
+        < 40; :meth:`_features`), the side is chosen by the raw minimum ranges (``d_r``, ``d_l``), and the checks
+        run in the original's order.
         """
-        # Each side beam's band (0 too close, 1 ok, 2 too far, 3 beyond), the left side's counted from 4: the bands
-        # that occur on each side in a few numpy calls (not a comparison per band and side: a tick's cost).
-        bands = _WF_BAND_BOUNDS.searchsorted(projected[_WF_SIDE_BEAMS], side="right") + _WF_SIDE_BAND_OFFSET
-        occurs = np.zeros(8, dtype=bool)
-        occurs[bands] = True
-        close_r, ok_r, far_r, _, close_l, ok_l, far_l, _ = occurs.tolist()
-        d_r, d_l = _SIDE_MINIMA(ranges).tolist()
         rows = (
             (close_r and (not close_l or d_r < d_l), Side.RIGHT, "too_close", _WF_AWAY_RIGHT),
             (close_l and (not close_r or d_r > d_l), Side.LEFT, "too_close", _WF_AWAY_LEFT),

@@ -145,6 +145,20 @@ def _float32(value: float) -> float:
     return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
 
 
+_CHANNEL_SPEEDS: dict[tuple[float, float], tuple[float, float]] = {}  # the strategies' few speed pairs, as float32
+_CHANNEL_SPEEDS_MAX = 4096  # (a bound: the pairs of the rules are a handful, but the Wheels env's are any)
+
+
+def _channel_speeds(speeds: tuple[float, float]) -> tuple[float, float]:
+    """A strategy's wheel speeds as the Channel message's float32 fields carry them (the pairs seen kept)."""
+    rounded = _CHANNEL_SPEEDS.get(speeds)
+    if rounded is None:
+        rounded = (_float32(speeds[0]), _float32(speeds[1]))
+        if len(_CHANNEL_SPEEDS) < _CHANNEL_SPEEDS_MAX and speeds[0] and speeds[1]:  # (0.0 == -0.0: zeros not kept)
+            _CHANNEL_SPEEDS[speeds] = rounded
+    return rounded
+
+
 class HeadlessError(ValueError):
     """A headless run that cannot be set up (bad timing model, world, start pose)."""
 
@@ -420,7 +434,7 @@ class HeadlessRun:
         speeds = values[action]
         if speeds is None:
             speeds = values[action] = self.guidance.command(values[2])
-        return _float32(speeds[0]), _float32(speeds[1])
+        return _channel_speeds(speeds)
 
     def _track_contact(self, now: float) -> None:
         """Extends or ends the current immobile stretch with the steps since the previous tick."""

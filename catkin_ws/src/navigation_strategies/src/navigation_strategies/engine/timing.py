@@ -127,10 +127,15 @@ class TimingModel:
         boundary = STEPS_PER_TICK * self.grid_index
         read = boundary
         if self.name == 'ros':
-            boundary += 1 if self._draw() < self.p_late else 0
-            read = boundary + 1 - self._age()
-        boundary = max(boundary, self.last_boundary + 1)
-        read = min(max(read, self.last_read), boundary)
+            draw = self._draw
+            boundary += 1 if draw() < self.p_late else 0
+            read = boundary + 1 - (2 if draw() < self.p_old else 1)  # (_age, inline: every tick draws one)
+        if boundary <= self.last_boundary:  # (max and min, unrolled: every tick)
+            boundary = self.last_boundary + 1
+        if read < self.last_read:
+            read = self.last_read
+        if read > boundary:
+            read = boundary
         self.last_boundary, self.last_read = boundary, read
         return TickSlot(boundary, read, 'grid')
 
