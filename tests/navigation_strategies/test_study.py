@@ -9,7 +9,7 @@ import pytest
 
 from navigation_strategies.engine.run import ContactEpisode
 from navigation_strategies.experiments.study import __main__ as study_cli
-from navigation_strategies.experiments.study.contacts import Locator, wall_names
+from navigation_strategies.experiments.study.contacts import Locator, Place, places_by_episodes, wall_names
 from navigation_strategies.experiments.study.findings import compute_findings, fmt_ci
 from navigation_strategies.experiments.study.plan import Plan, last_block_label, run_groups, truncated
 from navigation_strategies.experiments.study.reference import ORIGINAL_QLEARNING, ORIGINAL_SOURCE
@@ -64,6 +64,17 @@ def test_contact_episodes_are_placed_at_the_nearest_wall_and_its_lower_end(name)
     assert (middle.wall, middle.lower_end) == ('bar', False)
     border = locator.place(ContactEpisode(1, 0.0, 5, 14.0, 300.0, 1))
     assert (border.wall, border.lower_end) == ('left border', False)
+
+
+def test_places_are_listed_by_episodes_and_ties_by_name_whatever_the_order_they_were_counted_in():
+    """The report's list of places: the same cache gives the same line (a set's order changes between processes)."""
+    from collections import Counter
+
+    counts = {(Place('right arm', False), 1): 1, (Place('left arm', True), 0): 85, (Place('left arm', True), 1): 1,
+              (Place('left arm', False), 1): 1, (Place('bar', False), 0): 1, (Place('right arm', True), 0): 125}
+    expected = ['right arm, lower end', 'left arm, lower end', 'bar', 'left arm', 'right arm']
+    for order in (list(counts), list(reversed(counts))):
+        assert [str(p) for p in places_by_episodes(Counter({key: counts[key] for key in order}))] == expected
 
 
 def test_a_truncated_run_keeps_only_the_episodes_of_its_trials():
@@ -171,6 +182,7 @@ def test_a_report_from_a_partial_cache_says_which_sections_lack_their_runs(tiny_
     assert sorted((cache / 'runs').glob('randomPersist-lockstep-*.json')) == []  # nothing was run
     report = (partial / 'REPORT.md').read_text()
     assert 'written from a partial cache' in report
+    assert re.search(r'This invocation \(\d+\.\d min\) computed no run: all came from the cache', report)
     assert 'Not in this report: the runs of randomPersist lockstep' in section_text(report, SECTIONS[8])
     assert '| qlearning |' in section_text(report, SECTIONS[2])  # what is there is still reported
     assert 'the main runs on entonnoir_flat are not all in the cache' in section_text(report, SECTIONS[10])

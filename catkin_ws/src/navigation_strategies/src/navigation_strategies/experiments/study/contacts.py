@@ -89,3 +89,12 @@ class Locator:
     def count(self, episodes: Iterable[ContactEpisode]) -> Counter:
         """(Place, strategy) -> number of episodes."""
         return Counter((self.place(e), e.strategy) for e in episodes)
+
+
+def places_by_episodes(places: Counter) -> list[Place]:
+    """The places of a (Place, strategy) count, most episodes first, places with as many in the order of their names
+    (not of a set's hashes, which change from one process to the next)."""
+    totals = Counter()
+    for (place, _), n in places.items():
+        totals[place] += n
+    return sorted(totals, key=lambda p: (-totals[p], str(p)))

@@ -21,7 +21,7 @@ from navigation_strategies.engine.run import CONTACT_EPISODE_TICKS
 from navigation_strategies.engine.timing import P_LATE, P_OLD
 from navigation_strategies.experiments.specs import world_digest
 from navigation_strategies.experiments.study import figures
-from navigation_strategies.experiments.study.contacts import TIP_REACH
+from navigation_strategies.experiments.study.contacts import TIP_REACH, places_by_episodes
 from navigation_strategies.experiments.study.findings import (
     LEDGER_FIGURES,
     Findings,
@@ -336,9 +336,11 @@ def header(rep: Report, g: dict[str, Group], plan: Plan, meta: Meta) -> None:
         f'simulated time, which took {run_wall / 60:.0f} min of compute (the runs\' own wall times: about '
         f'{run_wall / 60 / processes:.0f} min with {meta.jobs} worker process{"es" if meta.jobs != 1 else ""} on this '
         f'{meta.cores}-core machine, {total_sim / run_wall if run_wall > 0 else math.nan:.0f} simulated s per s per '
-        f'process). This invocation computed {meta.ran} runs in {meta.wall / 60:.1f} min, in batches of up to '
-        f'{meta.batch} run{"s" if meta.batch != 1 else ""} (`--batch`); the others came from the '
-        f'cache (`{meta.cache}`; delete it to recompute everything).'
+        f'process). '
+        + (f'This invocation computed {meta.ran} run{"s" if meta.ran != 1 else ""} in {meta.wall / 60:.1f} min, in '
+           f'batches of up to {meta.batch} run{"s" if meta.batch != 1 else ""} (`--batch`); the others came from the '
+           if meta.ran else f'This invocation ({meta.wall / 60:.1f} min) computed no run: all came from the ')
+        + f'cache (`{meta.cache}`; delete it to recompute everything).'
         + ('' if meta.complete else ' **This report was written from a partial cache (`--from-cache`): the sections '
            'whose runs are missing say so.**'))
     rep.para(
@@ -816,8 +818,7 @@ def section_dynamics(rep: Report, f: Findings, plan: Plan) -> None:
     for w in f.worlds:
         for gating in MAIN_GATINGS:
             d = w.dynamics[gating, plan.long_trials]
-            places = sorted({p for p, _ in d.places}, key=lambda p: -sum(d.places[p, s] for s in (WALL_FOLLOWER,
-                                                                                                  GUIDANCE)))
+            places = places_by_episodes(d.places)
             total = sum(d.places.values())
             if not total:
                 rep.add(f'- {w.label}, {gating}: no episode.')
