@@ -145,6 +145,20 @@ def _float32(value: float) -> float:
     return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
 
 
+_CHANNEL_SPEEDS: dict[tuple[float, float], tuple[float, float]] = {}  # the strategies' few speed pairs, as float32
+_CHANNEL_SPEEDS_MAX = 4096  # (a bound: the pairs of the rules are a handful, but the Wheels env's are any)
+
+
+def _channel_speeds(speeds: tuple[float, float]) -> tuple[float, float]:
+    """A strategy's wheel speeds as the Channel message's float32 fields carry them (the pairs seen kept)."""
+    rounded = _CHANNEL_SPEEDS.get(speeds)
+    if rounded is None:
+        rounded = (_float32(speeds[0]), _float32(speeds[1]))
+        if len(_CHANNEL_SPEEDS) < _CHANNEL_SPEEDS_MAX and speeds[0] and speeds[1]:  # (0.0 == -0.0: zeros not kept)
+            _CHANNEL_SPEEDS[speeds] = rounded
+    return rounded
+
+
 class HeadlessError(ValueError):
     """A headless run that cannot be set up (bad timing model, world, start pose)."""
 
@@ -328,22 +342,29 @@ class HeadlessRun:
         """Steps the simulator with the current speeds up to step ``to_step``, latching the bumpers."""
         sim = self.sim
         left, right = self.speeds
-        step = sim.step
         bag = self.bag
         # bumper_reading latest: nothing is OR-ed; the tick gives the latches the bumpers of the step it reads.
         latches = () if self._latest_bumpers else (self.gating_latch, self.strategy_latch)
+        if bag is None:  # (the steps in one call: the latches OR the bumpers, so they take them OR-ed once)
+            moved, left_bumper, right_bumper, result = sim.drive(left, right, to_step - sim.steps)
+            if result is not None:
+                self._moved |= moved
+                if left_bumper or right_bumper:
+                    for latch in latches:
+                        latch.on_bumpers(left_bumper, right_bumper)
+                self._step_bumpers = (bool(result[1]), bool(result[2]))
+            return
         result = None
-        while sim.steps < to_step:
-            result = step(left, right)
+        while sim.steps < to_step:  # (a bag records every step's odometry and bumpers)
+            result = sim.step(left, right)
             if result[0]:
                 self._moved = True
             if result[1] or result[2]:
                 for latch in latches:
                     latch.on_bumpers(result[1], result[2])
-            if bag is not None:
-                t = sim.steps * STEP_DT
-                bag.odom(t, *sim.pose)
-                bag.bumpers(t, result[1], result[2])
+            t = sim.steps * STEP_DT
+            bag.odom(t, *sim.pose)
+            bag.bumpers(t, result[1], result[2])
         if result is not None:
             self._step_bumpers = (bool(result[1]), bool(result[2]))
 
@@ -413,7 +434,7 @@ class HeadlessRun:
         speeds = values[action]
         if speeds is None:
             speeds = values[action] = self.guidance.command(values[2])
-        return _float32(speeds[0]), _float32(speeds[1])
+        return _channel_speeds(speeds)
 
     def _track_contact(self, now: float) -> None:
         """Extends or ends the current immobile stretch with the steps since the previous tick."""
