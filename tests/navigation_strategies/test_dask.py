@@ -253,9 +253,8 @@ def test_a_worker_on_other_code_is_refused(tmp_path):
 
 
 def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluster, tmp_path):
-    # 8 runs of 6 trials of up to 60 s on 2 workers: 3 runs' time on both workers (seconds) is left when the first
-    # record appears; the 2 in flight then run to their end (a task is not interrupted) before processing() is empty.
-    args = [PYTHON, '-m', 'navigation_strategies.cli.sweep', '--seeds', '8', '--trials', '6',
+    # 8 runs of 12 trials of up to 60 s on 2 workers: seconds of work are left when the first record appears.
+    args = [PYTHON, '-m', 'navigation_strategies.cli.sweep', '--seeds', '8', '--trials', '12',
             '--max-trial-duration', '60', '--no-plots', '--scheduler', cluster.address, '--out', 'sw']
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=environment(), preexec_fn=default_sigint)
