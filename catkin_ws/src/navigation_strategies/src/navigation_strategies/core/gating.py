@@ -49,7 +49,7 @@ from navigation_strategies.core.contract import (
 )
 
 from navigation_strategies.core.settings import check_setting
-from navigation_strategies.core.strategies import SectorMinima, checked_laser, checked_radar
+from navigation_strategies.core.strategies import ScanMemo, SectorMinima, checked_laser, checked_radar
 
 __all__ = [
     "CHOICE_PERIOD_TICKS",
@@ -80,7 +80,6 @@ __all__ = [
 ]
 
 _STATE_MINIMA = SectorMinima(STATE_RIGHT_SECTOR, STATE_FRONT_SECTOR, STATE_LEFT_SECTOR)
-_read_only_walls: list = [None, ""]  # the last read-only scan state_string read, and its walls' three characters
 
 class GatingError(ValueError):
     """A gating configuration or input the gating cannot work with."""
@@ -96,14 +95,16 @@ def state_string(laser: np.ndarray, radar_slice: int) -> str:
     """
     ranges = checked_laser(laser, GatingError)
     radar_slice = checked_radar(radar_slice, GatingError)
-    if ranges is _read_only_walls[0]:
-        walls = _read_only_walls[1]
-    else:
-        right, front, left = (_STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD).tolist()  # (plain bools: every tick)
-        walls = f"{int(left)}{int(front)}{int(right)}"
-        if not ranges.flags.writeable:  # (a scan that cannot change, e.g. the headless far scan: tick after tick)
-            _read_only_walls[:] = ranges, walls
-    return f"{walls}{radar_slice}"
+    return f"{_state_walls(ranges)}{radar_slice}"
+
+
+def _walls_of(ranges: np.ndarray) -> str:
+    """The state's first three characters: walls left / front / right."""
+    right, front, left = (_STATE_MINIMA(ranges) < STATE_WALL_THRESHOLD).tolist()  # (plain bools: every tick)
+    return f"{int(left)}{int(front)}{int(right)}"
+
+
+_state_walls = ScanMemo(_walls_of)
 
 
 # --- softmax --------------------------------------------------------------

@@ -22,6 +22,7 @@ headless runner convert messages to `Perception` and back.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from enum import Enum
 from typing import NamedTuple
 
@@ -169,6 +170,24 @@ class Perception(NamedTuple):
 
 _FLOAT = np.dtype(float)
 _SCAN_SHAPE = (LASER_BEAM_COUNT,)
+
+
+class ScanMemo:
+    """``compute(ranges)``, kept for the last read-only scan it was asked about: a scan that cannot change (the
+    headless runner's far scan, one array tick after tick) is computed once; any other scan at every call."""
+
+    def __init__(self, compute: Callable[[np.ndarray], object]) -> None:
+        self._compute = compute
+        self._scan: np.ndarray | None = None
+        self._value = None
+
+    def __call__(self, ranges: np.ndarray):
+        if ranges is self._scan:
+            return self._value
+        value = self._compute(ranges)
+        if not ranges.flags.writeable:
+            self._scan, self._value = ranges, value
+        return value
 
 
 def checked_laser(laser: np.ndarray, error: type[ValueError] = StrategyError) -> np.ndarray:
@@ -355,8 +374,7 @@ class WallFollower:
         self._initial_side = Side(initial_side)
         self.last_side = self._initial_side
         self.last_situation = ""
-        self._memo_scan: np.ndarray | None = None  # the last read-only scan and its features (see command)
-        self._memo: tuple | None = None
+        self._scan_features = ScanMemo(self._features)
 
     def reset(self) -> None:
         """Forget the followed side (back to the initial one)."""
@@ -374,13 +392,7 @@ class WallFollower:
                 self.last_side = Side.LEFT if p.left_bumper else Side.RIGHT
             return _spin_away_from(self.last_side, WF_V_TURN)
 
-        if ranges is self._memo_scan:
-            features = self._memo
-        else:
-            features = self._features(ranges)
-            if not ranges.flags.writeable:  # (a scan that cannot change: e.g. the headless far scan, tick after tick)
-                self._memo_scan, self._memo = ranges, features
-        right, front, left, bands = features
+        right, front, left, bands = self._scan_features(ranges)
         if front < WF_FRONT_OBSTACLE_DISTANCE:
             self.last_situation = "front_obstacle"
             return _spin_away_from(self.last_side, WF_V_TURN)
