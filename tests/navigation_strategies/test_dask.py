@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, scheduler_address
+from navigation_strategies.experiments.cluster import SCHEDULER_ENV, ClusterError, _sigint_sets, scheduler_address
 from tests.helpers import default_sigint, end_process, free_port
 
 REPO = Path(__file__).resolve().parents[2]
@@ -275,6 +275,20 @@ def test_ctrl_c_cancels_the_outstanding_tasks_and_keeps_the_finished_runs(cluste
     while time.monotonic() < deadline and any(client.processing().values()):
         time.sleep(0.1)
     assert not any(client.processing().values())  # nothing left running for a client that is gone
+
+
+def test_while_results_are_awaited_ctrl_c_sets_a_flag_instead_of_raising_inside_the_client():
+    """A KeyboardInterrupt landing inside Dask's client (its locks) or inside a record being written broke the sweep
+    ("cannot release un-acquired lock", exit 1): within the wait, SIGINT only sets the flag the wait looks at."""
+    event = threading.Event()
+    before = signal.getsignal(signal.SIGINT)
+    with _sigint_sets(event):
+        os.kill(os.getpid(), signal.SIGINT)
+        assert event.wait(5)  # (no KeyboardInterrupt was raised here)
+    assert signal.getsignal(signal.SIGINT) is before
+    with pytest.raises(KeyboardInterrupt):  # outside the block, Ctrl-C interrupts as before
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5)
 
 
 def test_a_worker_killed_mid_run_changes_nothing(cluster, local_tables, tmp_path):

@@ -20,7 +20,9 @@ import asyncio
 import contextlib
 import os
 import re
+import signal
 import socket
+import threading
 import uuid
 from collections.abc import Callable, Sequence
 
@@ -33,6 +35,8 @@ from navigation_strategies.experiments.specs import sources_digest
 SCHEDULER_ENV = 'DASK_SCHEDULER_ADDRESS'
 #: Seconds to reach the scheduler before giving up.
 CONNECT_TIMEOUT = 5.0
+#: Seconds between two looks at the tasks' states (and at a Ctrl-C) while waiting for results.
+RESULT_POLL = 0.1
 #: What a worker must import to run jobs (the cores and the simulator with pybullet).
 WORKER_IMPORTS = ('navigation_strategies.experiments.pool', 'navstrat_sim.simulator')
 SCHEMES = ('tcp', 'tls', 'ws', 'wss')
@@ -145,19 +149,19 @@ class Cluster:
                     progress: Progress | None) -> bool:
         """One task per batch of jobs; ``finish`` each result as its batch arrives; True if interrupted (Ctrl-C).
 
-        A failed task cancels the others and raises :class:`~.pool.TaskError`.
+        A failed task cancels the others and raises :class:`~.pool.TaskError`. Ctrl-C only sets a flag that the
+        wait looks at: a KeyboardInterrupt raised inside Dask's client (in its locks, or in ``finish`` writing a
+        record) would leave it broken ("cannot release un-acquired lock") instead of interrupted.
         """
-        from distributed import as_completed  # noqa: PLC0415
-
         tag = uuid.uuid4().hex[:8]
         futures = {self.client.submit(run_jobs, [job for _, job in batch], pure=False,
                                       key=f'navstrat-{batch[0][0].spec.run_id}-{batch[0][0].index}-{len(batch)}-{tag}'):
                    [task for task, _ in batch]
                    for batch in work}
-        pending = set(futures)
+        pending = list(futures)  # (in submission order: results are taken in that order when several are done)
 
         def take(future) -> None:
-            pending.discard(future)
+            pending.remove(future)
             tasks = futures[future]
             task = tasks[0]
             if future.status == 'error':
@@ -176,19 +180,39 @@ class Cluster:
             except Exception as err:
                 raise TaskError(task, err) from err
 
-        try:
-            for future in as_completed(list(futures), loop=self.client.loop):
-                take(future)
-        except KeyboardInterrupt:
+        interrupted = threading.Event()
+        with _sigint_sets(interrupted):
+            try:
+                while pending and not interrupted.is_set():
+                    done = [f for f in pending if f.done()]
+                    for future in done:
+                        take(future)
+                    if not done:
+                        interrupted.wait(RESULT_POLL)
+            except TaskError:
+                self.client.cancel(pending)
+                raise
+            if not interrupted.is_set():
+                return False
             for future in [f for f in pending if f.status == 'finished']:  # results already here: kept
                 with contextlib.suppress(TaskError):
                     take(future)
-            self.client.cancel(list(pending))
+            self.client.cancel(pending)
             return True
-        except TaskError:
-            self.client.cancel(list(pending))
-            raise
-        return False
+
+
+@contextlib.contextmanager
+def _sigint_sets(event: threading.Event):
+    """Within the block, Ctrl-C (SIGINT) sets ``event`` instead of raising KeyboardInterrupt (main thread only:
+    elsewhere no signal arrives)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, lambda _signum, _frame: event.set())
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _check_importable() -> str:
