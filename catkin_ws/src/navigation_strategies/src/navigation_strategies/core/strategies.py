@@ -178,15 +178,16 @@ class ScanMemo:
 
     def __init__(self, compute: Callable[[np.ndarray], object]) -> None:
         self._compute = compute
-        self._scan: np.ndarray | None = None
-        self._value = None
+        self._last: tuple[np.ndarray | None, object] = (None, None)  # (one attribute: threads share a memo, e.g.
+        # a Dask worker's batches, and must never see one scan beside another's value)
 
     def __call__(self, ranges: np.ndarray):
-        if ranges is self._scan:
-            return self._value
+        scan, value = self._last
+        if ranges is scan:
+            return value
         value = self._compute(ranges)
         if not ranges.flags.writeable:
-            self._scan, self._value = ranges, value
+            self._last = (ranges, value)
         return value
 
 
