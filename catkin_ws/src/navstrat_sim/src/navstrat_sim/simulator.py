@@ -256,6 +256,13 @@ class Proximity(NamedTuple):
         return min(planes, self.reach - self.moved(x, y))
 
 
+def _check_speeds(speed_left: float, speed_right: float) -> None:
+    """SimulatorError for wheel speeds that are not finite (a step and a drive refuse them alike)."""
+    if not (math.isfinite(speed_left) and math.isfinite(speed_right)):
+        msg = f'non-finite wheel speeds ({speed_left}, {speed_right})'
+        raise SimulatorError(msg)
+
+
 def _beams_that_may_hit(proximity: Proximity, x: float, y: float, beam_vectors: np.ndarray) -> np.ndarray | None:
     """The beams from (x, y) that may meet a wall within their reach (indices); ``beam_vectors``: each beam to its
     reach. None: the centre has gone round a corner of some wall since the query, whose half-plane says nothing.
@@ -750,9 +757,7 @@ class Simulator:
 
     def step(self, speed_left: float, speed_right: float) -> StepResult:
         """Advances 1/30 s with the given wheel displacements (units per step)."""
-        if not (math.isfinite(speed_left) and math.isfinite(speed_right)):
-            msg = f'non-finite wheel speeds ({speed_left}, {speed_right})'
-            raise SimulatorError(msg)
+        _check_speeds(speed_left, speed_right)
         self.steps += 1
         start = self.pose
         path_length = abs(speed_left + speed_right) / 2  # distance the centre travels
@@ -786,9 +791,7 @@ class Simulator:
         whether any step moved, each bumper OR-ed over the steps, and the last step's result (None: no step)."""
         if steps <= 0:
             return False, False, False, None
-        if not (math.isfinite(speed_left) and math.isfinite(speed_right)):
-            msg = f'non-finite wheel speeds ({speed_left}, {speed_right})'
-            raise SimulatorError(msg)
+        _check_speeds(speed_left, speed_right)
         if self._view is not None:  # (the window draws each step)
             results = [self.step(speed_left, speed_right) for _ in range(steps)]
             return (any(result[0] for result in results), any(result[1] for result in results),
