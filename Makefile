@@ -53,9 +53,9 @@ test: setup
 # a venv without ROS, the notebook), runs in batches and the vector envs.
 BENCH_QUICK := bench/bench_sim.py bench/bench_headless.py bench/bench_bag_analysis.py bench/bench_world.py bench/bench_dask.py bench/bench_envs.py \
   bench/bench_pip.py bench/bench_batch.py
-# The ROS graph at real-time factors 1 / 10 / 20, against the headless model, and byte-identical to the headless
-# lockstep runner over 20 seeds x 10 trials (tens of minutes).
-BENCH_GRAPH := bench/bench_real_time_factor.py bench/bench_graph_vs_headless.py bench/bench_lockstep_identity.py
+# The ROS graph at real-time factors 1 / 10 / 20, the CPU of each of its processes, against the headless model, and
+# byte-identical to the headless lockstep runner over 20 seeds x 10 trials (tens of minutes).
+BENCH_GRAPH := bench/bench_real_time_factor.py bench/bench_graph_cpu.py bench/bench_graph_vs_headless.py bench/bench_lockstep_identity.py
 bench: setup
 	@$(ROS) && cd $(ROOT) && for b in $(BENCH_QUICK); do echo "== $$b"; $(PY) $$b || exit 1; done
 

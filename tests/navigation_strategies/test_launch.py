@@ -5,9 +5,21 @@ import time
 
 import pytest
 
-from tests.helpers import outputs
+from navstrat_sim.contract import LASER_TOPIC
+from navigation_strategies.core.contract import NAMESPACE, ROSBAG_NODE
+from navigation_strategies.nodes.recorder_node import NODE_NAME as RECORDER_NODE
+from tests.helpers import CALLER_ID, outputs
 
 pytestmark = pytest.mark.ros
+
+
+def subscribers_by_topic(launch) -> dict[str, list[str]]:
+    """The launch master's subscribers, by topic ({} while it does not answer)."""
+    try:
+        code, _, (_, subscribers, _) = launch.master().getSystemState(CALLER_ID)
+    except OSError:
+        return {}
+    return dict(subscribers) if code == 1 else {}
 
 
 #: What roslaunch itself prints once the gating has said its last words.
@@ -22,6 +34,17 @@ def test_qlearning_launch_runs_its_trials_ends_with_its_summary_and_its_bag_hold
     (the gating waits for rosbag itself): the analyser writes byte-identical CSVs from it."""
     launch = roslaunch('navigation_strategies', 'qlearning.launch', 'rviz:=true', 'nb_trials:=2',
                        'real_time_factor:=20', 'max_trial_duration:=20', 'seed:=3', env={'DISPLAY': ''})
+    # Once it records, the bag recorder no longer takes /clock (it reads no time: 600 messages per wall second for
+    # nothing at factor 20), and is still there: subscribed to run_info, its rosbag recording.
+    recorder = f'{NAMESPACE}/{RECORDER_NODE}'
+    recording_without_clock = False
+    while not recording_without_clock and launch.proc.poll() is None:
+        subscribers = subscribers_by_topic(launch)
+        recording_without_clock = recorder in subscribers.get(f'{NAMESPACE}/run_info', ()) \
+            and recorder not in subscribers.get('/clock', ()) and f'{NAMESPACE}/{ROSBAG_NODE}' in \
+            subscribers.get(LASER_TOPIC, ())
+        time.sleep(0.05)
+    assert recording_without_clock, launch.log()
     assert launch.wait(240) == 0, launch.log()  # ends by itself
     log = launch.log()
     assert 'REQUIRED' not in log and 'has died' not in log and 'Traceback' not in log

@@ -55,9 +55,13 @@ def test_the_shared_file_takes_every_argument_and_passes_each_run_setting_to_the
     # The launch check comes before everything else and is given every argument's value.
     first = next(e for e in root if e.tag != 'arg')
     assert first.tag == 'param' and first.get('name') == 'launch_check'
-    words = shlex.split(re.sub(r'\$\(arg (\w+)\)', r'<\1>', first.get('command')))  # as roslaunch substitutes, then splits
-    assert words[:4] == ['rosrun', 'navigation_strategies', 'launch_check', '<gating_type>.launch']
-    assert words[4:] == [f'{a.name}:=<{a.name}>' for a in _generator().LAUNCH_ARGS]
+    # (the script itself, not through rosrun: its shell and two catkin_find runs cost each launch ~0.3 s before
+    # anything starts)
+    command = re.sub(r'\$\(find (\w+)\)', r'<\1>', re.sub(r'\$\(arg (\w+)\)', r'<\1>', first.get('command')))
+    words = shlex.split(command)  # as roslaunch substitutes, then splits
+    assert words[:2] == ['<navigation_strategies>/scripts/launch_check', '<gating_type>.launch']
+    assert (LAUNCH_DIR.parent / 'scripts' / 'launch_check').is_file()
+    assert words[2:] == [f'{a.name}:=<{a.name}>' for a in _generator().LAUNCH_ARGS]
 
 
 @pytest.mark.parametrize('name', ['world', 'output_dir'])

@@ -55,3 +55,20 @@ def test_several_nodes_are_tracked_apart():
     barrier.report('/radar_guidance', 0, 133 * MS)
     assert barrier.pending(100 * MS) == ['/wall_follower']
     assert sorted(barrier.pending(133 * MS)) == ['/radar_guidance', '/wall_follower']
+
+
+def test_a_wait_ends_at_the_report_that_clears_it_and_a_timeout_names_who_is_late():
+    import threading
+
+    barrier = TickBarrier()
+    barrier.report('/gating', tick_ns=0, next_tick_ns=100 * MS)
+    assert barrier.wait_until_clear(100 * MS, timeout=0.05) == ['/gating']  # nobody reports: still late
+    assert barrier.wait_until_clear(66 * MS, timeout=60) == []  # not due: returns at once
+    waiting = threading.Event()
+    result = []
+    waiter = threading.Thread(target=lambda: (waiting.set(), result.append(barrier.wait_until_clear(100 * MS, 60))))
+    waiter.start()
+    waiting.wait()
+    barrier.report('/gating', tick_ns=100 * MS, next_tick_ns=200 * MS)  # wakes the waiter long before 60 s
+    waiter.join(timeout=30)
+    assert not waiter.is_alive() and result == [[]]

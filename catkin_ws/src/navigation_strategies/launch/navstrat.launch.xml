@@ -35,7 +35,7 @@
   <!-- First, before roslaunch starts anything: a misspelled argument, a bad value, a world or an output directory
        that cannot be used, or a run going on this ROS master stop the launch here, in one line
        (nodes/launch_check.py). -->
-  <param name="launch_check" command="rosrun navigation_strategies launch_check $(arg gating_type).launch
+  <param name="launch_check" command="$(find navigation_strategies)/scripts/launch_check $(arg gating_type).launch
          'nb_trials:=$(arg nb_trials)' 'alpha:=$(arg alpha)' 'beta:=$(arg beta)' 'gamma:=$(arg gamma)' 'seed:=$(arg seed)' 'output_dir:=$(arg output_dir)' 'real_time_factor:=$(arg real_time_factor)' 'record:=$(arg record)' 'world:=$(arg world)' 'max_trial_duration:=$(arg max_trial_duration)' 'gui:=$(arg gui)' 'rviz:=$(arg rviz)' 'timing:=$(arg timing)' 'bump_reward:=$(arg bump_reward)' 'wall_follower:=$(arg wall_follower)' 'start_heading:=$(arg start_heading)' 'terminal:=$(arg terminal)' 'reward:=$(arg reward)' 'bumper_reading:=$(arg bumper_reading)' 'choice_timer:=$(arg choice_timer)' 'side_beams:=$(arg side_beams)' 'wall_rules:=$(arg wall_rules)' 'guidance_rules:=$(arg guidance_rules)' 'goal_radius:=$(arg goal_radius)' 'start:=$(arg start)' 'profile:=$(arg profile)'"/>
 
   <param name="/use_sim_time" value="true"/>

@@ -61,6 +61,9 @@ from navstrat_sim.simulator import Simulator, SimulatorError, StepResult
 from navstrat_sim.world import DEFAULT_WORLD, WorldError, load_world
 
 
+SHUTDOWN_CHECK = 0.1  # s of wall time between shutdown checks while a step waits for the nodes' ticks
+
+
 class WheelCommand:
     """The last speed received for one wheel, refused when non-finite, expired by the watchdog."""
 
@@ -194,14 +197,14 @@ class SimNode:
             return
         self.waited_steps += 1
         deadline = time.monotonic() + self.tick_wait_limit
-        while (late := barrier.pending(clock_ns)) and not self.rospy.is_shutdown():
-            if time.monotonic() > deadline:
+        while (late := barrier.wait_until_clear(clock_ns, min(SHUTDOWN_CHECK, deadline - time.monotonic()))) \
+                and not self.rospy.is_shutdown():
+            if time.monotonic() >= deadline:
                 barrier.forget(late)
                 self.rospy.logwarn(f'{NODE_NAME}: {", ".join(late)} did not finish its tick at sim time '
                                    f'{clock_ns / 1e9:.3f} s within {self.tick_wait_limit:g} s; '
                                    'not waiting for it until it reports again')
                 return
-            time.sleep(0.0001)
 
     def _on_teleport(self, req):
         with self.lock:

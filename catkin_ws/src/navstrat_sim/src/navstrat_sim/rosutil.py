@@ -237,6 +237,21 @@ def _publish_without_nagle() -> None:
     tcpros_pubsub._configure_pub_socket = configure_without_nagle  # noqa: SLF001
 
 
+def stop_following_the_clock() -> None:
+    """Unsubscribes this node from /clock (rospy subscribes every node when /use_sim_time is true).
+
+    For a node that reads no time once started (the bag recorder): /clock comes at every simulator step, 600
+    messages per second of wall time at real_time_factor 20, each woken for and deserialised for nothing. Its
+    ROS time stays at the last /clock received (log lines are stamped with it).
+    """
+    from rospy.impl import simtime  # noqa: PLC0415
+
+    clock = getattr(simtime, '_clock_sub', None)  # rospy keeps it there (set without sim time: never), no public way
+    if clock is not None:
+        clock.unregister()
+        simtime._clock_sub = None  # noqa: SLF001
+
+
 def param(name: str, default, kind=None):
     """A private parameter, converted to ``kind`` (default: the default's type); bad values end the node."""
     import rospy  # noqa: PLC0415

@@ -34,6 +34,7 @@ rospy compares them, so the barrier predicts the nodes' wake-ups exactly.
 from __future__ import annotations
 
 import threading
+import time
 from typing import NamedTuple
 
 
@@ -49,7 +50,9 @@ class TickBarrier:
     """The nodes' last reports and when the simulator last heard each of its input topics (thread-safe)."""
 
     def __init__(self) -> None:
-        self._lock = threading.Lock()
+        # A condition, not a plain lock: the simulator sleeps in wait_until_clear until a report or a message
+        # changes what is pending, instead of polling (polling at 10 kHz cost it CPU at every step it waited).
+        self._lock = threading.Condition()
         self._reports: dict[str, TickReport] = {}
         self._heard: dict[str, int] = {}  # topic -> /clock time (ns) at which its last message arrived
 
@@ -60,26 +63,41 @@ class TickBarrier:
                 self._reports.pop(node, None)
             else:
                 self._reports[node] = TickReport(int(tick_ns), int(next_tick_ns), tuple(topics))
+            self._lock.notify_all()
 
     def heard(self, topic: str, clock_ns: int) -> None:
         """A message on ``topic`` arrived while the simulator's /clock was ``clock_ns``."""
         with self._lock:
             self._heard[topic] = int(clock_ns)
+            self._lock.notify_all()
 
     def pending(self, clock_ns: int) -> list[str]:
         """The nodes the step after /clock ``clock_ns`` must wait for (see the module docstring)."""
         with self._lock:
-            return [
-                node
-                for node, r in self._reports.items()
-                if r.next_tick_ns <= clock_ns or any(self._heard.get(t, -1) < r.tick_ns for t in r.topics)
-            ]
+            return self._pending(clock_ns)
+
+    def _pending(self, clock_ns: int) -> list[str]:
+        return [
+            node
+            for node, r in self._reports.items()
+            if r.next_tick_ns <= clock_ns or any(self._heard.get(t, -1) < r.tick_ns for t in r.topics)
+        ]
+
+    def wait_until_clear(self, clock_ns: int, timeout: float) -> list[str]:
+        """Waits at most ``timeout`` s of wall time until no node is pending at ``clock_ns``; returns the nodes
+        still pending then (empty: clear). Wakes at each report or message, not by polling."""
+        deadline = time.monotonic() + timeout
+        with self._lock:
+            while (late := self._pending(clock_ns)) and (left := deadline - time.monotonic()) > 0:
+                self._lock.wait(left)
+            return late
 
     def forget(self, nodes) -> None:
         """Stops waiting for ``nodes`` until they report again."""
         with self._lock:
             for node in nodes:
                 self._reports.pop(node, None)
+            self._lock.notify_all()
 
     @property
     def nodes(self) -> list[str]:

@@ -87,7 +87,6 @@ CHANNEL_TIMEOUT = 1.0  # s of sim time without a channel message: that strategy 
 RECORDER_WAIT = 15.0  # s of wall time to wait for a bag recorder
 STRATEGY_WAIT = 10.0  # s of wall time to wait for the strategies' first channel messages before starting anyway (default)
 TELEPORT_TOLERANCE = 5.0  # world units: the odometry shows the robot at the new pose
-FLUSH_DELAY = 1.0  # s of wall time left to subscribers (the recorder) before exiting
 END_WAIT = 12.0  # s of wall time for the other nodes to end (roslaunch escalates to SIGTERM after 15 s)
 PROGRESS_PERIOD = 30.0  # s of sim time between two progress lines inside a trial
 
@@ -605,9 +604,10 @@ class _RosGating:
                 paths = node.write_outputs(self.output_dir)
             except OSError as err:
                 exit_with(f'{NODE_NAME}: cannot write the results in {self.output_dir}: {err}')
-            time.sleep(FLUSH_DELAY)  # the recorder receives the last messages
             # The run's end, not a death: roslaunch stops the other nodes (the recorder closes its bag, RViz goes)
-            # as on Ctrl-C, and the summary comes after their last lines.
+            # as on Ctrl-C, and the summary comes after their last lines. The recorder's rosbag goes on receiving
+            # our last messages for its FLUSH_DELAY meanwhile, while the simulator and the strategies stop: waiting
+            # here instead would keep the whole graph stepping at full speed for nothing.
             end_the_launch(END_WAIT)
             bags = sorted(self.output_dir.glob(f'{glob.escape(node.info.run_id)}_{node.info.gating_type}*.bag'))
             print('\n'.join(node.summary(self.output_dir, paths, bags)), flush=True)

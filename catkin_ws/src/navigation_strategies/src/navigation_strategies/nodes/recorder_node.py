@@ -2,8 +2,9 @@
 
 Thin wrapper around ``rosbag record``: it waits for run_info (so the bag can
 be named as docs/outputs.md says), records the project's topics, and on
-shutdown (the end of the run, or Ctrl-C) stops rosbag with SIGINT and waits
-for it to close the bag, so a ``.bag`` is left, never a ``.bag.active``.
+shutdown (the end of the run, or Ctrl-C) lets rosbag receive for
+``FLUSH_DELAY`` more, then stops it with SIGINT and waits for it to close
+the bag, so a ``.bag`` is left, never a ``.bag.active``.
 Private params: ``~output_dir`` (results), ``~topics`` (regex of the topics
 to record; default the simulator's, the strategies' and /tf) and ``~exclude``
 (regex of topics not to record; default the lockstep protocol's, whose content
@@ -24,7 +25,7 @@ import time
 from pathlib import Path
 
 from navstrat_sim import contract as sim
-from navstrat_sim.rosutil import init_node_or_exit, param, user_path
+from navstrat_sim.rosutil import exit_with, init_node_or_exit, param, stop_following_the_clock, user_path
 from navigation_strategies.core.contract import NAMESPACE, OUTPUT_DIR, ROSBAG_NODE
 from navigation_strategies.io import results_csv as results
 
@@ -32,6 +33,9 @@ NODE_NAME = 'bag_recorder'
 DEFAULT_TOPICS = f'{NAMESPACE}/.*|{sim.NAMESPACE}/.*|/tf'
 DEFAULT_EXCLUDE = '.*/lockstep/.*'
 CLOSE_TIMEOUT = 30.0  # s to let rosbag close a large bag
+#: s of wall time rosbag goes on receiving once this node is asked to stop: the run's last messages (the gating's
+#: final choice and zero speeds) may still be on their way when roslaunch stops the launch.
+FLUSH_DELAY = 1.0
 
 
 def free_bag_path(output_dir: str | Path, run_id: str, gating_type: str) -> Path:
@@ -50,6 +54,16 @@ PR_SET_PDEATHSIG = 1  # prctl(2)
 def _interrupt_when_orphaned() -> None:
     """In the rosbag child: SIGINT when this recorder dies, so rosbag closes the bag (Linux; kept across exec)."""
     ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGINT)
+
+
+def record_program() -> str:
+    """The path of rosbag's ``record`` program (what ``rosrun rosbag record`` runs)."""
+    from roslib.packages import find_node  # noqa: PLC0415
+
+    found = find_node('rosbag', 'record')
+    if not found:
+        exit_with(f'{NODE_NAME}: rosbag\'s record program is not installed (Debian: python3-rosbag)')
+    return found[0]
 
 
 def stop_recording(rosbag: subprocess.Popen, timeout: float = CLOSE_TIMEOUT) -> None:
@@ -83,19 +97,23 @@ def main() -> None:
     output_dir.mkdir(parents=True, exist_ok=True)
     path = free_bag_path(output_dir, info.run_id, info.gating_type)
     rosbag = subprocess.Popen(
-        # rosrun execs the recorder itself, so the SIGINT below reaches the process that closes the bag.
-        ['rosrun', 'rosbag', 'record', '-O', str(path), '-e', topics, '-x', exclude, '--lz4', f'__name:={ROSBAG_NODE}'],
+        # rosbag's record program itself, so the SIGINT below reaches the process that closes the bag (found as
+        # rosrun finds it, without rosrun's shell and its two catkin_find runs: the first trial waits for rosbag)
+        [record_program(), '-O', str(path), '-e', topics, '-x', exclude, '--lz4', f'__name:={ROSBAG_NODE}'],
         start_new_session=True,  # Ctrl-C reaches it through us, after the last messages
         stdout=subprocess.DEVNULL,  # its INFO lines ("Subscribing to ..."), flushed at the very end; errors stay
         preexec_fn=_interrupt_when_orphaned,
     )
     rospy.loginfo(f'{NODE_NAME}: recording {path}')
+    stop_following_the_clock()  # from here on it waits on wall time only
     try:
         while not rospy.is_shutdown() and rosbag.poll() is None:
             time.sleep(0.1)
     except KeyboardInterrupt:
         pass
     finally:
+        if rosbag.poll() is None:
+            time.sleep(FLUSH_DELAY)
         stop_recording(rosbag)
         active = path.with_name(path.name + '.active')
         status = 'closed' if path.exists() and not active.exists() else 'NOT closed properly'
