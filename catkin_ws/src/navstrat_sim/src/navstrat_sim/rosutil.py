@@ -246,7 +246,7 @@ def stop_following_the_clock() -> None:
     """
     from rospy.impl import simtime  # noqa: PLC0415
 
-    clock = getattr(simtime, '_clock_sub', None)  # rospy keeps it there (set without sim time: never), no public way
+    clock = getattr(simtime, '_clock_sub', None)  # where rospy keeps it (none without sim time); no public way
     if clock is not None:
         clock.unregister()
         simtime._clock_sub = None  # noqa: SLF001
