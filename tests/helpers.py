@@ -4,6 +4,7 @@ table, ending processes by PID, the test files' cost classes. Fixtures built on 
 from __future__ import annotations
 
 import contextlib
+import http.client
 import os
 import re
 import signal
@@ -101,7 +102,7 @@ class RosLaunch:
         """True once the master answers and its /rosout node has registered (what a roscore is)."""
         try:
             code, _, (publishers, _, _) = self.master().getSystemState(CALLER_ID)
-        except OSError:
+        except (OSError, http.client.HTTPException):  # not listening yet, or not answering HTTP yet
             return False
         return code == 1 and any('/rosout' in nodes for topic, nodes in publishers if topic == '/rosout_agg')
 

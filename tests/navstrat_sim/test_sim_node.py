@@ -181,17 +181,20 @@ def test_sim_time_waits_for_the_ticks_of_slow_nodes(roslaunch, python):
     assert set(gaps) <= {2, 3, 4} and sum(gaps) / len(gaps) == pytest.approx(3, abs=0.2), gaps
     # The speed a tick commands drives the very next step (odom twist = speed per step / dt).
     # Except at a tick the simulator gave up waiting for (a machine so busy that one wheel's message took longer
-    # than tick_wait_limit: its log says so, and that step drives with the other wheel's old speed): few of them.
+    # than tick_wait_limit: its log says so, and that step drives with the other wheel's old speed), and at the
+    # tick after it: the node is not waited for again until its late report arrives, which may be after that
+    # tick's /clock (the node docstring's "not waited for again until it reports"). Few of them.
     log = launch.log()
     gave_up = [float(t) for t in re.findall(r'did not finish its tick at sim time ([0-9.]+) s', log)]
-    checked = [t for t in ticks if not any(abs(t[0] / 1e9 - g) < 2e-3 for g in gave_up)]
-    assert len(checked) >= len(ticks) - 3, gave_up
+    unsynchronised = lambda woke: any(-2e-3 < woke / 1e9 - g < 0.1 + 2e-3 for g in gave_up)  # noqa: E731
+    checked = [t for t in ticks if not unsynchronised(t[0])]
+    assert len(checked) >= len(ticks) - 6, gave_up
     odom = dict(out['odom'])
     stamps = sorted(odom)
     for woke, _, speed, _ in checked:
         following = min(s for s in stamps if s > woke)
         assert following - woke == pytest.approx(step_ns, abs=1e3)
-        assert odom[following] == pytest.approx(speed * 30, rel=1e-3), (woke, speed)
+        assert odom[following] == pytest.approx(speed * 30, rel=1e-3), (woke, speed, gave_up)
     # A node that hangs is waited for tick_wait_limit (0.5 s), then forgotten: sim time runs on for many ticks (a
     # simulator still waiting for it would stop within one tick, 0.1 s).
     hang_start, hang_end = out['hang']
