@@ -21,6 +21,7 @@ from __future__ import annotations
 import ctypes
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -87,10 +88,15 @@ def main() -> None:
     output_dir = user_path(param('~output_dir', OUTPUT_DIR, str))
     topics = param('~topics', DEFAULT_TOPICS, str)
     exclude = param('~exclude', DEFAULT_EXCLUDE, str)
+    # Ctrl-C (roslaunch's SIGINT at the run's end too) is handled here, not by rospy: rospy would shut down at once,
+    # and its XML-RPC thread then spins a core until the process exits, all through rosbag's FLUSH_DELAY and close.
+    # rospy shuts down at exit instead, once the bag is closed.
+    stopping = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stopping.set())
     got: list = []
     rospy.Subscriber('run_info', RunInfo, got.append, queue_size=1)
-    while not got and not rospy.is_shutdown():
-        time.sleep(0.05)
+    while not got and not stopping.is_set() and not rospy.is_shutdown():
+        stopping.wait(0.05)
     if not got:
         return
     info = got[0]
@@ -107,10 +113,8 @@ def main() -> None:
     rospy.loginfo(f'{NODE_NAME}: recording {path}')
     stop_following_the_clock()  # from here on it waits on wall time only
     try:
-        while not rospy.is_shutdown() and rosbag.poll() is None:
-            time.sleep(0.1)
-    except KeyboardInterrupt:
-        pass
+        while not stopping.is_set() and not rospy.is_shutdown() and rosbag.poll() is None:
+            stopping.wait(0.1)
     finally:
         if rosbag.poll() is None:
             time.sleep(FLUSH_DELAY)
