@@ -3,12 +3,14 @@
 Runs ``roslaunch navigation_strategies <gating>.launch`` on a free port (its own master) with the given
 arguments, samples ``/proc/PID/stat`` of every process under roslaunch (user + system time, a zombie's too, until it
 is reaped) every ``--interval`` s of wall time, and prints, per process (rosmaster, rosout, roslaunch itself, each
-node by its ``__name``, the launch check): CPU seconds in all, CPU seconds up to the run's first trial (start-up:
-imports, rospy init, waiting for the others) and CPU per simulated second of the trials after that. Simulated
-seconds: the trials' durations from the run's Trials CSV. Processes that are gone before the first sample (the launch
-check runs while roslaunch parses) are counted from roslaunch's children times instead ("(reaped)").
+node by its ``__name``, the launch check, rosbag's record): CPU seconds in all; up to the run's first trial
+(start-up: imports, rospy init, waiting for the others, and the simulator stepping meanwhile); after the last
+trial's end (shut-down: writing the CSVs, stopping the nodes, closing the bag); and per simulated second of the trials
+in between. Simulated seconds: the trials' durations from the run's Trials CSV. A process that lives shorter than
+``--interval`` may be missed (tenths of a CPU second).
 
-The figures are measured within one run; wall-clock noise of a shared machine shows in the wall column only.
+Every figure is measured within one run; a busy machine shows in the wall time. ``timing:=lockstep`` runs repeat
+the same trials, so they compare best across versions; ``ros`` runs are what the tests and users mostly run.
 """
 
 from __future__ import annotations
@@ -79,7 +81,7 @@ def tree(root: int) -> list[int]:
     return out
 
 
-def measure(args: list[str], workdir: Path, interval: float, first_trial: str) -> dict:
+def measure(args: list[str], workdir: Path, interval: float, first_trial: str, last_trial: str) -> dict:
     port = free_port()
     out = workdir / 'out'
     env = dict(os.environ, ROS_MASTER_URI=f'http://127.0.0.1:{port}', ROS_HOSTNAME='127.0.0.1',
@@ -88,6 +90,7 @@ def measure(args: list[str], workdir: Path, interval: float, first_trial: str) -
     cmd = ['roslaunch', '-p', str(port), 'navigation_strategies', *args, f'output_dir:={out}']
     last: dict[int, tuple[str, float]] = {}  # pid -> (name, CPU s)
     at_start: dict[int, float] | None = None
+    at_end: dict[int, float] | None = None
     start = time.monotonic()
     with log_path.open('wb') as log:
         proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -104,8 +107,11 @@ def measure(args: list[str], workdir: Path, interval: float, first_trial: str) -
                 own = cpu_and_parent(proc.pid)
                 if own is not None:
                     last[proc.pid] = ('roslaunch', own[0])
-                if at_start is None and re.search(first_trial, log_path.read_text(errors='replace')):
+                text = log_path.read_text(errors='replace')
+                if at_start is None and re.search(first_trial, text):
                     at_start = {pid: cpu for pid, (_, cpu) in last.items()}
+                if at_end is None and re.search(last_trial, text):
+                    at_end = {pid: cpu for pid, (_, cpu) in last.items()}
                 time.sleep(interval)
         except KeyboardInterrupt:
             os.killpg(proc.pid, signal.SIGINT)
@@ -117,10 +123,12 @@ def measure(args: list[str], workdir: Path, interval: float, first_trial: str) -
     per_name: dict[str, list[float]] = {}
     for pid, (name, cpu) in last.items():
         begun = (at_start or {}).get(pid, 0.0 if at_start is not None else cpu)
-        entry = per_name.setdefault(name, [0.0, 0.0, 0])
+        ended = (at_end or {}).get(pid, 0.0 if at_end is not None else cpu)
+        entry = per_name.setdefault(name, [0.0, 0.0, 0.0, 0])
         entry[0] += cpu
         entry[1] += begun
-        entry[2] += 1
+        entry[2] += cpu - ended
+        entry[3] += 1
     return {'per_name': per_name, 'wall': wall, 'sim_seconds': sim_seconds, 'log': log_path,
             'trials': len(results.read_trials_csv(files[-1])) if files else 0}
 
@@ -130,10 +138,12 @@ def report(label: str, figures: dict) -> float:
     total = sum(v[0] for v in figures['per_name'].values())
     print(f'== {label}: {figures["trials"]} trials, {sim:.1f} sim s, {figures["wall"]:.1f} wall s, '
           f'{total:.1f} CPU s in all ({total / sim:.3f} CPU s per sim s); {os.getloadavg()[0]:.2f} load', flush=True)
-    print(f'   {"process":22} {"CPU s":>7} {"start-up":>9} {"per sim s":>10}')
-    for name, (cpu, begun, count) in sorted(figures['per_name'].items(), key=lambda kv: -kv[1][0]):
+    print(f'   {"process":22} {"CPU s":>7} {"start-up":>9} {"shut-down":>9} {"per sim s":>10}')
+    for name, (cpu, begun, ended, count) in sorted(figures['per_name'].items(), key=lambda kv: -kv[1][0]):
         shown = name if count == 1 else f'{name} x{count}'
-        print(f'   {shown:22} {cpu:7.2f} {begun:9.2f} {(cpu - begun) / sim:10.4f}')
+        print(f'   {shown:22} {cpu:7.2f} {begun:9.2f} {ended:9.2f} {(cpu - begun - ended) / sim:10.4f}')
+    start, end = (sum(v[i] for v in figures['per_name'].values()) for i in (1, 2))
+    print(f'   {"all":22} {total:7.2f} {start:9.2f} {end:9.2f} {(total - start - end) / sim:10.4f}')
     return total
 
 
@@ -141,7 +151,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument('--interval', type=float, default=0.05, help='s of wall time between samples')
     parser.add_argument('--first-trial', default=r': run \d{8}-\d{6}', help='log pattern of the first trial\'s start')
-    parser.add_argument("--show-log", action="store_true")
+    parser.add_argument('--last-trial', default=r'trial (\d+)/\1 (?:reached the goal|timed out)',
+                        help='log pattern of the last trial\'s end')
+    parser.add_argument('--show-log', action='store_true', help='print each run\'s roslaunch log')
     parser.add_argument('launches', nargs='*', help="launch file and arguments, one run per argument, e.g. "
                         "'qlearning.launch nb_trials:=3 real_time_factor:=20 record:=false'")
     args = parser.parse_args()
@@ -153,9 +165,9 @@ def main() -> int:
     print(f'load {os.getloadavg()[0]:.2f} at start')
     for launch in launches:
         with tempfile.TemporaryDirectory() as tmp:
-            report(launch, measure(launch.split(), Path(tmp), args.interval, args.first_trial))
+            report(launch, measure(launch.split(), Path(tmp), args.interval, args.first_trial, args.last_trial))
             if args.show_log:
-                print((Path(tmp) / "roslaunch.log").read_text(errors="replace"))
+                print((Path(tmp) / 'roslaunch.log').read_text(errors='replace'))
     return 0
 
 
