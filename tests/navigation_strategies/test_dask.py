@@ -281,14 +281,25 @@ def test_while_results_are_awaited_ctrl_c_sets_a_flag_instead_of_raising_inside_
     """A KeyboardInterrupt landing inside Dask's client (its locks) or inside a record being written broke the sweep
     ("cannot release un-acquired lock", exit 1): within the wait, SIGINT only sets the flag the wait looks at."""
     event = threading.Event()
-    before = signal.getsignal(signal.SIGINT)
-    with _sigint_sets(event):
-        os.kill(os.getpid(), signal.SIGINT)
-        assert event.wait(5)  # (no KeyboardInterrupt was raised here)
-    assert signal.getsignal(signal.SIGINT) is before
-    with pytest.raises(KeyboardInterrupt):  # outside the block, Ctrl-C interrupts as before
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(5)
+    # SIGINT as in a terminal (the suite may run as a background job, which ignores it: the case below)
+    outer = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with _sigint_sets(event):
+            os.kill(os.getpid(), signal.SIGINT)
+            assert event.wait(5)  # (no KeyboardInterrupt was raised here)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        with pytest.raises(KeyboardInterrupt):  # outside the block, Ctrl-C interrupts as before
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        # A process that ignores SIGINT (nohup, a background job) is not made interruptible by the wait.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        ignored = threading.Event()
+        with _sigint_sets(ignored):
+            os.kill(os.getpid(), signal.SIGINT)
+            assert not ignored.wait(0.5)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, outer)
 
 
 def test_a_worker_killed_mid_run_changes_nothing(cluster, local_tables, tmp_path):

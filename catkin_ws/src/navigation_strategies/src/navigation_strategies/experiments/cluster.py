@@ -204,8 +204,8 @@ class Cluster:
 @contextlib.contextmanager
 def _sigint_sets(event: threading.Event):
     """Within the block, Ctrl-C (SIGINT) sets ``event`` instead of raising KeyboardInterrupt (main thread only:
-    elsewhere no signal arrives)."""
-    if threading.current_thread() is not threading.main_thread():
+    elsewhere no signal arrives). A process that ignores SIGINT (a background job, ``nohup``) goes on ignoring it."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         yield
         return
     previous = signal.signal(signal.SIGINT, lambda _signum, _frame: event.set())
