@@ -169,11 +169,9 @@ def main(argv=None) -> int:
         bare = [min(b, v) for b, v in zip(bare, yardstick())]
         for k in ks:
             for sequential in (True, False) if batched else (True,):
-                figures = runs_cost(k, args.trials, sequential)
-                if figures[1] < best[k, sequential][1]:  # (the round of least CPU, its rays' share with it)
-                    best[k, sequential] = [min(best[k, sequential][0], figures[0]), *figures[1:]]
-                else:
-                    best[k, sequential][0] = min(best[k, sequential][0], figures[0])
+                wall, cpu, rays = runs_cost(k, args.trials, sequential)
+                old = best[k, sequential]  # (the least wall; the round of least CPU, with its rays)
+                best[k, sequential] = [min(old[0], wall), *min(old[1:], [cpu, rays])]
     print(f'  bare 200-ray batch: {bare[0] * 1e6:.0f} us wall, {bare[1] * 1e6:.0f} us CPU')
     for k in ks:
         wall, cpu, rays = best[k, not batched]

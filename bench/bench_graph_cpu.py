@@ -26,21 +26,20 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.helpers import free_port  # noqa: E402
+from tests.helpers import descendants, free_port  # noqa: E402
 
 from navigation_strategies.io import results_csv as results  # noqa: E402
 
 TICKS = os.sysconf('SC_CLK_TCK')
 
 
-def cpu_and_parent(pid: int) -> tuple[float, float, int] | None:
-    """(own CPU s, reaped children's CPU s, parent pid) of a process, None if gone."""
+def cpu_seconds(pid: int) -> float | None:
+    """A process's own CPU seconds (user + system), None if gone."""
     try:
         fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     except OSError:
         return None
-    utime, stime, cutime, cstime = (int(x) for x in fields[11:15])
-    return (utime + stime) / TICKS, (cutime + cstime) / TICKS, int(fields[1])
+    return (int(fields[11]) + int(fields[12])) / TICKS
 
 
 def process_name(pid: int) -> str:
@@ -58,29 +57,6 @@ def process_name(pid: int) -> str:
     return ' '.join(names)[:30]
 
 
-def all_parents() -> dict[int, int]:
-    parents = {}
-    for stat in Path('/proc').glob('[0-9]*/stat'):
-        try:
-            parents[int(stat.parent.name)] = int(stat.read_text().rsplit(')', 1)[1].split()[1])
-        except (OSError, ValueError, IndexError):
-            continue
-    return parents
-
-
-def tree(root: int) -> list[int]:
-    parents = all_parents()
-    children: dict[int, list[int]] = {}
-    for pid, parent in parents.items():
-        children.setdefault(parent, []).append(pid)
-    out, todo = [], [root]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            out.append(child)
-            todo.append(child)
-    return out
-
-
 def measure(args: list[str], workdir: Path, interval: float, first_trial: str, last_trial: str) -> dict:
     port = free_port()
     out = workdir / 'out'
@@ -96,17 +72,17 @@ def measure(args: list[str], workdir: Path, interval: float, first_trial: str, l
         proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         try:
             while proc.poll() is None:
-                for pid in tree(proc.pid):
-                    sample = cpu_and_parent(pid)
-                    if sample is None:
+                for pid in descendants(proc.pid):
+                    cpu = cpu_seconds(pid)
+                    if cpu is None:
                         continue
                     # named at each sample (a child seen between its fork and its exec is renamed), but a zombie,
                     # whose command line is empty, keeps its name
                     name = process_name(pid) or (last[pid][0] if pid in last else '?')
-                    last[pid] = (name, sample[0])
-                own = cpu_and_parent(proc.pid)
+                    last[pid] = (name, cpu)
+                own = cpu_seconds(proc.pid)
                 if own is not None:
-                    last[proc.pid] = ('roslaunch', own[0])
+                    last[proc.pid] = ('roslaunch', own)
                 text = log_path.read_text(errors='replace')
                 if at_start is None and re.search(first_trial, text):
                     at_start = {pid: cpu for pid, (_, cpu) in last.items()}
@@ -119,7 +95,8 @@ def measure(args: list[str], workdir: Path, interval: float, first_trial: str, l
             raise
     wall = time.monotonic() - start
     files = sorted(out.glob('*_Trials_*.csv'))
-    sim_seconds = sum(t.duration for t in results.read_trials_csv(files[-1])) if files else float('nan')
+    trials = results.read_trials_csv(files[-1]) if files else []
+    sim_seconds = sum(t.duration for t in trials) if trials else float('nan')
     per_name: dict[str, list[float]] = {}
     for pid, (name, cpu) in last.items():
         begun = (at_start or {}).get(pid, 0.0 if at_start is not None else cpu)
@@ -129,8 +106,7 @@ def measure(args: list[str], workdir: Path, interval: float, first_trial: str, l
         entry[1] += begun
         entry[2] += cpu - ended
         entry[3] += 1
-    return {'per_name': per_name, 'wall': wall, 'sim_seconds': sim_seconds, 'log': log_path,
-            'trials': len(results.read_trials_csv(files[-1])) if files else 0}
+    return {'per_name': per_name, 'wall': wall, 'sim_seconds': sim_seconds, 'log': log_path, 'trials': len(trials)}
 
 
 def report(label: str, figures: dict) -> float:
